@@ -1,0 +1,113 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later
+ *
+ * sightline_kd: a SAH kd-tree for ray queries, behind a plain C ABI.
+ *
+ * Conventions (modelled on Embree's C API):
+ *  - Trees are opaque handles made by sl_tree_build and freed by sl_tree_release.
+ *  - Every call that can fail returns an SlStatus; on failure sl_last_error() gives a
+ *    message for the calling thread. No C++ exception, abort or assert crosses this ABI.
+ *  - A built tree is immutable: any number of threads may query one tree at once.
+ *  - Arrays are C-contiguous. Vertices are float32 (n,3), triangles int32 (m,3), rays
+ *    float32 (n,3). Directions need not be unit length; t is in units of the direction.
+ *  - A hit counts when tmin <= t <= tmax. Rays with a zero or NaN direction, or with
+ *    tmin > tmax, miss. Degenerate triangles (zero area, NaN or Inf vertex) are never hit.
+ */
+#ifndef SIGHTLINE_KD_H
+#define SIGHTLINE_KD_H
+
+#include <stdint.h>
+
+#if defined(_WIN32)
+#  define SL_API __declspec(dllexport)
+#else
+#  define SL_API __attribute__((visibility("default")))
+#endif
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#define SL_ABI_VERSION 1
+
+typedef enum SlStatus {
+  SL_OK = 0,
+  SL_ERROR_INVALID_ARGUMENT = 1,
+  SL_ERROR_OUT_OF_MEMORY = 2,
+  SL_ERROR_CANCELLED = 3,
+  SL_ERROR_INTERNAL = 4
+} SlStatus;
+
+typedef enum SlAlgorithm {
+  SL_ALGORITHM_TA_B = 0, /* Havran's TA_B: exact on split planes (the default) */
+  SL_ALGORITHM_TA_A = 1  /* Jansen / Sung-Shirley / pbrt: the baseline */
+} SlAlgorithm;
+
+typedef struct SlBuildOptions {
+  float traversal_cost;    /* cost of one inner-node step */
+  float intersection_cost; /* cost of one ray/triangle test */
+  float empty_bonus;       /* in [0,1): discount of a split that cuts off empty space */
+  int32_t max_leaf_size;   /* a node this small or smaller becomes a leaf without a sweep */
+  int32_t max_depth;       /* safety limit; 0 picks 8 + 1.3 log2(triangles) as pbrt does */
+  int32_t perfect_splits;  /* 1: clip straddling triangles to the child voxel */
+  int32_t threads;         /* build threads; 0 = all cores */
+} SlBuildOptions;
+
+typedef struct SlTreeStats {
+  int64_t triangles;            /* triangles given */
+  int64_t degenerate_triangles; /* never hit: zero area, NaN or Inf */
+  int64_t nodes;                /* inner + leaf */
+  int64_t leaves;
+  int64_t empty_leaves;
+  int64_t max_depth;
+  int64_t triangle_refs;        /* sum of leaf list lengths */
+  int64_t bytes;                /* nodes + leaf lists + triangle data */
+  double build_seconds;
+  double sah_cost;              /* expected cost of a random ray, in units of traversal_cost */
+  float bounds_min[3];
+  float bounds_max[3];
+} SlTreeStats;
+
+/* Shared with the caller while a batch runs: `done` counts finished rays (read it from
+ * another thread); set `cancel` to nonzero to stop early with SL_ERROR_CANCELLED. */
+typedef struct SlProgress {
+  int64_t done;
+  int32_t cancel;
+  int32_t reserved;
+} SlProgress;
+
+typedef struct SlTree SlTree;
+
+SL_API int32_t sl_abi_version(void);
+SL_API const char* sl_version_string(void);
+SL_API const char* sl_last_error(void);
+SL_API void sl_build_options_default(SlBuildOptions* options);
+
+SL_API SlStatus sl_tree_build(const float* vertices, int64_t vertex_count,
+                              const int32_t* triangles, int64_t triangle_count,
+                              const SlBuildOptions* options, SlProgress* progress,
+                              SlTree** out_tree);
+SL_API void sl_tree_release(SlTree* tree);
+SL_API SlStatus sl_tree_stats(const SlTree* tree, SlTreeStats* out_stats);
+
+/* tmin / tmax: one value per ray when the stride is 1, one shared value when it is 0.
+ * Outputs may be NULL where not wanted (except t and prim for intersect).
+ * threads: 0 = all cores. Results do not depend on the thread count. */
+SL_API SlStatus sl_intersect(const SlTree* tree, int64_t ray_count,
+                             const float* origins, const float* directions,
+                             const float* tmin, int64_t tmin_stride,
+                             const float* tmax, int64_t tmax_stride,
+                             int32_t algorithm, int32_t threads,
+                             float* out_t, int32_t* out_prim, float* out_u, float* out_v,
+                             SlProgress* progress);
+
+SL_API SlStatus sl_occluded(const SlTree* tree, int64_t ray_count,
+                            const float* origins, const float* directions,
+                            const float* tmin, int64_t tmin_stride,
+                            const float* tmax, int64_t tmax_stride,
+                            int32_t algorithm, int32_t threads,
+                            uint8_t* out_occluded, SlProgress* progress);
+
+#ifdef __cplusplus
+}
+#endif
+#endif /* SIGHTLINE_KD_H */

@@ -1,0 +1,217 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""KDTree: the Python face of the native SAH kd-tree."""
+import ctypes
+
+import numpy as np
+
+from . import _abi
+from ._convert import as_points, as_ray_bound, as_threads, as_triangles, pointer
+
+
+class Cancelled(RuntimeError):
+    """A batch was cancelled through its Progress object."""
+
+
+def _raise_for(status):
+    if status == _abi.SL_OK:
+        return
+    message = (_abi.lib().sl_last_error() or b"").decode("utf-8", "replace")
+    if status == _abi.SL_ERROR_INVALID_ARGUMENT:
+        raise ValueError(message)
+    if status == _abi.SL_ERROR_OUT_OF_MEMORY:
+        raise MemoryError(message or "sightline_kd: out of memory")
+    if status == _abi.SL_ERROR_CANCELLED:
+        raise Cancelled(message or "cancelled")
+    raise RuntimeError(f"sightline_kd internal error {status}: {message}")
+
+
+class Progress:
+    """Progress of one build or batch, readable and cancellable from another thread.
+
+    Pass it as `progress=` to intersect/occluded; poll `.done` (rays finished) from any
+    thread and call `.cancel()` to stop the batch early (it then raises Cancelled).
+    """
+
+    def __init__(self):
+        self._c = _abi.ProgressC()
+        self.total = 0
+
+    @property
+    def done(self):
+        return int(self._c.done)
+
+    @property
+    def fraction(self):
+        return 1.0 if self.total <= 0 else min(1.0, self.done / self.total)
+
+    def cancel(self):
+        self._c.cancel = 1
+
+    @property
+    def cancelled(self):
+        return bool(self._c.cancel)
+
+    def _reset(self, total):
+        self._c.done = 0
+        self.total = int(total)
+        return ctypes.byref(self._c)
+
+
+class Hits:
+    """Closest hits of a batch: t (float32, inf on a miss), prim (int32, -1 on a miss),
+    u and v (float32 barycentric weights of triangle vertices 1 and 2, as in Embree)."""
+
+    __slots__ = ("t", "prim", "u", "v")
+
+    def __init__(self, t, prim, u, v):
+        self.t, self.prim, self.u, self.v = t, prim, u, v
+
+    @property
+    def hit(self):
+        return self.prim >= 0
+
+    def __len__(self):
+        return len(self.t)
+
+    def __repr__(self):
+        return f"Hits(rays={len(self.t)}, hits={int(np.count_nonzero(self.prim >= 0))})"
+
+
+BUILD_OPTION_TYPES = {
+    "traversal_cost": float,
+    "intersection_cost": float,
+    "empty_bonus": float,
+    "max_leaf_size": int,
+    "max_depth": int,
+    "perfect_splits": bool,
+    "threads": int,
+}
+
+
+def default_build_options():
+    c = _abi.BuildOptionsC()
+    _abi.lib().sl_build_options_default(ctypes.byref(c))
+    return {name: kind(getattr(c, name)) for name, kind in BUILD_OPTION_TYPES.items()}
+
+
+def _build_options(options):
+    c = _abi.BuildOptionsC()
+    _abi.lib().sl_build_options_default(ctypes.byref(c))
+    for name, value in options.items():
+        kind = BUILD_OPTION_TYPES.get(name)
+        if kind is None:
+            raise TypeError(f"unknown build option {name!r}; known: {', '.join(BUILD_OPTION_TYPES)}")
+        if name == "threads" and value is None:
+            value = 0
+        if kind is bool:
+            if not isinstance(value, (bool, int, np.integer)):
+                raise TypeError(f"build option {name} must be a bool, got {value!r}")
+            value = int(bool(value))
+        elif kind is int:
+            if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+                raise TypeError(f"build option {name} must be an int, got {value!r}")
+        elif isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+            raise TypeError(f"build option {name} must be a number, got {value!r}")
+        setattr(c, name, kind(value) if kind is not bool else value)
+    return c
+
+
+def _algorithm(name):
+    key = str(name).lower() if isinstance(name, str) else None
+    if key not in _abi.ALGORITHMS:
+        raise ValueError(f"algorithm must be one of {sorted(_abi.ALGORITHMS)}, got {name!r}")
+    return _abi.ALGORITHMS[key]
+
+
+class KDTree:
+    """SAH kd-tree over triangles, traversed with Havran's TA_B (or the TA_A baseline).
+
+    KDTree(vertices (n,3), triangles (m,3), **build_options). Build options:
+    traversal_cost, intersection_cost, empty_bonus, max_leaf_size, max_depth,
+    perfect_splits, threads (None or 0 = all cores). The tree is immutable and safe to
+    query from many threads at once.
+    """
+
+    def __init__(self, vertices, triangles, progress=None, **build_options):
+        lib = _abi.lib()
+        v = as_points("vertices", vertices)
+        t = as_triangles(triangles, len(v))
+        options = _build_options(build_options)
+        handle = ctypes.c_void_p()
+        progress_ref = progress._reset(len(t)) if progress is not None else None
+        status = lib.sl_tree_build(pointer(v, ctypes.c_float), len(v), pointer(t, ctypes.c_int32), len(t),
+                                   ctypes.byref(options), progress_ref, ctypes.byref(handle))
+        _raise_for(status)
+        self._handle = handle
+        self._lib = lib
+        self.triangle_count = len(t)
+
+    def close(self):
+        handle, self._handle = getattr(self, "_handle", None), None
+        if handle:
+            self._lib.sl_tree_release(handle)
+
+    def __del__(self):
+        self.close()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+    def _live_handle(self):
+        if not self._handle:
+            raise ValueError("this KDTree has been closed")
+        return self._handle
+
+    @property
+    def stats(self):
+        s = _abi.TreeStatsC()
+        _raise_for(self._lib.sl_tree_stats(self._live_handle(), ctypes.byref(s)))
+        report = {name: getattr(s, name) for name, _ in _abi.TreeStatsC._fields_
+                  if name not in ("bounds_min", "bounds_max")}
+        report["bounds_min"] = tuple(s.bounds_min)
+        report["bounds_max"] = tuple(s.bounds_max)
+        return report
+
+    def _rays(self, origins, directions, tmin, tmax, algorithm, threads):
+        o = as_points("origins", origins)
+        d = as_points("directions", directions)
+        if len(o) != len(d):
+            raise ValueError(f"origins has {len(o)} rays but directions has {len(d)}")
+        lo, lo_stride = as_ray_bound("tmin", tmin, len(o))
+        hi, hi_stride = as_ray_bound("tmax", tmax, len(o))
+        return o, d, lo, lo_stride, hi, hi_stride, _algorithm(algorithm), as_threads(threads)
+
+    def intersect(self, origins, directions, tmin=0.0, tmax=np.inf, algorithm="ta_b", threads=None,
+                  progress=None):
+        """Closest hit of each ray; returns Hits."""
+        handle = self._live_handle()
+        o, d, lo, los, hi, his, alg, nthreads = self._rays(origins, directions, tmin, tmax, algorithm, threads)
+        n = len(o)
+        t = np.empty(n, np.float32)
+        prim = np.empty(n, np.int32)
+        u = np.empty(n, np.float32)
+        v = np.empty(n, np.float32)
+        progress_ref = progress._reset(n) if progress is not None else None
+        f = ctypes.c_float
+        _raise_for(self._lib.sl_intersect(handle, n, pointer(o, f), pointer(d, f), pointer(lo, f), los,
+                                          pointer(hi, f), his, alg, nthreads, pointer(t, f),
+                                          pointer(prim, ctypes.c_int32), pointer(u, f), pointer(v, f),
+                                          progress_ref))
+        return Hits(t, prim, u, v)
+
+    def occluded(self, origins, directions, tmin=0.0, tmax=np.inf, algorithm="ta_b", threads=None,
+                 progress=None):
+        """True where any triangle is hit with tmin <= t <= tmax (stops at the first hit)."""
+        handle = self._live_handle()
+        o, d, lo, los, hi, his, alg, nthreads = self._rays(origins, directions, tmin, tmax, algorithm, threads)
+        n = len(o)
+        out = np.empty(n, np.uint8)
+        progress_ref = progress._reset(n) if progress is not None else None
+        f = ctypes.c_float
+        _raise_for(self._lib.sl_occluded(handle, n, pointer(o, f), pointer(d, f), pointer(lo, f), los,
+                                         pointer(hi, f), his, alg, nthreads, pointer(out, ctypes.c_uint8),
+                                         progress_ref))
+        return out.view(np.bool_)
