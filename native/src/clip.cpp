@@ -1,0 +1,92 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#include "clip.h"
+
+#include <cmath>
+
+namespace sl {
+
+Box overlap_bounds(const float* p0, const float* p1, const float* p2, const Box& voxel) {
+  Box b;
+  b.extend(p0);
+  b.extend(p1);
+  b.extend(p2);
+  for (int k = 0; k < 3; ++k) {
+    b.lo[k] = std::fmax(b.lo[k], voxel.lo[k]);
+    b.hi[k] = std::fmin(b.hi[k], voxel.hi[k]);
+  }
+  return b;
+}
+
+namespace {
+
+struct P3 {
+  double c[3];
+};
+
+// Sutherland-Hodgman against one axis-aligned plane; keeps the side where
+// sign * (x[axis] - plane) <= 0. A triangle clipped by 6 planes has at most 9 vertices.
+int clip_polygon(const P3* in, int n, P3* out, int axis, double plane, double sign) {
+  int m = 0;
+  for (int i = 0; i < n; ++i) {
+    const P3& a = in[i];
+    const P3& b = in[(i + 1) % n];
+    double da = sign * (a.c[axis] - plane), db = sign * (b.c[axis] - plane);
+    if (da <= 0) out[m++] = a;
+    if ((da < 0 && db > 0) || (da > 0 && db < 0)) {
+      double s = da / (da - db);
+      P3 p;
+      for (int k = 0; k < 3; ++k) p.c[k] = a.c[k] + s * (b.c[k] - a.c[k]);
+      p.c[axis] = plane;
+      out[m++] = p;
+    }
+  }
+  return m;
+}
+
+float round_down(double x) {
+  float f = float(x);
+  return double(f) > x ? std::nextafter(f, -kInf) : f;
+}
+float round_up(double x) {
+  float f = float(x);
+  return double(f) < x ? std::nextafter(f, kInf) : f;
+}
+
+}  // namespace
+
+Box clip_triangle_bounds(const float* p0, const float* p1, const float* p2, const Box& voxel) {
+  const Box fallback = overlap_bounds(p0, p1, p2, voxel);
+  P3 buf_a[12], buf_b[12];
+  const float* src[3] = {p0, p1, p2};
+  for (int i = 0; i < 3; ++i)
+    for (int k = 0; k < 3; ++k) buf_a[i].c[k] = src[i][k];
+  int n = 3;
+  P3* in = buf_a;
+  P3* out = buf_b;
+  for (int k = 0; k < 3 && n > 0; ++k) {
+    n = clip_polygon(in, n, out, k, voxel.lo[k], -1.0);
+    std::swap(in, out);
+    if (n == 0) break;
+    n = clip_polygon(in, n, out, k, voxel.hi[k], 1.0);
+    std::swap(in, out);
+  }
+  if (n == 0) return fallback;
+  double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+  for (int i = 0; i < n; ++i)
+    for (int k = 0; k < 3; ++k) {
+      lo[k] = std::fmin(lo[k], in[i].c[k]);
+      hi[k] = std::fmax(hi[k], in[i].c[k]);
+    }
+  Box b;
+  for (int k = 0; k < 3; ++k) {
+    // Widen by far more than the double clipping error before rounding to float.
+    lo[k] -= std::fabs(lo[k]) * 1e-12;
+    hi[k] += std::fabs(hi[k]) * 1e-12;
+    b.lo[k] = std::fmax(round_down(lo[k]), fallback.lo[k]);
+    b.hi[k] = std::fmin(round_up(hi[k]), fallback.hi[k]);
+    if (!(b.lo[k] <= b.hi[k])) return fallback;
+  }
+  return b;
+}
+
+}  // namespace sl

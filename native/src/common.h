@@ -1,0 +1,42 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// Small vector and box types shared by the builder and the traversals.
+#pragma once
+#include <cmath>
+#include <cstdint>
+#include <limits>
+
+namespace sl {
+
+constexpr float kInf = std::numeric_limits<float>::infinity();
+
+struct Vec3f {
+  float v[3];
+  float operator[](int i) const { return v[i]; }
+  float& operator[](int i) { return v[i]; }
+};
+
+// Axis-aligned box; an empty box has lo > hi.
+struct Box {
+  float lo[3] = {kInf, kInf, kInf};
+  float hi[3] = {-kInf, -kInf, -kInf};
+
+  void extend(const float* p) {
+    for (int k = 0; k < 3; ++k) {
+      lo[k] = std::fmin(lo[k], p[k]);
+      hi[k] = std::fmax(hi[k], p[k]);
+    }
+  }
+  bool empty() const { return !(lo[0] <= hi[0] && lo[1] <= hi[1] && lo[2] <= hi[2]); }
+  // Computed in double: coordinates up to FLT_MAX must not overflow the cost model.
+  double surface_area() const {
+    if (empty()) return 0.0;
+    double dx = double(hi[0]) - lo[0], dy = double(hi[1]) - lo[1], dz = double(hi[2]) - lo[2];
+    return 2.0 * (dx * dy + dy * dz + dz * dx);
+  }
+};
+
+inline bool finite3(const float* p) {
+  return std::isfinite(p[0]) && std::isfinite(p[1]) && std::isfinite(p[2]);
+}
+
+}  // namespace sl

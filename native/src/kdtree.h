@@ -1,0 +1,90 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// The kd-tree: node layout, leaf lists and the geometry it was built over.
+#pragma once
+#include <cstdint>
+#include <cstring>
+#include <exception>
+#include <vector>
+
+#include "common.h"
+#include "sightline_kd.h"
+
+namespace sl {
+
+// One node in 8 bytes, in the spirit of pbrt's KdAccelNode.
+//
+//   bits & 3        0, 1, 2: inner node splitting axis x, y, z;  3: leaf
+//   bits >> 2       inner: index of the above (right) child; the below (left) child is the
+//                   next node in the array.  leaf: number of triangles
+//   word            inner: split position (float);  leaf with one triangle: the triangle id;
+//                   other leaves: offset of its list in Tree::leaf_prims
+//
+// Children of an inner node cover [lo, split] (left) and [split, hi] (right) on its axis.
+// Triangles lying in the split plane, or touching it from the right, are referenced by both
+// children; see build.cpp for why TA_B needs that.
+struct KdNode {
+  union {
+    float split;
+    uint32_t word;
+  };
+  uint32_t bits;
+
+  static constexpr uint32_t kLeaf = 3;
+  static constexpr uint32_t kMaxCount = (1u << 30) - 1;
+
+  bool is_leaf() const { return (bits & 3u) == kLeaf; }
+  int axis() const { return int(bits & 3u); }
+  uint32_t above_child() const { return bits >> 2; }
+  uint32_t prim_count() const { return bits >> 2; }
+
+  static KdNode inner(int axis, float split_pos) {
+    KdNode n;
+    n.split = split_pos;
+    n.bits = uint32_t(axis);
+    return n;
+  }
+  void set_above_child(uint32_t index) { bits = (bits & 3u) | (index << 2); }
+  static KdNode leaf(uint32_t count, uint32_t word_value) {
+    KdNode n;
+    n.word = word_value;
+    n.bits = kLeaf | (count << 2);
+    return n;
+  }
+};
+static_assert(sizeof(KdNode) == 8, "KdNode must stay 8 bytes");
+
+// Triangles of one leaf: a pointer to `count` ids (a single id is kept inside the node).
+struct LeafList {
+  const uint32_t* ids;
+  uint32_t count;
+};
+
+struct Tree {
+  std::vector<KdNode> nodes;        // nodes[0] is the root
+  std::vector<uint32_t> leaf_prims; // leaf triangle lists
+  std::vector<float> vertices;      // (n,3) copy of the input
+  std::vector<int32_t> triangles;   // (m,3) copy of the input
+  Box bounds;                       // of the non-degenerate triangles
+  SlBuildOptions options;
+  SlTreeStats stats;
+
+  LeafList leaf_list(const KdNode& node) const {
+    uint32_t n = node.prim_count();
+    if (n == 1) return {&node.word, 1};
+    return {leaf_prims.data() + (n ? node.word : 0), n};
+  }
+  const float* vertex(int32_t triangle, int corner) const {
+    return vertices.data() + 3 * size_t(triangles[3 * size_t(triangle) + corner]);
+  }
+};
+
+// Thrown by build_tree when SlProgress::cancel is set.
+struct BuildCancelled : std::exception {
+  const char* what() const noexcept override { return "build cancelled"; }
+};
+
+// Builds `tree` (nodes, leaf lists, stats) over tree.vertices / tree.triangles.
+// Throws std::bad_alloc on memory exhaustion; the C ABI turns that into a status.
+void build_tree(Tree& tree, SlProgress* progress);
+
+}  // namespace sl

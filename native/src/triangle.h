@@ -1,0 +1,94 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// Watertight ray/triangle intersection (Woop, Benthin and Wald, JCGT 2013), double-sided.
+//
+// The ray is sheared so that it runs along +z; each triangle edge then becomes a 2D edge
+// function evaluated on the same transformed vertex coordinates in every triangle that shares
+// the edge, so a ray through a shared edge or vertex cannot pass between the triangles. Edge
+// values that come out exactly zero are recomputed in double, as the paper prescribes.
+#pragma once
+#include <cmath>
+#include <cstdint>
+
+#include "common.h"
+
+namespace sl {
+
+struct Ray {
+  float o[3];
+  float d[3];
+  float inv_d[3];  // 1/d per axis, +-inf where d is +-0 (the sign of zero is kept)
+  float tmin, tmax;
+  // Watertight shear: kz is the dominant axis of d; kx, ky follow it (swapped when d[kz] < 0
+  // to keep the winding).
+  int kx, ky, kz;
+  float sx, sy, sz;
+};
+
+// False for a ray that can hit nothing: NaN or infinite origin, zero or NaN direction,
+// NaN bounds or tmin > tmax.
+inline bool setup_ray(Ray& r, const float* o, const float* d, float tmin, float tmax) {
+  for (int k = 0; k < 3; ++k) {
+    r.o[k] = o[k];
+    r.d[k] = d[k];
+    r.inv_d[k] = 1.0f / d[k];
+  }
+  r.tmin = tmin;
+  r.tmax = tmax;
+  if (!finite3(o) || !(tmin <= tmax)) return false;
+  if (std::isnan(d[0]) || std::isnan(d[1]) || std::isnan(d[2]) || std::isinf(d[0]) || std::isinf(d[1]) ||
+      std::isinf(d[2]))
+    return false;
+  float ax = std::fabs(d[0]), ay = std::fabs(d[1]), az = std::fabs(d[2]);
+  if (ax == 0.0f && ay == 0.0f && az == 0.0f) return false;
+  int kz = (ax > ay) ? (ax > az ? 0 : 2) : (ay > az ? 1 : 2);
+  int kx = (kz + 1) % 3, ky = (kx + 1) % 3;
+  if (d[kz] < 0.0f) {
+    int tmp = kx;
+    kx = ky;
+    ky = tmp;
+  }
+  r.kx = kx;
+  r.ky = ky;
+  r.kz = kz;
+  r.sx = d[kx] / d[kz];
+  r.sy = d[ky] / d[kz];
+  r.sz = 1.0f / d[kz];
+  return true;
+}
+
+struct TriangleHit {
+  float t, u, v;  // u, v weight vertices 1 and 2 (Embree's convention)
+};
+
+// Hit test for t in [tmin, tmax]; fills `hit` and returns true on a hit.
+inline bool intersect_triangle(const Ray& r, const float* p0, const float* p1, const float* p2, float tmin,
+                               float tmax, TriangleHit& hit) {
+  const int kx = r.kx, ky = r.ky, kz = r.kz;
+  const float ax0 = p0[kx] - r.o[kx], ay0 = p0[ky] - r.o[ky], az0 = p0[kz] - r.o[kz];
+  const float ax1 = p1[kx] - r.o[kx], ay1 = p1[ky] - r.o[ky], az1 = p1[kz] - r.o[kz];
+  const float ax2 = p2[kx] - r.o[kx], ay2 = p2[ky] - r.o[ky], az2 = p2[kz] - r.o[kz];
+  const float Ax = ax0 - r.sx * az0, Ay = ay0 - r.sy * az0;
+  const float Bx = ax1 - r.sx * az1, By = ay1 - r.sy * az1;
+  const float Cx = ax2 - r.sx * az2, Cy = ay2 - r.sy * az2;
+  float U = Cx * By - Cy * Bx;
+  float V = Ax * Cy - Ay * Cx;
+  float W = Bx * Ay - By * Ax;
+  if (U == 0.0f || V == 0.0f || W == 0.0f) {
+    U = float(double(Cx) * double(By) - double(Cy) * double(Bx));
+    V = float(double(Ax) * double(Cy) - double(Ay) * double(Cx));
+    W = float(double(Bx) * double(Ay) - double(By) * double(Ax));
+  }
+  if ((U < 0.0f || V < 0.0f || W < 0.0f) && (U > 0.0f || V > 0.0f || W > 0.0f)) return false;
+  const float det = U + V + W;
+  if (det == 0.0f || !std::isfinite(det)) return false;
+  const float Az = r.sz * az0, Bz = r.sz * az1, Cz = r.sz * az2;
+  const float T = U * Az + V * Bz + W * Cz;
+  const float t = T / det;
+  if (!(t >= tmin && t <= tmax)) return false;  // also rejects NaN
+  hit.t = t;
+  hit.u = V / det;
+  hit.v = W / det;
+  return true;
+}
+
+}  // namespace sl
