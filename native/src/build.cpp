@@ -138,8 +138,8 @@ class Builder {
   }
 
   void make_leaf(Subtree& out, const std::vector<Event>& axis0) {
-    std::vector<uint32_t> ids;
-    ids.reserve(axis0.size());
+    thread_local std::vector<uint32_t> ids;
+    ids.clear();
     for (const Event& e : axis0)
       if (e.type() != kEnd) ids.push_back(e.tri());
     std::sort(ids.begin(), ids.end());
@@ -210,7 +210,7 @@ class Builder {
 
   void split_events(EventLists& events, const Split& split, const Box& left_voxel, const Box& right_voxel,
                     EventLists& left, EventLists& right, size_t& left_count, size_t& right_count) const {
-    std::vector<uint8_t>& side = side_flags(tree_.triangles.size() / 3);
+    std::vector<uint8_t>& side = side_flags(tree_.triangle_count());
     const int k = split.axis;
     const float s = split.pos;
     // Classify every triangle of the node (all start as kBoth).
@@ -221,7 +221,10 @@ class Builder {
       else if (type == kPlanar && e.pos != s) side[t] = e.pos < s ? kLeftOnly : kRightOnly;
     }
     // Straddling and in-plane triangles, once each (their axis-k start or planar event).
-    std::vector<uint32_t> both;
+    // Scratch vectors are per thread and keep their capacity from node to node.
+    thread_local std::vector<uint32_t> both;
+    thread_local std::vector<Event> new_left[3], new_right[3];
+    both.clear();
     for (const Event& e : events[k])
       if (side[e.tri()] == kBoth && e.type() != kEnd) both.push_back(e.tri());
     for (int a = 0; a < 3; ++a) {
@@ -239,7 +242,10 @@ class Builder {
     for (const Event& e : right[0])
       if (e.type() != kEnd) ++right_count;
     // New events of the shared triangles, clipped to each child, sorted and merged in.
-    std::vector<Event> new_left[3], new_right[3];
+    for (int a = 0; a < 3; ++a) {
+      new_left[a].clear();
+      new_right[a].clear();
+    }
     for (uint32_t t : both) {
       add_events(new_left, t, child_bounds(t, left_voxel));
       add_events(new_right, t, child_bounds(t, right_voxel));
@@ -314,7 +320,7 @@ void collect_stats(const Tree& tree, uint32_t index, const Box& voxel, int depth
 void build_tree(Tree& tree, SlProgress* progress) {
   const auto start = std::chrono::steady_clock::now();
   const SlBuildOptions& opt = tree.options;
-  const size_t count = tree.triangles.size() / 3;
+  const size_t count = tree.triangle_count();
   if (count > (size_t(1) << 30) - 1) throw std::length_error("more than 2^30 - 1 triangles");
 
   SlTreeStats stats{};
@@ -382,7 +388,7 @@ void build_tree(Tree& tree, SlProgress* progress) {
   if (!tree.nodes.empty()) collect_stats(tree, 0, bounds, 0, bounds.surface_area(), stats);
   stats.nodes = int64_t(tree.nodes.size());
   stats.bytes = int64_t(tree.nodes.size() * sizeof(KdNode) + tree.leaf_prims.size() * sizeof(uint32_t) +
-                        tree.vertices.size() * sizeof(float) + tree.triangles.size() * sizeof(int32_t));
+                        tree.corners.size() * sizeof(float));
   for (int k = 0; k < 3; ++k) {
     stats.bounds_min[k] = bounds.empty() ? 0.0f : bounds.lo[k];
     stats.bounds_max[k] = bounds.empty() ? 0.0f : bounds.hi[k];

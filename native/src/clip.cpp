@@ -11,8 +11,8 @@ Box overlap_bounds(const float* p0, const float* p1, const float* p2, const Box&
   b.extend(p1);
   b.extend(p2);
   for (int k = 0; k < 3; ++k) {
-    b.lo[k] = std::fmax(b.lo[k], voxel.lo[k]);
-    b.hi[k] = std::fmin(b.hi[k], voxel.hi[k]);
+    b.lo[k] = max_f(b.lo[k], voxel.lo[k]);
+    b.hi[k] = min_f(b.hi[k], voxel.hi[k]);
   }
   return b;
 }
@@ -43,11 +43,13 @@ int clip_polygon(const P3* in, int n, P3* out, int axis, double plane, double si
   return m;
 }
 
-float round_down(double x) {
+// float(x) rounded towards -inf / +inf (x finite). nextafterf is a libm call, and these run
+// for every clipped triangle, so only the rare inexact case pays for it.
+inline float round_down(double x) {
   float f = float(x);
   return double(f) > x ? std::nextafter(f, -kInf) : f;
 }
-float round_up(double x) {
+inline float round_up(double x) {
   float f = float(x);
   return double(f) < x ? std::nextafter(f, kInf) : f;
 }
@@ -74,16 +76,16 @@ Box clip_triangle_bounds(const float* p0, const float* p1, const float* p2, cons
   double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
   for (int i = 0; i < n; ++i)
     for (int k = 0; k < 3; ++k) {
-      lo[k] = std::fmin(lo[k], in[i].c[k]);
-      hi[k] = std::fmax(hi[k], in[i].c[k]);
+      lo[k] = in[i].c[k] < lo[k] ? in[i].c[k] : lo[k];
+      hi[k] = in[i].c[k] > hi[k] ? in[i].c[k] : hi[k];
     }
   Box b;
   for (int k = 0; k < 3; ++k) {
     // Widen by far more than the double clipping error before rounding to float.
     lo[k] -= std::fabs(lo[k]) * 1e-12;
     hi[k] += std::fabs(hi[k]) * 1e-12;
-    b.lo[k] = std::fmax(round_down(lo[k]), fallback.lo[k]);
-    b.hi[k] = std::fmin(round_up(hi[k]), fallback.hi[k]);
+    b.lo[k] = max_f(round_down(lo[k]), fallback.lo[k]);
+    b.hi[k] = min_f(round_up(hi[k]), fallback.hi[k]);
     if (!(b.lo[k] <= b.hi[k])) return fallback;
   }
   return b;

@@ -20,10 +20,11 @@ struct Box {
   float lo[3] = {kInf, kInf, kInf};
   float hi[3] = {-kInf, -kInf, -kInf};
 
+  // Plain comparisons rather than std::fmin, which compiles to a libm call; inputs are finite.
   void extend(const float* p) {
     for (int k = 0; k < 3; ++k) {
-      lo[k] = std::fmin(lo[k], p[k]);
-      hi[k] = std::fmax(hi[k], p[k]);
+      lo[k] = p[k] < lo[k] ? p[k] : lo[k];
+      hi[k] = p[k] > hi[k] ? p[k] : hi[k];
     }
   }
   bool empty() const { return !(lo[0] <= hi[0] && lo[1] <= hi[1] && lo[2] <= hi[2]); }
@@ -34,6 +35,9 @@ struct Box {
     return 2.0 * (dx * dy + dy * dz + dz * dx);
   }
 };
+
+inline float min_f(float a, float b) { return b < a ? b : a; }
+inline float max_f(float a, float b) { return b > a ? b : a; }
 
 inline bool finite3(const float* p) {
   return std::isfinite(p[0]) && std::isfinite(p[1]) && std::isfinite(p[2]);

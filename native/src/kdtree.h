@@ -62,8 +62,9 @@ struct LeafList {
 struct Tree {
   std::vector<KdNode> nodes;        // nodes[0] is the root
   std::vector<uint32_t> leaf_prims; // leaf triangle lists
-  std::vector<float> vertices;      // (n,3) copy of the input
-  std::vector<int32_t> triangles;   // (m,3) copy of the input
+  // The three corners of every triangle, 9 floats each, in input order: the leaf test reads
+  // them without going through the index buffer (one dependent load fewer per triangle).
+  std::vector<float> corners;
   Box bounds;                       // of the non-degenerate triangles
   SlBuildOptions options;
   SlTreeStats stats;
@@ -73,9 +74,8 @@ struct Tree {
     if (n == 1) return {&node.word, 1};
     return {leaf_prims.data() + (n ? node.word : 0), n};
   }
-  const float* vertex(int32_t triangle, int corner) const {
-    return vertices.data() + 3 * size_t(triangles[3 * size_t(triangle) + corner]);
-  }
+  size_t triangle_count() const { return corners.size() / 9; }
+  const float* vertex(int32_t triangle, int corner) const { return corners.data() + 9 * size_t(triangle) + 3 * corner; }
 };
 
 // Thrown by build_tree when SlProgress::cancel is set.
@@ -83,7 +83,7 @@ struct BuildCancelled : std::exception {
   const char* what() const noexcept override { return "build cancelled"; }
 };
 
-// Builds `tree` (nodes, leaf lists, stats) over tree.vertices / tree.triangles.
+// Builds `tree` (nodes, leaf lists, stats) over tree.corners.
 // Throws std::bad_alloc on memory exhaustion; the C ABI turns that into a status.
 void build_tree(Tree& tree, SlProgress* progress);
 
