@@ -51,11 +51,16 @@ inline bool clip_to_box(const Ray& r, const Box& b, float& t0, float& t1) {
 // The decision at an inner node compares the entry and exit positions with the split
 // position: two comparisons, no division, and exact for origins lying in the plane.
 struct TabPoint {
-  float t;
   float pos[3];
+  float t;
   uint32_t node;  // the node to visit from here on; kNoNode ends the ray
   int32_t prev;
+  uint32_t pad[2];  // 32 bytes: stack indexing becomes a shift
 };
+static_assert(sizeof(TabPoint) == 32, "TabPoint is indexed by shifting");
+
+// The two other axes of k without a division: (1 << k) & 3 maps 0, 1, 2 to 1, 2, 0.
+inline int next_axis(int k) { return (1 << k) & 3; }
 constexpr uint32_t kNoNode = 0xffffffffu;
 
 // Walks the subtree `start` over the segment [entry, exit]. Returns true when the query is
@@ -116,7 +121,7 @@ inline bool ta_b_walk(const Tree& tree, const Ray& r, Query& q, uint32_t start, 
       p.prev = prev_exit;
       p.t = t;
       p.node = far_child;
-      const int k1 = (k + 1) % 3, k2 = (k + 2) % 3;
+      const int k1 = next_axis(k), k2 = next_axis(k1);
       p.pos[k] = s;  // exact: later tests against this plane compare equal
       p.pos[k1] = r.o[k1] + t * r.d[k1];
       p.pos[k2] = r.o[k2] + t * r.d[k2];
