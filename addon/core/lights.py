@@ -1,0 +1,118 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Shadow rays from receiver points to light samples, for Blender's light types.
+
+Each light yields, per receiver, S rays (direction, tmax) and a weight in [0, 1] per ray
+(spot cone and blend, the back of an area light). Visibility from one light is
+sum(weight * unblocked) / S; a vertex outside a spot cone therefore gets 0.
+"""
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import sampling
+
+SHAPES = ("SQUARE", "RECTANGLE", "DISK", "ELLIPSE")
+
+
+@dataclass(frozen=True)
+class LightParams:
+    type: str                      # POINT, SPOT, SUN, AREA
+    matrix_world: tuple            # 4x4, rows
+    radius: float = 0.0            # POINT / SPOT: shadow_soft_size
+    spot_size: float = np.pi / 4   # full cone angle
+    spot_blend: float = 0.15
+    angle: float = 0.0             # SUN: angular diameter
+    shape: str = "SQUARE"          # AREA
+    size: float = 1.0
+    size_y: float = 1.0
+    name: str = ""
+
+    def __post_init__(self):
+        if self.type not in ("POINT", "SPOT", "SUN", "AREA"):
+            raise ValueError(f"light {self.name!r}: type {self.type!r} is not supported")
+        if self.type == "AREA" and self.shape not in SHAPES:
+            raise ValueError(f"light {self.name!r}: area shape {self.shape!r} is not supported")
+        if np.asarray(self.matrix_world).shape != (4, 4):
+            raise ValueError(f"light {self.name!r}: matrix_world must be 4x4")
+
+
+def _basis_around(axis):
+    """Two unit vectors orthogonal to each row of `axis` (unit, (V,3)) and to each other."""
+    helper = np.where(np.abs(axis[:, :1]) < 0.9, np.array([[1.0, 0, 0]]), np.array([[0, 1.0, 0]]))
+    t1 = np.cross(axis, helper)
+    t1 /= np.linalg.norm(t1, axis=1, keepdims=True)
+    t2 = np.cross(axis, t1)
+    return t1, t2
+
+
+def light_rays(light, points, samples, seed=0):
+    """Rays from `points` (V,3 float64) towards the light.
+
+    Returns (directions (V,S,3) float64, tmax (V,S), weight (V,S)). For lights at a finite
+    position the direction is target - point and tmax = 1 (the segment); for SUN it is a unit
+    direction and tmax = inf.
+    """
+    p = np.asarray(points, np.float64)
+    v = len(p)
+    m = np.asarray(light.matrix_world, np.float64)
+    pattern = sampling.stratified_square(samples, seed)
+    uv = sampling.shifted(pattern, sampling.rotations(v, seed))
+    weight = np.ones((v, samples))
+    center = m[:3, 3]
+    axis = m[:3, :3] @ np.array([0.0, 0.0, -1.0])  # lights point down their local -Z
+
+    if light.type == "SUN":
+        axis_n = axis / np.linalg.norm(axis)
+        to_light = -axis_n
+        local = sampling.square_to_cone(uv, max(light.angle, 0.0) / 2.0)
+        t1, t2 = _basis_around(to_light[None, :])
+        d = local[..., :1] * t1 + local[..., 1:2] * t2 + local[..., 2:3] * to_light
+        return d, np.full((v, samples), np.inf), weight
+
+    if light.type in ("POINT", "SPOT"):
+        to_center = center - p
+        dist = np.linalg.norm(to_center, axis=1, keepdims=True)
+        safe = np.where(dist > 0, dist, 1.0)
+        n = np.where(dist > 0, to_center / safe, np.array([[0, 0, 1.0]]))
+        t1, t2 = _basis_around(n)
+        disk = sampling.square_to_disk(uv) * light.radius
+        # The sphere light seen from the receiver is a disk facing it.
+        targets = center + disk[..., :1] * t1[:, None, :] + disk[..., 1:2] * t2[:, None, :]
+        d = targets - p[:, None, :]
+        if light.type == "SPOT":
+            weight = weight * _spot_weight(light, m, -d)[...]
+        return d, np.ones((v, samples)), weight
+
+    # AREA: the shape in the light's local XY plane, scaled by the object's matrix.
+    if light.shape in ("DISK", "ELLIPSE"):
+        local = sampling.square_to_disk(uv) * 0.5
+    else:
+        local = uv - 0.5
+    sx = light.size
+    sy = light.size if light.shape in ("SQUARE", "DISK") else light.size_y
+    local_pts = np.concatenate([local[..., :1] * sx, local[..., 1:2] * sy, np.zeros((v, samples, 1)),
+                                np.ones((v, samples, 1))], axis=-1)
+    targets = local_pts @ m.T
+    targets = targets[..., :3]
+    d = targets - p[:, None, :]
+    # One-sided: only points in front of the emitting (-Z) face receive light.
+    front = np.einsum("vsk,k->vs", -d, axis) > 0
+    return d, np.ones((v, samples)), weight * front
+
+
+def _spot_weight(light, m, from_light):
+    """Blender's spot cone: 0 outside spot_size/2, smoothstep over the blend band inside."""
+    axis = m[:3, :3] @ np.array([0.0, 0.0, -1.0])
+    axis = axis / np.linalg.norm(axis)
+    length = np.linalg.norm(from_light, axis=-1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        cos_a = np.einsum("vsk,k->vs", from_light, axis) / length
+    cos_a = np.nan_to_num(cos_a, nan=1.0)
+    cos_half = np.cos(light.spot_size / 2.0)
+    smooth = (1.0 - cos_half) * light.spot_blend
+    t = cos_a - cos_half
+    w = (t > 0).astype(np.float64)
+    if smooth > 0:
+        x = np.clip(t / smooth, 0.0, 1.0)
+        w = w * (x * x * (3.0 - 2.0 * x))
+    return w

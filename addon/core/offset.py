@@ -1,0 +1,90 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Where a shadow ray that starts on a surface really starts.
+
+Three strategies, compared in tests/addon/test_offset.py and README ("Shadow-ray origins"):
+  "normal"  - move the origin along the surface normal (flipped to the ray's side) by a few
+              float32 ULPs of its coordinates, plus a small absolute step near 0 (Wachter and
+              Binder, Ray Tracing Gems ch. 6). Scale-free; the default.
+  "epsilon" - keep the origin and start the ray at a fixed world distance EPSILON.
+  "skip"    - start at t = 0 and ignore hits on the triangles that share the origin vertex
+              (re-casting past them).
+"""
+import numpy as np
+
+METHODS = ("normal", "epsilon", "skip")
+EPSILON = 1e-4          # world units, for the "epsilon" method
+_INT_SCALE = 256.0      # ULPs per unit normal
+_FLOAT_SCALE = 1.0 / 65536.0
+_ORIGIN = 1.0 / 32.0    # below this magnitude ULPs are too fine: use an absolute step
+
+
+def offset_along_normal(points, normals, directions):
+    """float32 origins moved off the surface towards the side the rays leave from."""
+    p = np.ascontiguousarray(points, np.float32)
+    n = np.asarray(normals, np.float32)
+    side = np.sign(np.einsum("ij,ij->i", n.astype(np.float64), np.asarray(directions, np.float64)))
+    side[side == 0] = 1.0
+    n = (n * side[:, None].astype(np.float32)).astype(np.float32)
+    of_i = (_INT_SCALE * n).astype(np.int32)
+    bits = p.view(np.int32)
+    moved = (bits + np.where(p < 0, -of_i, of_i)).view(np.float32)
+    near_zero = np.abs(p) < _ORIGIN
+    return np.where(near_zero, p + np.float32(_FLOAT_SCALE) * n, moved).astype(np.float32)
+
+
+def occluded_from_surface(tree, points, normals, targets_or_dirs, is_segment, tmax, method,
+                          receiver_ids=None, triangles=None, run=None, **query):
+    """Occlusion of rays that start on a surface.
+
+    points, normals: (N,3) per ray. targets_or_dirs: segment end points when is_segment (then
+    the ray covers t in [0, tmax] of target - origin, tmax <= 1), else directions.
+    receiver_ids: (N,) global vertex index of each origin (for "skip"; -1 = not in the scene).
+    run(fn, n, *args, **kw): calls a native query, so a caller can track progress.
+    """
+    if method not in METHODS:
+        raise ValueError(f"offset method must be one of {METHODS}, got {method!r}")
+    run = run or (lambda fn, n, *a, **k: fn(*a, **k))
+    p = np.asarray(points, np.float64)
+    goal = np.asarray(targets_or_dirs, np.float64)
+    tmax = np.broadcast_to(np.asarray(tmax, np.float64), (len(p),))
+    if method == "normal":
+        d_guess = goal - p if is_segment else goal
+        o = offset_along_normal(p, normals, d_guess)
+        d = goal - o if is_segment else goal
+        return run(tree.occluded, len(o), o, d, tmin=0.0, tmax=tmax.astype(np.float32), **query)
+    d = goal - p if is_segment else goal
+    if method == "epsilon":
+        length = np.linalg.norm(d, axis=1)
+        with np.errstate(divide="ignore"):
+            tmin = np.where(length > 0, EPSILON / np.maximum(length, 1e-300), np.inf)
+        return run(tree.occluded, len(p), p, d, tmin=tmin.astype(np.float32), tmax=tmax.astype(np.float32),
+                   **query)
+    return _occluded_skipping_own(tree, p, d, tmax, receiver_ids, triangles, run, **query)
+
+
+def _occluded_skipping_own(tree, p, d, tmax, receiver_ids, triangles, run, rounds=16, **query):
+    n = len(p)
+    blocked = np.zeros(n, bool)
+    if receiver_ids is None or triangles is None:
+        receiver_ids = np.full(n, -1, np.int64)
+        triangles = np.zeros((0, 3), np.int32)
+    lo = np.zeros(n, np.float32)
+    hi = tmax.astype(np.float32)
+    o = p.astype(np.float32)
+    dd = d.astype(np.float32)
+    active = np.arange(n)
+    for _ in range(rounds):
+        if active.size == 0:
+            break
+        hits = run(tree.intersect, active.size, o[active], dd[active], tmin=lo[active], tmax=hi[active], **query)
+        hit = hits.prim >= 0
+        own = np.zeros(active.size, bool)
+        if len(triangles):
+            tri = triangles[np.where(hit, hits.prim, 0)]
+            own = hit & (tri == receiver_ids[active, None]).any(axis=1)
+        blocked[active[hit & ~own]] = True
+        again = active[own]
+        lo[again] = np.nextafter(hits.t[own], np.float32(np.inf))
+        active = again
+    # A ray still stuck on its own triangles after many rounds lies inside them: count it free.
+    return blocked

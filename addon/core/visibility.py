@@ -1,0 +1,135 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Per-vertex light and camera visibility over a built tree (pure numpy, no bpy)."""
+import time
+
+import numpy as np
+
+from . import camera as cam
+from .lights import light_rays
+from .offset import occluded_from_surface
+
+MAX_RAYS_PER_BATCH = 1 << 21  # bounds memory: ~100 MB of temporaries per batch
+
+
+class Tracker:
+    """Progress across several native batches. The worker thread calls `run`; the UI thread
+    reads `fraction` and may call `cancel` (the native call then raises Cancelled)."""
+
+    def __init__(self, progress=None, total=0):
+        self.progress = progress
+        self.total = int(total)
+        self.base = 0
+        self.rays = 0
+        self.seconds = 0.0  # time inside native queries
+
+    def fraction(self):
+        if self.total <= 0:
+            return 0.0
+        done = self.base + (self.progress.done if self.progress is not None else 0)
+        return min(1.0, done / self.total)
+
+    @property
+    def mrays_per_s(self):
+        return self.rays / self.seconds / 1e6 if self.seconds > 0 else 0.0
+
+    def cancel(self):
+        if self.progress is not None:
+            self.progress.cancel()
+
+    def run(self, fn, n, *args, **kwargs):
+        if self.progress is not None:
+            kwargs["progress"] = self.progress
+        start = time.perf_counter()
+        result = fn(*args, **kwargs)
+        self.seconds += time.perf_counter() - start
+        self.base += n
+        self.rays += n
+        return result
+
+
+def light_ray_count(vertex_count, lights, samples):
+    return vertex_count * samples * len(lights)
+
+
+def light_visibility(tree, points, normals, lights, samples, seed=0, method="normal",
+                     receiver_ids=None, triangles=None, tracker=None, **query):
+    """Fraction of light samples that reach each point, averaged over `lights`: (V,) float64."""
+    if not lights:
+        raise ValueError("no shadow-casting lights to bake")
+    if samples < 1:
+        raise ValueError(f"samples per light must be at least 1, got {samples}")
+    tracker = tracker or Tracker()
+    p = np.asarray(points, np.float64)
+    nrm = np.asarray(normals, np.float64)
+    ids = None if receiver_ids is None else np.asarray(receiver_ids, np.int64)
+    v = len(p)
+    total = np.zeros(v)
+    step = max(1, MAX_RAYS_PER_BATCH // samples)
+    for index, light in enumerate(lights):
+        for start in range(0, v, step):
+            sl = slice(start, min(v, start + step))
+            n = sl.stop - sl.start
+            d, tmax, w = light_rays(light, p[sl], samples, seed=seed + 7919 * index)
+            segment = light.type != "SUN"
+            rp = np.repeat(p[sl], samples, axis=0)
+            rn = np.repeat(nrm[sl], samples, axis=0)
+            flat_d = d.reshape(-1, 3)
+            goal = rp + flat_d if segment else flat_d
+            rid = None if ids is None else np.repeat(ids[sl], samples)
+            # Rays of weight 0 cannot add light; skip their traversal entirely.
+            live = w.reshape(-1) > 0
+            free = np.zeros(n * samples, bool)
+            if live.any():
+                blocked = occluded_from_surface(
+                    tree, rp[live], rn[live], goal[live], segment, tmax.reshape(-1)[live], method,
+                    receiver_ids=None if rid is None else rid[live], triangles=triangles,
+                    run=tracker.run, **query)
+                free[live] = ~np.asarray(blocked, bool)
+            total[sl] += (w.reshape(-1) * free).reshape(n, samples).sum(axis=1) / samples
+    return total / len(lights)
+
+
+def camera_visibility(tree, points, normals, params, matrix_world, method="normal",
+                      receiver_ids=None, triangles=None, tracker=None, **query):
+    """1 where a point is inside the camera's frame and clip range and its line of sight to
+    the camera (up to the clip_start plane, which the render never sees past) is unblocked."""
+    tracker = tracker or Tracker()
+    p = np.asarray(points, np.float64)
+    inside = cam.in_frame(params, matrix_world, p)
+    out = np.zeros(len(p))
+    idx = np.nonzero(inside)[0]
+    if idx.size == 0:
+        return out
+    rot, loc = cam.rotation_location(matrix_world)
+    forward = rot @ np.array([0.0, 0.0, -1.0])
+    q = p[idx]
+    depth = (q - loc) @ forward
+    if params.type == "ORTHO":
+        target = q - forward * depth[:, None]
+    else:
+        target = np.broadcast_to(loc, q.shape)
+    tmax = 1.0 - params.clip_start / depth
+    rid = None if receiver_ids is None else np.asarray(receiver_ids, np.int64)[idx]
+    for start in range(0, idx.size, MAX_RAYS_PER_BATCH):
+        sl = slice(start, start + MAX_RAYS_PER_BATCH)
+        blocked = occluded_from_surface(tree, q[sl], np.asarray(normals, np.float64)[idx][sl], target[sl], True,
+                                        tmax[sl], method, receiver_ids=None if rid is None else rid[sl],
+                                        triangles=triangles, run=tracker.run, **query)
+        out[idx[sl]] = (~np.asarray(blocked, bool)).astype(np.float64)
+    return out
+
+
+def cast_camera(tree, params, matrix_world, object_of_triangle=None, tracker=None, **query):
+    """Closest hit per pixel: depth (H,W) float32 (inf on a miss, measured along the view axis),
+    object index (H,W) int32 (-1 on a miss), triangle (H,W) int32. Row 0 is the bottom row."""
+    tracker = tracker or Tracker()
+    o, d, tmin, tmax = cam.camera_rays(params, matrix_world)
+    w, h = params.size
+    hits = tracker.run(tree.intersect, len(o), o, d, tmin=tmin, tmax=tmax, **query)
+    prim = hits.prim.reshape(h, w)
+    depth = np.where(prim >= 0, hits.t.reshape(h, w), np.inf).astype(np.float32)
+    if object_of_triangle is not None and len(object_of_triangle):
+        obj = np.where(prim >= 0, np.asarray(object_of_triangle)[np.maximum(prim, 0)], -1).astype(np.int32)
+    else:
+        obj = np.full((h, w), -1, np.int32)
+    return depth, obj, prim

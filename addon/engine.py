@@ -1,0 +1,44 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Where the add-on gets sightline_kd from.
+
+The extension zip ships the wrapper and its compiled library as a subpackage of the extension
+(`<extension>/sightline_kd/`, see mk/extension.mk), so an installed add-on imports its own copy
+and never anything from sys.path. Only a development checkout, where the add-on is imported
+without that subpackage, falls back to a `sightline_kd` on sys.path (native/python).
+"""
+import importlib
+
+ALGORITHMS = {"TA_B": "ta_b", "TA_A": "ta_a"}
+
+
+def kd():
+    package = __package__.rpartition(".")[0]  # the extension root, e.g. bl_ext.user_default.sightline
+    if package:
+        try:
+            return importlib.import_module(package + ".sightline_kd")
+        except ModuleNotFoundError as ex:
+            if ex.name != package + ".sightline_kd":
+                raise
+    return importlib.import_module("sightline_kd")
+
+
+def build_tree(geometry, progress=None):
+    """A KDTree over exported geometry, or None for an empty scene (nothing can block)."""
+    if geometry.triangle_count == 0:
+        return None
+    return kd().KDTree(geometry.vertices, geometry.triangles, progress=progress)
+
+
+class EmptyTree:
+    """Stands in for a tree over no triangles: nothing is ever hit."""
+
+    def occluded(self, origins, directions, **kwargs):
+        import numpy as np
+        return np.zeros(len(origins), bool)
+
+    def intersect(self, origins, directions, **kwargs):
+        import numpy as np
+        n = len(origins)
+        hits = kd().Hits(np.full(n, np.inf, np.float32), np.full(n, -1, np.int32),
+                         np.zeros(n, np.float32), np.zeros(n, np.float32))
+        return hits

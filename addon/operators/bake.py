@@ -1,0 +1,133 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""sightline.bake_light_visibility and sightline.bake_camera_visibility."""
+import bpy
+from bpy.props import EnumProperty, IntProperty, StringProperty
+
+from .. import engine
+from ..core import visibility
+from ..export import camera_params, export_scene
+from ..properties import ALGORITHM_ITEMS, DOMAIN_ITEMS, LIGHTS_ITEMS, OFFSET_ITEMS
+from ..scene_lights import shadow_lights
+from .common import Job, JobOperator, UserError, not_running, option, record_summary
+from .receivers import Receivers
+
+
+class BakeJob(Job):
+    def __init__(self, geometry, receivers, attribute, domain, query, method, total_rays, kind, compute_fn):
+        super().__init__(total_rays)
+        self.geometry, self.receivers = geometry, receivers
+        self.attribute, self.domain, self.query, self.method = attribute, domain, query, method
+        self.kind, self._compute_fn = kind, compute_fn
+        self.values = None
+
+    def compute(self):
+        tree = engine.build_tree(self.geometry) or engine.EmptyTree()
+        self.values = self._compute_fn(tree, self)
+
+    def apply(self, context, operator):
+        self.receivers.write(context, self.attribute, self.values, self.domain)
+        t = self.tracker
+        lit = float(self.values.mean()) if len(self.values) else 0.0
+        summary = (f"{self.kind}: {len(self.receivers)} vertices on {len(self.receivers.names)} meshes, "
+                   f"{t.rays} rays, {t.mrays_per_s:.2f} Mrays/s, mean {lit:.3f}; scene {self.geometry.summary()}")
+        record_summary(context, self.kind, t.rays, t.mrays_per_s, t.seconds, summary, attribute=self.attribute)
+        operator.report({"INFO"}, summary)
+
+
+def _query(operator, context):
+    return {"algorithm": engine.ALGORITHMS[option(operator, context, "algorithm")]}
+
+
+def _method(operator, context):
+    return option(operator, context, "offset").lower()
+
+
+class SIGHTLINE_OT_bake_light_visibility(JobOperator, bpy.types.Operator):
+    """Bake the fraction of light samples that reach each vertex into a color attribute"""
+    bl_idname = "sightline.bake_light_visibility"
+    bl_label = "Bake Light Visibility"
+    bl_options = {"REGISTER", "UNDO"}
+
+    attribute: StringProperty(name="Attribute", default="LightVisibility")
+    samples: IntProperty(name="Samples per Light", default=16, min=1, max=4096)
+    lights: EnumProperty(name="Lights", items=LIGHTS_ITEMS, default="ALL")
+    domain: EnumProperty(name="Domain", items=DOMAIN_ITEMS, default="POINT")
+    algorithm: EnumProperty(name="Traversal", items=ALGORITHM_ITEMS, default="TA_B")
+    offset: EnumProperty(name="Ray Offset", items=OFFSET_ITEMS, default="NORMAL")
+    seed: IntProperty(name="Seed", default=0, min=0)
+
+    @classmethod
+    def poll(cls, context):
+        if not not_running(cls, context):
+            return False
+        if not any(ob.type == "MESH" for ob in context.selected_objects):
+            cls.poll_message_set("Select one or more mesh objects to bake")
+            return False
+        return True
+
+    def make_job(self, context):
+        attribute = option(self, context, "attribute", "light_attribute")
+        samples = option(self, context, "samples")
+        depsgraph = context.evaluated_depsgraph_get()
+        lights, skipped = shadow_lights(context, depsgraph, option(self, context, "lights") == "SELECTED")
+        if not lights:
+            why = "; ".join(f"{k}: {v}" for k, v in skipped.items()) or "the scene has none"
+            raise UserError(f"No shadow-casting lights to bake ({why})")
+        geometry = export_scene(context, "shadow", depsgraph=depsgraph)
+        receivers = Receivers(context, depsgraph, attribute, geometry)
+        seed, method, query = option(self, context, "seed"), _method(self, context), _query(self, context)
+
+        def run(tree, job):
+            return visibility.light_visibility(
+                tree, receivers.points, receivers.normals, lights, samples, seed=seed, method=method,
+                receiver_ids=receivers.ids, triangles=geometry.triangles, tracker=job.tracker, **query)
+
+        total = visibility.light_ray_count(len(receivers), lights, samples)
+        return BakeJob(geometry, receivers, attribute, option(self, context, "domain"), query, method, total,
+                       "Light visibility", run)
+
+
+class SIGHTLINE_OT_bake_camera_visibility(JobOperator, bpy.types.Operator):
+    """Bake 1 where a vertex is in the active camera's frame with a clear line of sight, else 0"""
+    bl_idname = "sightline.bake_camera_visibility"
+    bl_label = "Bake Camera Visibility"
+    bl_options = {"REGISTER", "UNDO"}
+
+    attribute: StringProperty(name="Attribute", default="CameraVisibility")
+    domain: EnumProperty(name="Domain", items=DOMAIN_ITEMS, default="POINT")
+    algorithm: EnumProperty(name="Traversal", items=ALGORITHM_ITEMS, default="TA_B")
+    offset: EnumProperty(name="Ray Offset", items=OFFSET_ITEMS, default="NORMAL")
+
+    @classmethod
+    def poll(cls, context):
+        if not not_running(cls, context):
+            return False
+        if context.scene.camera is None:
+            cls.poll_message_set("The scene has no active camera")
+            return False
+        if not any(ob.type == "MESH" for ob in context.selected_objects):
+            cls.poll_message_set("Select one or more mesh objects to bake")
+            return False
+        return True
+
+    def make_job(self, context):
+        scene = context.scene
+        attribute = option(self, context, "attribute", "camera_attribute")
+        depsgraph = context.evaluated_depsgraph_get()
+        cam_ob = scene.camera
+        params = camera_params(scene, cam_ob)
+        matrix = [list(row) for row in cam_ob.evaluated_get(depsgraph).matrix_world]
+        geometry = export_scene(context, "camera", params, matrix, depsgraph=depsgraph)
+        receivers = Receivers(context, depsgraph, attribute, geometry)
+        method, query = _method(self, context), _query(self, context)
+
+        def run(tree, job):
+            return visibility.camera_visibility(
+                tree, receivers.points, receivers.normals, params, matrix, method=method,
+                receiver_ids=receivers.ids, triangles=geometry.triangles, tracker=job.tracker, **query)
+
+        return BakeJob(geometry, receivers, attribute, option(self, context, "domain"), query, method,
+                       len(receivers), "Camera visibility", run)
+
+
+CLASSES = (SIGHTLINE_OT_bake_light_visibility, SIGHTLINE_OT_bake_camera_visibility)

@@ -1,0 +1,132 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""sightline.compare_with_embree: the headless test mode (same rays, both engines)."""
+import json
+import os
+
+import bpy
+import numpy as np
+from bpy.props import EnumProperty, IntProperty, StringProperty
+
+from .. import engine
+from ..core import camera as cam
+from ..core import compare
+from ..core.lights import light_rays
+from ..core.offset import offset_along_normal
+from ..export import camera_params, export_scene
+from ..properties import ALGORITHM_ITEMS
+from ..scene_lights import shadow_lights
+from .common import Job, JobOperator, UserError, not_running, option, record_summary
+
+MAX_RECEIVERS = 200_000
+
+
+def shadow_batch(geometry, lights, samples, seed=0, max_receivers=MAX_RECEIVERS):
+    """Shadow rays from the scene's own vertices (every k-th past max_receivers) to each light,
+    with origins already offset so that both engines start at t = 0."""
+    if not lights or not len(geometry.vertices):
+        return None
+    normals = compare.vertex_normals(geometry.vertices, geometry.triangles)
+    used = np.linalg.norm(normals, axis=1) > 0
+    idx = np.nonzero(used)[0]
+    if idx.size > max_receivers:
+        idx = idx[:: int(np.ceil(idx.size / max_receivers))]
+    p = geometry.vertices[idx].astype(np.float64)
+    n = normals[idx]
+    origins, dirs, far = [], [], []
+    for k, light in enumerate(lights):
+        d, tmax, w = light_rays(light, p, samples, seed=seed + 7919 * k)
+        live = w.reshape(-1) > 0
+        rp = np.repeat(p, samples, axis=0)[live]
+        rn = np.repeat(n, samples, axis=0)[live]
+        fd = d.reshape(-1, 3)[live]
+        if light.type == "SUN":
+            o = offset_along_normal(rp, rn, fd)
+            dd = fd
+        else:
+            target = rp + fd
+            o = offset_along_normal(rp, rn, fd)
+            dd = target - o
+        origins.append(o)
+        dirs.append(dd)
+        far.append(tmax.reshape(-1)[live])
+    return (np.concatenate(origins).astype(np.float32), np.concatenate(dirs).astype(np.float32),
+            np.concatenate(far).astype(np.float32))
+
+
+class CompareJob(Job):
+    def __init__(self, cam_geometry, cam_rays, shadow_geometry, shadow_rays, algorithm, repeats, report_path):
+        total = (len(cam_rays[0]) if cam_rays else 0) + (len(shadow_rays[0]) if shadow_rays else 0)
+        super().__init__(total)
+        self.parts = [(cam_geometry, cam_rays, None), (shadow_geometry, None, shadow_rays)]
+        self.algorithm, self.repeats, self.report_path = algorithm, repeats, report_path
+        self.report = None
+
+    def compute(self):
+        compare.load_embreex()
+        reports = []
+        for geometry, camera_rays, shadow in self.parts:
+            if camera_rays is None and shadow is None:
+                continue
+            tree = engine.build_tree(geometry) or engine.EmptyTree()
+            reports.append(compare.compare(tree, geometry.vertices, geometry.triangles, camera=camera_rays,
+                                           shadow=shadow, algorithm=self.algorithm, repeats=self.repeats))
+            self.tracker.base += reports[-1]["rays"]
+        if not reports:
+            raise ValueError("nothing to compare: the scene has neither an active camera nor shadow-casting lights")
+        self.report = compare.merge(reports)
+
+    def apply(self, context, operator):
+        r = self.report
+        if self.report_path:
+            path = bpy.path.abspath(self.report_path)
+            os.makedirs(os.path.dirname(os.path.abspath(path)) or ".", exist_ok=True)
+            with open(path, "w") as f:
+                json.dump(r, f, indent=2)
+        summary = (f"Compare: {r['rays']} rays, {r['disagreements']} disagreements "
+                   f"({r['disagreement_fraction']:.2e}); sightline {r['sightline_mrays_per_s']:.2f} Mrays/s, "
+                   f"embreex {r['embreex_mrays_per_s']:.2f} Mrays/s (1 thread each)")
+        record_summary(context, "Compare", r["rays"], r["sightline_mrays_per_s"], r["seconds"], summary,
+                       disagreement=r["disagreement_fraction"], embreex_mrays=r["embreex_mrays_per_s"])
+        operator.report({"INFO"}, summary)
+
+
+class SIGHTLINE_OT_compare_with_embree(JobOperator, bpy.types.Operator):
+    """Cast the same camera and light rays with sightline and embreex; report agreement and speed"""
+    bl_idname = "sightline.compare_with_embree"
+    bl_label = "Compare with Embree"
+    bl_options = {"REGISTER", "UNDO"}
+
+    report_path: StringProperty(name="Report", subtype="FILE_PATH", default="",
+                                description="Write the JSON report here")
+    samples: IntProperty(name="Samples per Light", default=4, min=1, max=1024)
+    repeats: IntProperty(name="Timing Repeats", default=5, min=1, max=50)
+    algorithm: EnumProperty(name="Traversal", items=ALGORITHM_ITEMS, default="TA_B")
+
+    @classmethod
+    def poll(cls, context):
+        return not_running(cls, context)
+
+    def make_job(self, context):
+        try:
+            compare.load_embreex()
+        except RuntimeError as ex:
+            raise UserError(str(ex)) from None
+        scene = context.scene
+        depsgraph = context.evaluated_depsgraph_get()
+        cam_geometry = cam_rays = None
+        if scene.camera is not None:
+            params = camera_params(scene, scene.camera)
+            matrix = [list(row) for row in scene.camera.evaluated_get(depsgraph).matrix_world]
+            cam_geometry = export_scene(context, "camera", params, matrix, depsgraph=depsgraph)
+            cam_rays = cam.camera_rays(params, matrix)
+        lights, _ = shadow_lights(context, depsgraph)
+        shadow_geometry = export_scene(context, "shadow", depsgraph=depsgraph)
+        shadow = shadow_batch(shadow_geometry, lights, self.samples)
+        if cam_rays is None and shadow is None:
+            raise UserError("Nothing to compare: no active camera and no shadow-casting lights")
+        return CompareJob(cam_geometry, cam_rays, shadow_geometry, shadow,
+                          engine.ALGORITHMS[option(self, context, "algorithm")], self.repeats,
+                          option(self, context, "report_path"))
+
+
+CLASSES = (SIGHTLINE_OT_compare_with_embree,)

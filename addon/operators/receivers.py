@@ -1,0 +1,48 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""The meshes a bake writes to, checked and read on the main thread."""
+import numpy as np
+
+from .. import attributes
+from ..export import receiver_arrays
+from .common import UserError
+
+
+class Receivers:
+    """Selected meshes, their world positions and normals stacked, and where each one's
+    vertices sit in the exported scene (for the "skip own faces" offset)."""
+
+    def __init__(self, context, depsgraph, attribute, geometry):
+        objects = [ob for ob in context.selected_objects if ob.type == "MESH"]
+        if not objects:
+            raise UserError("Select one or more mesh objects to bake")
+        for ob in objects:
+            why = attributes.refusal(ob, attribute)
+            if why:
+                raise UserError(f"Refused: {why}")
+        self.names = [ob.name for ob in objects]
+        points, normals, ids, self.slices = [], [], [], []
+        start = 0
+        for ob in objects:
+            try:
+                p, n = receiver_arrays(ob, depsgraph)
+            except ValueError as ex:
+                raise UserError(str(ex)) from None
+            points.append(p)
+            normals.append(n)
+            base = geometry.vertex_base.get(ob.name)
+            ids.append(np.arange(len(p)) + base if base is not None else np.full(len(p), -1))
+            self.slices.append(slice(start, start + len(p)))
+            start += len(p)
+        self.points = np.concatenate(points) if points else np.zeros((0, 3))
+        self.normals = np.concatenate(normals) if normals else np.zeros((0, 3))
+        self.ids = np.concatenate(ids).astype(np.int64) if ids else np.zeros(0, np.int64)
+
+    def __len__(self):
+        return len(self.points)
+
+    def write(self, context, attribute, values, domain):
+        """Write every object's slice of `values`; each mesh's old attribute is replaced here."""
+        import bpy
+        for name, sl in zip(self.names, self.slices):
+            ob = bpy.data.objects[name]
+            attributes.write_visibility(ob.data, attribute, values[sl], domain)
