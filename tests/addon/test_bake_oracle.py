@@ -1,0 +1,142 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Operators of the installed zip against an exact analytic oracle: a grid under a box, lit by
+a point light of radius 0 and seen by a camera. Vertices whose segment to the light (or the
+camera) crosses the box get 0, the others 1; vertices near a boundary are left out."""
+import bpy
+import numpy as np
+import pytest
+from bpy_extras.object_utils import world_to_camera_view
+from mathutils import Vector
+
+import scenes
+
+LIGHT = (0.3, 0.2, 4.0)
+BOX = ((-0.5, -0.5, 0.5), (0.5, 0.5, 1.5))
+MARGIN = 2e-3
+
+
+@pytest.fixture
+def oracle_scene(empty_scene):
+    g = scenes.grid(n=41)
+    b = scenes.box(lo=BOX[0], hi=BOX[1])
+    scenes.point_light(location=LIGHT, radius=0.0)
+    cam = scenes.camera(location=(4.0, -3.5, 3.0), target=(0.0, 0.0, 0.3), lens=35.0)
+    r = empty_scene.render
+    r.resolution_x, r.resolution_y, r.resolution_percentage = 64, 48, 100
+    scenes.select_only(g)
+    return g, b, cam
+
+
+def light_oracle(points):
+    blocked, certain = scenes.blocked_with_margin(points, np.broadcast_to(LIGHT, points.shape), *BOX, MARGIN)
+    return (~blocked).astype(float), certain
+
+
+def camera_oracle(scene, cam, points):
+    loc = np.array(cam.matrix_world.translation)
+    blocked, certain = scenes.blocked_with_margin(points, np.broadcast_to(loc, points.shape), *BOX, MARGIN)
+    inside = np.zeros(len(points), bool)
+    for i, p in enumerate(points):
+        ndc = world_to_camera_view(scene, cam, Vector(p))
+        inside[i] = 0 <= ndc.x <= 1 and 0 <= ndc.y <= 1 and ndc.z > cam.data.clip_start
+        near_edge = min(abs(ndc.x), abs(ndc.x - 1), abs(ndc.y), abs(ndc.y - 1)) < MARGIN
+        certain[i] &= not near_edge
+    return (inside & ~blocked).astype(float), certain
+
+
+@pytest.mark.parametrize("offset", ["NORMAL", "EPSILON", "SKIP"])
+def test_light_visibility_matches_oracle(oracle_scene, offset):
+    g, _, _ = oracle_scene
+    assert bpy.ops.sightline.bake_light_visibility(samples=4, offset=offset) == {"FINISHED"}
+    attr = g.data.color_attributes["LightVisibility"]
+    assert (attr.data_type, attr.domain) == ("FLOAT_COLOR", "POINT")
+    assert g.data.color_attributes.active_color.name == "LightVisibility"
+    rgba = scenes.color_values(g, "LightVisibility")
+    expected, certain = light_oracle(scenes.mesh_world_vertices(g))
+    assert certain.mean() > 0.95 and 0 < expected[certain].mean() < 1  # both cases present
+    np.testing.assert_array_equal(rgba[certain, 0], expected[certain])
+    np.testing.assert_array_equal(rgba[:, 0], rgba[:, 1])
+    assert np.all(rgba[:, 3] == 1.0)
+    s = bpy.context.scene.sightline
+    assert s.last_attribute == "LightVisibility"
+    if offset == "SKIP":  # re-casts past the origin's own faces count too
+        assert s.last_rays > len(rgba) * 4
+    else:
+        assert s.last_rays == len(rgba) * 4
+
+
+def test_camera_visibility_matches_oracle(oracle_scene):
+    g, _, cam = oracle_scene
+    assert bpy.ops.sightline.bake_camera_visibility() == {"FINISHED"}
+    rgba = scenes.color_values(g, "CameraVisibility")
+    expected, certain = camera_oracle(bpy.context.scene, cam, scenes.mesh_world_vertices(g))
+    assert certain.mean() > 0.9 and 0 < expected[certain].mean() < 1
+    np.testing.assert_array_equal(rgba[certain, 0], expected[certain])
+
+
+def test_corner_domain_takes_each_corners_vertex(oracle_scene):
+    g, _, _ = oracle_scene
+    bpy.ops.sightline.bake_light_visibility(samples=1, attribute="Corners", domain="CORNER")
+    attr = g.data.color_attributes["Corners"]
+    assert attr.domain == "CORNER"
+    corners = scenes.color_values(g, "Corners")[:, 0]
+    loop_vert = np.empty(len(g.data.loops), np.int64)
+    g.data.loops.foreach_get("vertex_index", loop_vert)
+    expected, certain = light_oracle(scenes.mesh_world_vertices(g))
+    ok = certain[loop_vert]
+    np.testing.assert_array_equal(corners[ok], expected[loop_vert][ok])
+
+
+def test_visible_shadow_off_removes_the_occluder(oracle_scene):
+    g, b, _ = oracle_scene
+    b.visible_shadow = False
+    bpy.ops.sightline.bake_light_visibility(samples=1)
+    assert np.all(scenes.color_values(g, "LightVisibility")[:, 0] == 1.0)
+
+
+def test_hide_render_and_disabled_collection_remove_the_occluder(oracle_scene):
+    g, b, _ = oracle_scene
+    b.hide_render = True
+    bpy.ops.sightline.bake_light_visibility(samples=1)
+    assert np.all(scenes.color_values(g, "LightVisibility")[:, 0] == 1.0)
+    b.hide_render = False
+    coll = bpy.data.collections.new("Hidden")
+    bpy.context.scene.collection.children.link(coll)
+    bpy.context.scene.collection.objects.unlink(b)
+    coll.objects.link(b)
+    coll.hide_render = True
+    bpy.ops.sightline.bake_light_visibility(samples=1)
+    assert np.all(scenes.color_values(g, "LightVisibility")[:, 0] == 1.0)
+    coll.hide_render = False
+    bpy.ops.sightline.bake_light_visibility(samples=1)
+    assert scenes.color_values(g, "LightVisibility")[:, 0].min() == 0.0
+
+
+def test_collection_instance_occludes_like_the_original(oracle_scene):
+    g, b, _ = oracle_scene
+    coll = bpy.data.collections.new("BoxColl")
+    coll.objects.link(b)
+    bpy.context.scene.collection.objects.unlink(b)
+    inst = bpy.data.objects.new("BoxInstance", None)
+    inst.instance_type = "COLLECTION"
+    inst.instance_collection = coll
+    bpy.context.scene.collection.objects.link(inst)  # the collection itself is not in the scene
+    bpy.ops.sightline.bake_light_visibility(samples=1)
+    rgba = scenes.color_values(g, "LightVisibility")
+    expected, certain = light_oracle(scenes.mesh_world_vertices(g))
+    np.testing.assert_array_equal(rgba[certain, 0], expected[certain])
+    # moved instance: the shadow moves with its world matrix
+    inst.location = (1.0, 0.0, 0.0)
+    bpy.context.view_layer.update()
+    bpy.ops.sightline.bake_light_visibility(samples=1)
+    moved = scenes.color_values(g, "LightVisibility")[:, 0]
+    lo, hi = np.array(BOX[0]) + (1, 0, 0), np.array(BOX[1]) + (1, 0, 0)
+    pts = scenes.mesh_world_vertices(g)
+    blocked, certain = scenes.blocked_with_margin(pts, np.broadcast_to(LIGHT, pts.shape), lo, hi, MARGIN)
+    np.testing.assert_array_equal(moved[certain], (~blocked[certain]).astype(float))
+
+
+def test_light_with_shadows_off_is_skipped_with_a_reason(oracle_scene):
+    bpy.data.lights["Light"].use_shadow = False
+    with pytest.raises(RuntimeError, match="use_shadow"):
+        bpy.ops.sightline.bake_light_visibility()
