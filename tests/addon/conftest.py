@@ -5,19 +5,12 @@ import glob
 import importlib
 import os
 import shutil
-import tempfile
 
 import pytest
 
-ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-PROFILE = tempfile.mkdtemp(prefix="sightline-profile-")
-# Before bpy is imported: Blender reads the profile location once, at start-up.
-os.environ["BLENDER_USER_RESOURCES"] = PROFILE
+from addon_env import MODULE, PROFILE, REPO, ROOT
 
-import bpy  # noqa: E402
-
-REPO = "user_default"
-MODULE = f"bl_ext.{REPO}.sightline"
+import bpy  # noqa: E402  (after addon_env has set BLENDER_USER_RESOURCES)
 
 
 def built_zip():

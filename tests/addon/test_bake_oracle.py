@@ -8,7 +8,7 @@ import pytest
 from bpy_extras.object_utils import world_to_camera_view
 from mathutils import Vector
 
-import scenes
+import addon_scenes as scenes
 
 LIGHT = (0.3, 0.2, 4.0)
 BOX = ((-0.5, -0.5, 0.5), (0.5, 0.5, 1.5))

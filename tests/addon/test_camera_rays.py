@@ -6,7 +6,7 @@ import pytest
 from bpy_extras.object_utils import world_to_camera_view
 from mathutils import Vector
 
-import scenes
+import addon_scenes as scenes
 
 CONFIGS = [
     dict(type="PERSP", res=(64, 48)),

@@ -7,7 +7,7 @@ import zipfile
 
 import bpy
 
-from conftest import PROFILE
+from addon_env import PROFILE
 
 
 def blender_ext():

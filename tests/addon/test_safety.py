@@ -6,8 +6,8 @@ import bpy
 import numpy as np
 import pytest
 
-import scenes
-from conftest import MODULE
+import addon_scenes as scenes
+from addon_env import MODULE
 
 
 @pytest.fixture
