@@ -2,9 +2,11 @@
 """Where a shadow ray that starts on a surface really starts.
 
 Three strategies, compared in tests/addon/test_offset.py and README ("Shadow-ray origins"):
-  "normal"  - move the origin along the surface normal (flipped to the ray's side) by a few
-              float32 ULPs of its coordinates, plus a small absolute step near 0 (Wachter and
-              Binder, Ray Tracing Gems ch. 6). Scale-free; the default.
+  "normal"  - move the origin along the surface normal (flipped to the ray's side) by 256
+              float32 ULPs of each coordinate, or, for coordinates near 0 where ULPs vanish, by
+              an absolute step (Wachter and Binder, Ray Tracing Gems ch. 6). Their constants
+              (1/32 and 1/65536) assume a scene of size ~1; here both are relative to the
+              scene's magnitude, so the method works at any scale. The default.
   "epsilon" - keep the origin and start the ray at a fixed world distance EPSILON.
   "skip"    - start at t = 0 and ignore hits on the triangles that share the origin vertex
               (re-casting past them).
@@ -18,7 +20,17 @@ _FLOAT_SCALE = 1.0 / 65536.0
 _ORIGIN = 1.0 / 32.0    # below this magnitude ULPs are too fine: use an absolute step
 
 
-def offset_along_normal(points, normals, directions):
+def scene_magnitude(tree, points):
+    """Largest absolute coordinate of the scene (tree bounds), or of the points without a tree."""
+    try:
+        st = tree.stats
+        m = max(max(abs(x) for x in st["bounds_min"]), max(abs(x) for x in st["bounds_max"]))
+    except (AttributeError, KeyError, ValueError, TypeError):
+        m = float(np.max(np.abs(points))) if len(points) else 0.0
+    return m if np.isfinite(m) and m > 0 else 1.0
+
+
+def offset_along_normal(points, normals, directions, magnitude=1.0):
     """float32 origins moved off the surface towards the side the rays leave from."""
     p = np.ascontiguousarray(points, np.float32)
     n = np.asarray(normals, np.float32)
@@ -28,8 +40,8 @@ def offset_along_normal(points, normals, directions):
     of_i = (_INT_SCALE * n).astype(np.int32)
     bits = p.view(np.int32)
     moved = (bits + np.where(p < 0, -of_i, of_i)).view(np.float32)
-    near_zero = np.abs(p) < _ORIGIN
-    return np.where(near_zero, p + np.float32(_FLOAT_SCALE) * n, moved).astype(np.float32)
+    near_zero = np.abs(p) < np.float32(_ORIGIN * magnitude)
+    return np.where(near_zero, p + np.float32(_FLOAT_SCALE * magnitude) * n, moved).astype(np.float32)
 
 
 def occluded_from_surface(tree, points, normals, targets_or_dirs, is_segment, tmax, method,
@@ -49,7 +61,7 @@ def occluded_from_surface(tree, points, normals, targets_or_dirs, is_segment, tm
     tmax = np.broadcast_to(np.asarray(tmax, np.float64), (len(p),))
     if method == "normal":
         d_guess = goal - p if is_segment else goal
-        o = offset_along_normal(p, normals, d_guess)
+        o = offset_along_normal(p, normals, d_guess, scene_magnitude(tree, p))
         d = goal - o if is_segment else goal
         return run(tree.occluded, len(o), o, d, tmin=0.0, tmax=tmax.astype(np.float32), **query)
     d = goal - p if is_segment else goal
