@@ -112,6 +112,9 @@ def export_scene(context, purpose, camera_params=None, camera_matrix=None, depsg
         if ob.type not in MESH_LIKE:
             continue
         original = ob.original
+        if (inst.is_instance and inst.parent is not None and inst.parent.original == original
+                and original.type != "MESH"):
+            continue  # a curve's or text's own mesh component: to_mesh() below already has it
         reason = _renders(original, collections) if not inst.is_instance else None
         if inst.is_instance:
             parent = inst.parent.original if inst.parent else None
