@@ -65,8 +65,10 @@ else
 	@echo "python3.13 not found: skipping the bpy 5.3.0 run"
 endif
 
-demo: setup
-	$(VPY) tests/tools/native_demo.py
+# The main job: a generated scene baked by the built extension installed into a throwaway
+# profile; writes out/demo.blend, out/demo.png, out/demo_camera.png, out/compare.json.
+demo: setup extension
+	$(VPY) demo/run_demo.py $(call ext_zip,$(EXT_PLATFORM_HERE)) out
 
 clean:
 	rm -rf build dist out $(LIBDIR)

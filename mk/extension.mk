@@ -19,6 +19,8 @@ EXT_PY_SOURCES := blender_manifest.toml __init__.py $(shell find addon -name '*.
 	$(wildcard native/python/sightline_kd/*.py)
 ext_zip = dist/sightline-$(EXT_VERSION)-$(subst -,_,$(1)).zip
 EXT_ZIPS := $(foreach p,$(EXT_PLATFORMS),$(call ext_zip,$(p)))
+# The zip this machine can install (demo, tests).
+EXT_PLATFORM_HERE := linux-x64
 
 .PHONY: extension extension-validate
 extension: $(EXT_ZIPS)

@@ -107,13 +107,23 @@ def merge(reports):
 
 
 def vertex_normals(vertices, triangles):
-    """Area-weighted vertex normals of a triangle soup (zero for unused vertices)."""
+    """Angle-weighted vertex normals of a triangle soup, as Blender computes them (zero for
+    unused vertices). Area weights would let the big side faces of a cylinder swamp its cap, so
+    that a rim vertex's normal offset no longer leaves the cap's plane."""
     v = np.asarray(vertices, np.float64)
     t = np.asarray(triangles, np.int64)
     n = np.zeros_like(v)
     if len(t):
-        face = np.cross(v[t[:, 1]] - v[t[:, 0]], v[t[:, 2]] - v[t[:, 0]])
+        p = v[t]  # (m, 3 corners, 3)
+        face = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
+        length = np.linalg.norm(face, axis=1, keepdims=True)
+        face = np.where(length > 0, face / np.where(length > 0, length, 1), 0.0)
         for k in range(3):
-            np.add.at(n, t[:, k], face)
+            e1 = p[:, (k + 1) % 3] - p[:, k]
+            e2 = p[:, (k + 2) % 3] - p[:, k]
+            cos = np.einsum("ij,ij->i", e1, e2) / np.maximum(
+                np.linalg.norm(e1, axis=1) * np.linalg.norm(e2, axis=1), 1e-300)
+            angle = np.arccos(np.clip(cos, -1.0, 1.0))
+            np.add.at(n, t[:, k], face * angle[:, None])
     length = np.linalg.norm(n, axis=1, keepdims=True)
     return np.where(length > 0, n / np.where(length > 0, length, 1), 0.0)
