@@ -22,11 +22,12 @@ class SIGHTLINE_PT_main(bpy.types.Panel):
         col.prop(s, "lights")
         col = layout.column(heading="Camera")
         col.prop(s, "camera_attribute", text="Attribute")
-        col = layout.column()
+        col = layout.column(heading="Options")
         col.prop(s, "domain")
         col.prop(s, "algorithm")
         col.prop(s, "offset")
         col.prop(s, "seed")
+        col = layout.column(heading="Output")
         col.prop(s, "image_path")
         col.prop(s, "report_path")
 

@@ -22,6 +22,7 @@ def main(zip_path, out_dir):
     import bpy
 
     sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+    import panel_image
     import render
     import scene as demo_scene
 
@@ -67,6 +68,7 @@ def main(zip_path, out_dir):
         render.show_attribute_materials("LightVisibility")
         bpy.ops.wm.save_as_mainfile(filepath=os.path.join(out, "demo.blend"))
         print(f"saved {os.path.join(out_dir, 'demo.blend')}")
+        panel_image.main(os.path.join(out, "demo.blend"), os.path.join(out, "panel.png"))
 
         frac = report["disagreement_fraction"]
         print(f"agreement with embreex: {report['disagreements']} of {report['rays']} rays differ "

@@ -24,6 +24,7 @@ def scene_file(empty_scene, tmp_path):
     scenes.camera()
     r = empty_scene.render
     r.resolution_x, r.resolution_y = 40, 30
+    scenes.select_only(g)
     path = str(tmp_path / "scene.blend")
     bpy.ops.wm.save_as_mainfile(filepath=path)
     return path
@@ -95,3 +96,13 @@ def test_compare_report_and_threshold(cli, scene_file, tmp_path):
     # a threshold below any possible value (negative) must fail
     assert cli.main(["compare", scene_file, "--report", report, "--repeats", "1", "--samples", "1",
                      "--max-disagreement", "-1"]) == 1
+
+
+def test_python_expr_on_an_opened_file(ext, scene_file):
+    """What `blender --background scene.blend --python-expr "..."` runs: the file's own
+    selection and the scene's settings."""
+    bpy.ops.wm.open_mainfile(filepath=scene_file)
+    exec("import bpy; bpy.ops.sightline.bake_light_visibility()")
+    values = scenes.color_values(bpy.data.objects["Grid"], "LightVisibility")[:, 0]
+    assert values.min() == 0.0 and values.max() == 1.0
+    assert "LightVisibility" not in bpy.data.objects["Box"].data.color_attributes  # not selected

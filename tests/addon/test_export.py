@@ -93,6 +93,17 @@ def test_curves_and_text_export_through_to_mesh(export, empty_scene):
     assert per["Curve"] > 10 and per["Text"] > 10
 
 
+def test_metaballs_export_through_to_mesh(export, empty_scene):
+    mb = bpy.data.metaballs.new("Blob")
+    mb.elements.new().radius = 1.0
+    mb.resolution = 0.2
+    scenes.link(bpy.data.objects.new("Blob", mb))
+    bpy.context.view_layer.update()
+    geo = export.export_scene(bpy.context, "shadow")
+    assert geo.objects == ["Blob"] and geo.triangle_count > 50
+    assert np.abs(geo.vertices).max() < 1.5
+
+
 def _instance_on_points(target, instanced):
     group = bpy.data.node_groups.new("Scatter", "GeometryNodeTree")
     group.interface.new_socket("Geometry", in_out="INPUT", socket_type="NodeSocketGeometry")
