@@ -41,8 +41,18 @@ class Receivers:
         return len(self.points)
 
     def write(self, context, attribute, values, domain):
-        """Write every object's slice of `values`; each mesh's old attribute is replaced here."""
+        """Write every object's slice of `values`; each mesh's old attribute is replaced here.
+        Everything is checked again first (a modal bake lets the user edit the scene meanwhile),
+        so either every mesh is written or none."""
         import bpy
+        objects = []
         for name, sl in zip(self.names, self.slices):
-            ob = bpy.data.objects[name]
+            ob = bpy.data.objects.get(name)
+            if ob is None or ob.type != "MESH":
+                raise UserError(f"{name} was removed while baking; nothing was changed")
+            why = attributes.refusal(ob, attribute)
+            if why or len(ob.data.vertices) != sl.stop - sl.start:
+                raise UserError(f"{name} changed while baking ({why or 'vertex count'}); nothing was changed")
+            objects.append((ob, sl))
+        for ob, sl in objects:
             attributes.write_visibility(ob.data, attribute, values[sl], domain)
