@@ -134,6 +134,7 @@ class JobOperator:
         if event.type == "ESC" and event.value == "PRESS":
             job.tracker.cancel()
             settings(context).status = "Cancelling..."
+            return {"RUNNING_MODAL"}  # Esc is ours while a job runs
         if event.type != "TIMER":
             return {"PASS_THROUGH"}
         s = settings(context)
