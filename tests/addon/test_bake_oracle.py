@@ -34,7 +34,12 @@ def light_oracle(points):
 
 def camera_oracle(scene, cam, points):
     loc = np.array(cam.matrix_world.translation)
-    blocked, certain = scenes.blocked_with_margin(points, np.broadcast_to(loc, points.shape), *BOX, MARGIN)
+    if cam.data.type == "ORTHO":  # towards the camera plane along the view axis
+        forward = np.array(cam.matrix_world.to_3x3().normalized()) @ np.array([0.0, 0.0, -1.0])
+        targets = points - np.outer((points - loc) @ forward, forward)
+    else:
+        targets = np.broadcast_to(loc, points.shape)
+    blocked, certain = scenes.blocked_with_margin(points, targets, *BOX, MARGIN)
     inside = np.zeros(len(points), bool)
     for i, p in enumerate(points):
         ndc = world_to_camera_view(scene, cam, Vector(p))
@@ -65,12 +70,26 @@ def test_light_visibility_matches_oracle(oracle_scene, offset):
         assert s.last_rays == len(rgba) * 4
 
 
-def test_camera_visibility_matches_oracle(oracle_scene):
+@pytest.mark.parametrize("kind", ["PERSP", "ORTHO"])
+def test_camera_visibility_matches_oracle(oracle_scene, kind):
     g, _, cam = oracle_scene
+    cam.data.type = kind
+    cam.data.ortho_scale = 4.5
     assert bpy.ops.sightline.bake_camera_visibility() == {"FINISHED"}
     rgba = scenes.color_values(g, "CameraVisibility")
     expected, certain = camera_oracle(bpy.context.scene, cam, scenes.mesh_world_vertices(g))
     assert certain.mean() > 0.9 and 0 < expected[certain].mean() < 1
+    np.testing.assert_array_equal(rgba[certain, 0], expected[certain])
+
+
+@pytest.mark.xfail(strict=True, reason="known TA_A failure (DESIGN.md): an origin in a split plane; here 20 "
+                   "of 1681 grid vertices lie in the planes of the box's sides (x or y = +-0.5, split "
+                   "planes of the tree) and see the light through the box")
+def test_ta_a_traversal_matches_oracle_too(oracle_scene):
+    g, _, _ = oracle_scene
+    assert bpy.ops.sightline.bake_light_visibility(samples=1, algorithm="TA_A") == {"FINISHED"}
+    rgba = scenes.color_values(g, "LightVisibility")
+    expected, certain = light_oracle(scenes.mesh_world_vertices(g))
     np.testing.assert_array_equal(rgba[certain, 0], expected[certain])
 
 
