@@ -8,7 +8,7 @@ from . import camera as cam
 from .lights import light_rays
 from .offset import occluded_from_surface
 
-MAX_RAYS_PER_BATCH = 1 << 21  # bounds memory: ~100 MB of temporaries per batch
+MAX_RAYS_PER_BATCH = 1 << 20  # bounds memory: ~200 MB of float64 temporaries per batch
 
 
 class Tracker:
@@ -85,6 +85,7 @@ def light_visibility(tree, points, normals, lights, samples, seed=0, method="nor
                     receiver_ids=None if rid is None else rid[live], triangles=triangles,
                     run=tracker.run, **query)
                 free[live] = ~np.asarray(blocked, bool)
+            tracker.base += int(np.count_nonzero(~live))  # weight-0 rays count as done for progress
             total[sl] += (w.reshape(-1) * free).reshape(n, samples).sum(axis=1) / samples
     return total / len(lights)
 

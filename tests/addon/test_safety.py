@@ -98,6 +98,7 @@ def test_cancelled_job_changes_nothing(lit_grid):
                         "Light visibility", run)
     job2.run_compute()
     assert job2.error is None and job2.values is not None and job2.values.min() == 0.0
+    assert job2.tracker.fraction() == 1.0 and job2.tracker.rays == len(receivers) * 4  # the panel's bar
 
 
 def test_successful_bake_replaces_the_old_attribute(lit_grid):
