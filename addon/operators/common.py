@@ -116,18 +116,23 @@ class JobOperator:
         return self._finish(context, job)
 
     def invoke(self, context, event):
+        if not self.start_modal(context):
+            return {"CANCELLED"}
+        context.window_manager.modal_handler_add(self)
+        return {"RUNNING_MODAL"}
+
+    def start_modal(self, context):
+        """Prepare, start the worker thread and the polling timer; False when refused."""
         job = self._prepare(context)
         if job is None:
-            return {"CANCELLED"}
+            return False
         s = settings(context)
         s.running, s.progress, s.status = True, 0.0, self.bl_label
         self._job = job
         self._thread = threading.Thread(target=job.run_compute, name="sightline-job", daemon=True)
         self._thread.start()
-        wm = context.window_manager
-        self._timer = wm.event_timer_add(0.1, window=context.window)
-        wm.modal_handler_add(self)
-        return {"RUNNING_MODAL"}
+        self._timer = context.window_manager.event_timer_add(0.1, window=context.window)
+        return True
 
     def modal(self, context, event):
         job = self._job
