@@ -55,5 +55,15 @@ def test_operators_panel_and_settings_are_registered(ext, empty_scene):
 
 
 def test_poll_explains_itself(ext, empty_scene):
-    assert not bpy.ops.sightline.bake_light_visibility.poll()
-    assert not bpy.ops.sightline.cast_camera_rays.poll()  # no camera
+    import pytest
+    cases = [(bpy.ops.sightline.bake_light_visibility, "Select one or more mesh objects"),
+             (bpy.ops.sightline.bake_camera_visibility, "no active camera"),
+             (bpy.ops.sightline.cast_camera_rays, "no active camera")]
+    for op, message in cases:
+        assert not op.poll()
+        with pytest.raises(RuntimeError, match=message):
+            op()
+    empty_scene.sightline.running = True
+    with pytest.raises(RuntimeError, match="job is running"):
+        bpy.ops.sightline.compare_with_embree()
+    empty_scene.sightline.running = False
