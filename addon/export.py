@@ -8,7 +8,6 @@ come with their own world matrices; meshes are read once per datablock.
 import time
 from dataclasses import dataclass, field
 
-import bpy
 import numpy as np
 
 from .core import camera as cam

@@ -2,7 +2,7 @@
 """Small test scenes built with bpy.data (no operators), and their float64 oracles."""
 import bpy
 import numpy as np
-from mathutils import Matrix, Vector
+from mathutils import Vector
 
 
 def link(ob, collection=None):
