@@ -76,8 +76,13 @@ def _select(names):
     chosen = []
     for ob in view_layer.objects:
         ob.select_set(False)
+    meshes = set()
     for ob in view_layer.objects:
         if ob.type == "MESH" and (wanted is None or ob.name in wanted):
+            if wanted is None and ob.data.as_pointer() in meshes:
+                print(f"sightline bake: {ob.name} shares its mesh with an object already baked; skipped")
+                continue
+            meshes.add(ob.data.as_pointer())
             ob.select_set(True)
             chosen.append(ob.name)
     if wanted:

@@ -19,6 +19,13 @@ class Receivers:
             why = attributes.refusal(ob, attribute)
             if why:
                 raise UserError(f"Refused: {why}")
+        owners = {}
+        for ob in objects:
+            owners.setdefault(ob.data.as_pointer(), []).append(ob.name)
+        shared = [names for names in owners.values() if len(names) > 1]
+        if shared:
+            raise UserError("Refused: " + "; ".join(", ".join(n) for n in shared) + " share one mesh, which holds "
+                            "one attribute; select one of them, or make them single-user")
         self.names = [ob.name for ob in objects]
         points, normals, ids, self.slices = [], [], [], []
         start = 0

@@ -46,6 +46,19 @@ def test_refusal_of_one_mesh_leaves_every_mesh_unchanged(lit_grid):
     assert "LightVisibility" not in other.data.color_attributes
 
 
+def test_objects_sharing_one_mesh_are_refused(lit_grid):
+    twin = bpy.data.objects.new("Twin", lit_grid.data)
+    bpy.context.scene.collection.objects.link(twin)
+    twin.location.x = 5
+    lit_grid.select_set(True)
+    twin.select_set(True)
+    with pytest.raises(RuntimeError, match="share one mesh"):
+        bpy.ops.sightline.bake_light_visibility(samples=1)
+    assert "LightVisibility" not in lit_grid.data.color_attributes
+    scenes.select_only(twin)
+    assert bpy.ops.sightline.bake_light_visibility(samples=1) == {"FINISHED"}
+
+
 def test_non_color_attribute_of_that_name_is_refused(lit_grid):
     lit_grid.data.attributes.new("Taken", "FLOAT", "POINT")
     with pytest.raises(RuntimeError, match="non-color attribute"):
