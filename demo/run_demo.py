@@ -64,7 +64,8 @@ def main(zip_path, out_dir):
         render.render_attribute(scene, "LightVisibility", os.path.join(out, "demo.png"), samples=8)
         render.render_attribute(scene, "CameraVisibility", os.path.join(out, "demo_camera.png"),
                                 camera=bpy.data.objects["Overview"], samples=8, percentage=60)
-        print(f"Cycles CPU renders: {time.perf_counter() - start:.1f} s -> out/demo.png, out/demo_camera.png")
+        print(f"Cycles CPU renders: {time.perf_counter() - start:.1f} s -> {os.path.join(out_dir, 'demo.png')}, "
+              f"{os.path.join(out_dir, 'demo_camera.png')}")
         render.show_attribute_materials("LightVisibility")
         bpy.ops.wm.save_as_mainfile(filepath=os.path.join(out, "demo.blend"))
         print(f"saved {os.path.join(out_dir, 'demo.blend')}")
