@@ -1,0 +1,31 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Single rays on which the native core once gave (or gives) a wrong answer, kept exact."""
+import numpy as np
+
+import nk_oracle
+import nk_scenes
+import sightline_kd as sk
+
+
+def f32(*hexes):
+    return np.array([[float.fromhex(h) for h in hexes]], np.float32)
+
+
+def test_ta_b_far_sphere_misses_hit_beside_z_split_from_rounded_entry_point():
+    """uv_sphere(32, 64) moved to (1e4, -1e4, 5e3): the ray clearly hits triangle 287 at
+    t = 0.3844883 (barycentrics 0.0027, 0.0020, 0.9953; float64 and embreex agree, TA_A too).
+    TA_B misses it: after crossing x = 1e4 the new entry point's z, computed as o + t d in
+    float32 (ulp 4.9e-4 at 5000), comes out 5000.98096 = a z split, while the true z there is
+    about 5000.98078, so the ray is sent right of that split only and the leaf holding
+    triangle 287 (below it) is never visited."""
+    V, T = nk_scenes.uv_sphere(32, 64)
+    V = (V + np.array([1e4, -1e4, 5e3], np.float32)).astype(np.float32)
+    O = f32("0x1.387efap+13", "-0x1.387f0ap+13", "0x1.388ad4p+12")
+    D = f32("0x1.54dae6p-2", "0x1.9187b8p-3", "0x1.95051cp-1")
+    t64, p64, ambiguous = nk_oracle.brute_force(V, T, O, D)
+    assert p64[0] == 287 and not ambiguous[0]
+    tree = sk.KDTree(V, T)
+    assert tree.intersect(O, D, algorithm="ta_a").prim[0] == 287
+    hit = tree.intersect(O, D, algorithm="ta_b")
+    assert hit.prim[0] == 287
+    assert abs(hit.t[0] - t64[0]) < 1e-5
