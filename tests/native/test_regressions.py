@@ -29,3 +29,19 @@ def test_ta_b_far_sphere_misses_hit_beside_z_split_from_rounded_entry_point():
     hit = tree.intersect(O, D, algorithm="ta_b")
     assert hit.prim[0] == 287
     assert abs(hit.t[0] - t64[0]) < 1e-5
+
+
+def test_ta_b_leaks_through_vertex_when_entry_point_lies_on_split_plane():
+    """uv_sphere(24, 48), ray from the centre (0, 0, 0) straight at vertex 147
+    (0x1.ee8dd4p-2, 0x1.0907dcp-3, 0x1.bb67aep-1), d = that vertex, tmin 0.
+    Of the six triangles around the vertex only 387 accepts the ray (t = 0.9999999). TA_B
+    reaches the vertex as the entry point (t = 1) of a subtree whose split x = 0.482962906 is
+    the vertex's x; e == s and x > s send it right only, and triangle 387 (touching the
+    plane from the left, so referenced left only) is never tested: the ray leaks."""
+    V, T = nk_scenes.uv_sphere(24, 48)
+    O = np.zeros((1, 3), np.float32)
+    D = V[147:148].copy()
+    assert sk.KDTree(V, T[387:388]).intersect(O, D).prim[0] == 0
+    hit = sk.KDTree(V, T).intersect(O, D, algorithm="ta_b")
+    assert hit.prim[0] >= 0, "leak: the ray passes through the closed sphere at a vertex"
+    assert abs(hit.t[0] - 1) < 1e-5
