@@ -45,3 +45,18 @@ def test_ta_b_leaks_through_vertex_when_entry_point_lies_on_split_plane():
     hit = sk.KDTree(V, T).intersect(O, D, algorithm="ta_b")
     assert hit.prim[0] >= 0, "leak: the ray passes through the closed sphere at a vertex"
     assert abs(hit.t[0] - 1) < 1e-5
+
+
+def test_ta_b_small_sphere_far_from_origin_misses_hit():
+    """uv_sphere(8, 16) scaled by 1e-3 and moved to (1e3, 1e3, 1e3) (float32): the ray
+    clearly hits triangle 113 at t = 1.3507681 (float64 oracle, not near an edge); TA_B
+    misses it (3 more such rays in test_extreme_scales_and_offsets[0.001-1000-ta_b])."""
+    V, T = nk_scenes.uv_sphere(8, 16)
+    V = (V.astype(np.float64) * 1e-3 + 1e3).astype(np.float32)
+    O = f32("0x1.f40004p+9", "0x1.f40004p+9", "0x1.f3ffe6p+9")
+    D = f32("-0x1.907548p-11", "-0x1.7ab168p-12", "0x1.41cd66p-11")
+    t64, p64, ambiguous = nk_oracle.brute_force(V, T, O, D)
+    assert p64[0] == 113 and not ambiguous[0]
+    hit = sk.KDTree(V, T).intersect(O, D, algorithm="ta_b")
+    assert hit.prim[0] == 113
+    assert abs(hit.t[0] - t64[0]) < 1e-5 * t64[0]
