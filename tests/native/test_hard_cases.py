@@ -15,15 +15,10 @@ F32 = np.float32
 INF = np.inf
 NAN = np.nan
 
-ORIGIN_IN_PLANE = ("TA_A (pbrt tie rule, unrepaired): a ray whose origin lies in a split plane gets "
-                   "t = +-0 < t_entry and is sent to the far child only")
 FAR_ROUNDING = ("TA_A far from the origin: plane distances t = (s - o) / d round by more than the "
                 "scene's detail and children the ray crosses are skipped (measured: 158 of 3000 rays "
                 "at offset 1e3 / scale 1e-3, 25 at offset 1e5)")
 
-
-def ta_a_xfail(reason):
-    return pytest.param("ta_a", marks=pytest.mark.xfail(strict=True, reason=reason))
 
 
 @pytest.mark.parametrize("scene", ["sphere", "soup"])
@@ -47,7 +42,14 @@ def test_signed_zero_direction_components(scene, algorithm):
     assert np.allclose(answers[0].t, answers[1].t, rtol=1e-6)
 
 
-@pytest.mark.parametrize("algorithm", ["ta_b", ta_a_xfail(ORIGIN_IN_PLANE)])
+ROOF_PLANE = ("TA_A (pbrt tie rule, unrepaired): the ray from (-1, 1.1931620, 2), in the roof plane "
+              "z = 2 and heading down by 1e-9, gets t = -0 < t_entry and is sent above the plane "
+              "only, where the triangles touching z = 2 from below are not referenced (the mark "
+              "goes if the build references touching triangles on both sides)")
+
+
+@pytest.mark.parametrize("algorithm", [
+    "ta_b", pytest.param("ta_a", marks=pytest.mark.xfail(strict=True, reason=ROOF_PLANE))])
 def test_grazing_rays_over_roofs_are_exact(algorithm):
     """Horizontal rays across a row of buildings at a roof height h, one float below and one
     above: at h and below they hit (roof edge or wall), above they pass. Exact box oracle."""

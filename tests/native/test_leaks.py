@@ -12,11 +12,24 @@ import sightline_kd as sk
 OFFSETS = {"origin": (0.0, 0.0, 0.0), "far": (1e4, -1e4, 1e4)}
 MESHES = {name: (V, T, inside) for name, V, T, inside in nk_leaks.closed_meshes()}
 
-TA_A_REASON = ("TA_A decides near/far from the rounded plane distance t; a ray through a vertex "
-               "lying on a split plane can skip the only child whose triangle the watertight test "
-               "accepts, and an inside origin on a symmetry plane is sent to the far child only")
-# (mesh, on_planes) where TA_A leaks (measured; strict so the claim stays true).
-TA_A_LEAKS = {("sphere", False), ("sphere", True), ("torus", False), ("torus", True)}
+ORIGIN_IN_PLANE = ("TA_A (pbrt tie rule, unrepaired): an inside origin on the mesh's symmetry plane lies "
+                   "in a split plane, gets t = +-0 < t_entry and is sent to the far child only")
+FAR_ROUNDING = ("TA_A 1e4 from the origin: plane distances t = (s - o) / d round by more than the "
+                "spacing of the splits around a vertex, and the child holding the accepting triangle "
+                "is skipped")
+VERTEX_ON_PLANE = ("TA_A picks children by the rounded plane distance t; a ray through a vertex that "
+                   "lies on a split plane is sent to one child, and the only triangle the watertight "
+                   "test accepts there touches the plane from the other side, so it is referenced in "
+                   "the other child only (the build references touching triangles on one side)")
+# Where TA_A leaks on current main (measured; strict so the claim stays true). If the build
+# comes to reference triangles touching a split plane on both sides, the VERTEX_ON_PLANE
+# cases pass and their marks must go.
+
+
+def ta_a_reason(on_planes, offset):
+    if on_planes:
+        return ORIGIN_IN_PLANE
+    return FAR_ROUNDING if offset == "far" else VERTEX_ON_PLANE
 
 
 def cases():
@@ -25,8 +38,9 @@ def cases():
             for off in OFFSETS:
                 for alg in ("ta_b", "ta_a"):
                     marks = []
-                    if alg == "ta_a" and (mesh, on_planes) in TA_A_LEAKS:
-                        marks = [pytest.mark.xfail(strict=True, reason=TA_A_REASON)]
+                    reason = ta_a_reason(on_planes, off)
+                    if alg == "ta_a" and mesh != "boxes" and reason:
+                        marks = [pytest.mark.xfail(strict=True, reason=reason)]
                     origin = "centre_on_planes" if on_planes else "centre_nudged"
                     yield pytest.param(mesh, on_planes, off, alg, marks=marks, id=f"{mesh}-{origin}-{off}-{alg}")
 
@@ -44,8 +58,9 @@ def test_no_leaks_through_vertices_and_edge_midpoints(mesh, on_planes, offset, a
           f"occluded misses {int((~occ).sum())}")
     assert leaks.sum() == 0, f"{int(leaks.sum())} leaks, first rays {np.nonzero(leaks)[0][:5].tolist()}"
     assert occ.all()
-    # Rays from inside reach the surface at the target (t = 1) or before it (non-convex torus).
-    assert np.all(hits.t[:n_in] <= 1 + 1e-4)
+    # Rays from inside reach the surface at the target (t = 1) or before it (non-convex torus);
+    # 1e4 away, targets and origins are rounded to float32 (ulp 1e-3 there).
+    assert np.all(hits.t[:n_in] <= 1 + (1e-4 if offset == "origin" else 5e-3))
 
 
 @pytest.mark.parametrize("offset", list(OFFSETS))

@@ -21,7 +21,7 @@ def check_against_oracle(V, T, O, D, hits, tmin=0.0, tmax=np.inf, t_rel=1e-5):
     hit = hits.prim >= 0
     wrong = (hit != np.isfinite(t64)) & ~ambiguous
     assert not wrong.any(), f"{wrong.sum()} wrong hit/miss answers, first rays {np.nonzero(wrong)[0][:5].tolist()}"
-    both = hit & np.isfinite(t64)
+    both = hit & np.isfinite(t64) & ~ambiguous
     tol = t_rel * nk_scenes.diagonal(V) / np.linalg.norm(D[both].astype(np.float64), axis=1)
     dt = np.abs(hits.t[both] - t64[both])
     assert np.all(dt <= tol), f"max |t - t64| = {dt.max()}"

@@ -15,9 +15,10 @@ def test_ta_b_far_sphere_misses_hit_beside_z_split_from_rounded_entry_point():
     """uv_sphere(32, 64) moved to (1e4, -1e4, 5e3): the ray clearly hits triangle 287 at
     t = 0.3844883 (barycentrics 0.0027, 0.0020, 0.9953; float64 and embreex agree, TA_A too).
     TA_B misses it: after crossing x = 1e4 the new entry point's z, computed as o + t d in
-    float32 (ulp 4.9e-4 at 5000), comes out 5000.98096 = a z split, while the true z there is
-    about 5000.98078, so the ray is sent right of that split only and the leaf holding
-    triangle 287 (below it) is never visited."""
+    float32 (ulp 4.9e-4 at 5000), is rounded onto the z split 5000.98096 (the true z there is
+    about 5000.98078), so e == s, x > s sends the ray above the split only, and triangle 287,
+    which touches that plane from below, is referenced below it only. (Referencing triangles
+    that touch a split plane on both sides makes this pass; see the vertex-leak test.)"""
     V, T = nk_scenes.uv_sphere(32, 64)
     V = (V + np.array([1e4, -1e4, 5e3], np.float32)).astype(np.float32)
     O = f32("0x1.387efap+13", "-0x1.387f0ap+13", "0x1.388ad4p+12")
@@ -50,7 +51,9 @@ def test_ta_b_leaks_through_vertex_when_entry_point_lies_on_split_plane():
 def test_ta_b_small_sphere_far_from_origin_misses_hit():
     """uv_sphere(8, 16) scaled by 1e-3 and moved to (1e3, 1e3, 1e3) (float32): the ray
     clearly hits triangle 113 at t = 1.3507681 (float64 oracle, not near an edge); TA_B
-    misses it (3 more such rays in test_extreme_scales_and_offsets[0.001-1000-ta_b])."""
+    misses it (3 more such rays in test_extreme_scales_and_offsets[0.001-1000-ta_b]): point
+    positions o + t d round by ulp(1e3) = 6e-5, 3 % of the scene, onto split planes the
+    touching triangles of which are referenced on one side only."""
     V, T = nk_scenes.uv_sphere(8, 16)
     V = (V.astype(np.float64) * 1e-3 + 1e3).astype(np.float32)
     O = f32("0x1.f40004p+9", "0x1.f40004p+9", "0x1.f3ffe6p+9")
