@@ -132,6 +132,22 @@ def segment_meets_boxes(O, D, tmin, tmax, boxes, margin=1e-9):
     return meets, len(unsure_pairs)
 
 
+def check_against_oracle(V, T, O, D, hits, tmin=0.0, tmax=np.inf, t_rel=1e-5):
+    t64, p64, ambiguous = brute_force(V, T, O, D, tmin, tmax)
+    hit = hits.prim >= 0
+    wrong = (hit != np.isfinite(t64)) & ~ambiguous
+    assert not wrong.any(), f"{wrong.sum()} wrong hit/miss answers, first rays {np.nonzero(wrong)[0][:5].tolist()}"
+    both = hit & np.isfinite(t64) & ~ambiguous
+    tol = t_rel * float(np.linalg.norm(np.ptp(np.asarray(V, np.float64), axis=0))) / np.linalg.norm(D[both].astype(np.float64), axis=1)
+    dt = np.abs(hits.t[both] - t64[both])
+    assert np.all(dt <= tol), f"max |t - t64| = {dt.max()}"
+    diff = np.nonzero(both & (hits.prim != p64) & ~ambiguous)[0]
+    if len(diff):
+        t_ours = t_of(V, T, O[diff], D[diff], hits.prim[diff])
+        assert np.allclose(t_ours, t64[diff], rtol=1e-5, atol=0), "prim differs from the oracle away from a tie"
+    return int(ambiguous.sum())
+
+
 def embree_scene(V, T):
     import embreex.mesh_construction as mc
     import embreex.rtcore_scene as rs

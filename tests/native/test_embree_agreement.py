@@ -46,12 +46,15 @@ def test_closest_hit_matches_embreex(scene, kind):
     hit, ehit = ours.prim >= 0, ep >= 0
     assert hit.sum() > len(O) // 50, "too few hits for a meaningful comparison"
     idx = np.nonzero(hit != ehit)[0]
+    print(f"{scene.name} {kind}: {len(O)} rays, {hit.mean():.1%} hit, {len(idx)} hit/miss disagreements")
     assert len(idx) <= MAX_DISAGREEMENT * len(O), f"{len(idx)} of {len(O)} rays disagree on hit/miss"
     check_disagreements(scene, O, D, hit, idx)
 
     both = hit & ehit
     tol = 1e-4 * scene.diagonal
     dt = np.abs(ours.t[both].astype(np.float64) - et[both])
+    print(f"  max |t - t_embree| / diagonal = {dt.max() / scene.diagonal:.2e}, prim differs on "
+          f"{int((both & (ours.prim != ep)).sum())}")
     assert dt.max() <= tol, f"max |t - t_embree| = {dt.max()} > {tol}"
 
     # Different triangles only at ties: both at the same float64 distance along the ray.
@@ -72,6 +75,7 @@ def test_occluded_matches_embreex(scene):
     theirs = nk_oracle.embree_occluded(scene.embree, O, D, tmax)
     assert 0 < ours.sum() < len(O)
     idx = np.nonzero(ours != theirs)[0]
+    print(f"{scene.name} occluded: {len(O)} rays, {ours.mean():.1%} occluded, {len(idx)} disagreements")
     assert len(idx) <= MAX_DISAGREEMENT * len(O), f"{len(idx)} of {len(O)} rays disagree on occlusion"
     check_disagreements(scene, O, D, ours, idx, tmax)
 

@@ -9,7 +9,6 @@ import pytest
 import nk_oracle
 import nk_scenes
 import sightline_kd as sk
-from test_oracle import check_against_oracle
 
 F32 = np.float32
 INF = np.inf
@@ -36,7 +35,7 @@ def test_signed_zero_direction_components(scene, algorithm):
             Dz[pick == k + 3, (k + 1) % 3] = zero
             Dz[pick == k + 3, (k + 2) % 3] = zero
         hits = tree.intersect(O, Dz, algorithm=algorithm)
-        check_against_oracle(V, T, O, Dz, hits)
+        nk_oracle.check_against_oracle(V, T, O, Dz, hits)
         answers.append(hits)
     assert np.array_equal(answers[0].prim, answers[1].prim)
     assert np.allclose(answers[0].t, answers[1].t, rtol=1e-6)
@@ -84,7 +83,7 @@ def test_grazing_rays_along_sphere_silhouette(algorithm):
     O = (a * r - 3 * b).astype(F32)
     D = b.astype(F32)
     hits = tree.intersect(O, D, algorithm=algorithm)
-    check_against_oracle(V, T, O, D, hits)
+    nk_oracle.check_against_oracle(V, T, O, D, hits)
 
 
 def test_coplanar_overlapping_triangles_tie_to_lower_id(algorithm):
@@ -173,7 +172,7 @@ def test_extreme_scales_and_offsets(scale, offset, algorithm):
     D = (D * scale).astype(F32)  # keep t of order 1
     hits = tree.intersect(O, D, algorithm=algorithm)
     assert hits.hit.sum() > 300
-    check_against_oracle(Vs, T, O, D, hits, t_rel=1e-4)
+    nk_oracle.check_against_oracle(Vs, T, O, D, hits, t_rel=1e-4)
 
 
 def test_all_triangles_in_one_plane(algorithm):

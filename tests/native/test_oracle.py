@@ -16,22 +16,6 @@ SMALL = {
 }
 
 
-def check_against_oracle(V, T, O, D, hits, tmin=0.0, tmax=np.inf, t_rel=1e-5):
-    t64, p64, ambiguous = nk_oracle.brute_force(V, T, O, D, tmin, tmax)
-    hit = hits.prim >= 0
-    wrong = (hit != np.isfinite(t64)) & ~ambiguous
-    assert not wrong.any(), f"{wrong.sum()} wrong hit/miss answers, first rays {np.nonzero(wrong)[0][:5].tolist()}"
-    both = hit & np.isfinite(t64) & ~ambiguous
-    tol = t_rel * nk_scenes.diagonal(V) / np.linalg.norm(D[both].astype(np.float64), axis=1)
-    dt = np.abs(hits.t[both] - t64[both])
-    assert np.all(dt <= tol), f"max |t - t64| = {dt.max()}"
-    diff = np.nonzero(both & (hits.prim != p64) & ~ambiguous)[0]
-    if len(diff):
-        t_ours = nk_oracle.t_of(V, T, O[diff], D[diff], hits.prim[diff])
-        assert np.allclose(t_ours, t64[diff], rtol=1e-5, atol=0), "prim differs from the oracle away from a tie"
-    return int(ambiguous.sum())
-
-
 @pytest.mark.parametrize("name", sorted(SMALL))
 def test_random_rays_match_float64_oracle(name, algorithm):
     V, T = SMALL[name]()
@@ -39,7 +23,7 @@ def test_random_rays_match_float64_oracle(name, algorithm):
     O, D = nk_scenes.random_rays(6000, V.min(0), V.max(0), seed=21)
     hits = tree.intersect(O, D, algorithm=algorithm)
     assert hits.hit.sum() > 300
-    ambiguous = check_against_oracle(V, T, O, D, hits)
+    ambiguous = nk_oracle.check_against_oracle(V, T, O, D, hits)
     assert ambiguous < 10
 
 
@@ -53,7 +37,7 @@ def test_ray_bounds_match_float64_oracle(name, algorithm):
     tmin = (rng.random(len(O)) * 0.8).astype(np.float32)
     tmax = (tmin + rng.random(len(O)) * 0.8).astype(np.float32)
     hits = tree.intersect(O, D, tmin=tmin, tmax=tmax, algorithm=algorithm)
-    check_against_oracle(V, T, O, D, hits, tmin, tmax)
+    nk_oracle.check_against_oracle(V, T, O, D, hits, tmin, tmax)
     occ = tree.occluded(O, D, tmin=tmin, tmax=tmax, algorithm=algorithm)
     assert np.array_equal(occ, hits.hit)
 
