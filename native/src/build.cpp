@@ -9,11 +9,12 @@
 // straddle the plane are clipped to each child voxel ("perfect splits"), and their few new
 // events are sorted and merged in. The tree stops subdividing where no split pays.
 //
-// Which side a triangle goes to, for a split at s on axis k (TA_B relies on this):
+// Which side a triangle goes to, for a split at s on axis k:
 //   max[k] <= s, non-planar  -> left        min[k] >= s, non-planar -> right
-//   planar at s              -> both        min < s < max           -> both, clipped
-// Planar triangles in the plane go to both children so that a ray starting in the plane
-// (which TA_B sends to one side only) still finds them.
+//   min < s < max            -> both, each clipped to its child
+//   planar at s              -> the side the SAH finds cheaper (Wald and Havran's choice)
+// A triangle touching the plane is listed on one side only; TA_B visits both children
+// whenever a ray comes within rounding of the plane (traverse.h), so it still finds it.
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -60,6 +61,7 @@ struct Subtree {
 struct Split {
   int axis = -1;
   float pos = 0.0f;
+  bool planar_left = true;  // where triangles lying in the plane go
   double cost = INFINITY;
 };
 
@@ -174,15 +176,20 @@ class Builder {
         while (i < ev.size() && ev[i].pos == p && ev[i].type() == kStart) ++n_start, ++i;
         nr -= n_planar + n_end;
         if (p > lo && p < hi) {
-          const double left_n = double(nl + n_planar), right_n = double(nr + n_planar);
           const double pl = (cap + rim * (double(p) - lo)) / area;
           const double pr = (cap + rim * (hi - double(p))) / area;
-          double cost = ct + ci * (pl * left_n + pr * right_n);
-          if (left_n == 0 || right_n == 0) cost *= bonus;
-          if (cost < best.cost) {
-            best.cost = cost;
-            best.axis = k;
-            best.pos = p;
+          for (int planar_left = 1; planar_left >= 0; --planar_left) {
+            const double left_n = double(nl + (planar_left ? n_planar : 0));
+            const double right_n = double(nr + (planar_left ? 0 : n_planar));
+            double cost = ct + ci * (pl * left_n + pr * right_n);
+            if (left_n == 0 || right_n == 0) cost *= bonus;
+            if (cost < best.cost) {
+              best.cost = cost;
+              best.axis = k;
+              best.pos = p;
+              best.planar_left = planar_left != 0;
+            }
+            if (n_planar == 0) break;
           }
         }
         nl += n_start + n_planar;
@@ -218,9 +225,9 @@ class Builder {
       const uint32_t t = e.tri(), type = e.type();
       if (type == kEnd && e.pos <= s) side[t] = kLeftOnly;
       else if (type == kStart && e.pos >= s) side[t] = kRightOnly;
-      else if (type == kPlanar && e.pos != s) side[t] = e.pos < s ? kLeftOnly : kRightOnly;
+      else if (type == kPlanar) side[t] = (e.pos < s || (e.pos == s && split.planar_left)) ? kLeftOnly : kRightOnly;
     }
-    // Straddling and in-plane triangles, once each (their axis-k start or planar event).
+    // Straddling triangles, once each (their axis-k start event).
     // Scratch vectors are per thread and keep their capacity from node to node.
     thread_local std::vector<uint32_t> both;
     thread_local std::vector<Event> new_left[3], new_right[3];

@@ -20,8 +20,8 @@ namespace sl {
 //                   other leaves: offset of its list in Tree::leaf_prims
 //
 // Children of an inner node cover [lo, split] (left) and [split, hi] (right) on its axis.
-// Triangles lying in the split plane, or touching it from the right, are referenced by both
-// children; see build.cpp for why TA_B needs that.
+// Only triangles crossing the split plane are referenced by both children; see build.cpp for
+// where triangles touching or lying in the plane go, and traverse.h for why that is exact.
 struct KdNode {
   union {
     float split;

@@ -15,7 +15,7 @@
 
 namespace sl {
 
-constexpr int kStackSize = 128;  // > the builder's hard depth limit (kHardDepthLimit) + 2
+constexpr int kStackSize = 128;  // TA_A: > the builder's hard depth limit (100) + 2
 
 // Clip the ray to the scene box. Axes with d[k] = +-0 constrain only by containment, so no
 // 0 * inf = NaN appears. The interval is widened by a few ulps so that a hit lying exactly on
@@ -46,34 +46,59 @@ inline bool clip_to_box(const Ray& r, const Box& b, float& t0, float& t1) {
 }
 
 // ---------------------------------------------------------------------------------------
-// TA_B (Havran). A stack of points on the ray: each holds its signed distance t, its
-// position, the far node to continue with, and the index of the previous exit point.
-// The decision at an inner node compares the entry and exit positions with the split
-// position: two comparisons, no division, and exact for origins lying in the plane.
+// TA_B (Havran). A stack of points on the ray: each holds its position, its signed distance
+// t, the far node to continue with, and the index of the previous exit point. At an inner
+// node the entry and exit positions are compared with the split position; no division, and a
+// crossing point gets its coordinate on the split axis set to the split exactly.
+//
+// Each point is kept as the box [lo, hi] around its computed position o + t d that holds the
+// exact position despite rounding. A point whose box contains the plane may truly lie on
+// either side, so it counts as "in the plane", and a segment touching the plane visits both
+// children (comparing box ends keeps the test at two comparisons on the common paths):
+//   entry \ exit    left           in plane          right
+//   left            left only      left, right       left, right
+//   in plane        right, left    both (nested)     left, right
+//   right           right, left    right, left       right only
+// This is what makes TA_B exact: a ray aimed at a vertex that lies on a split plane, or an
+// origin lying in a split plane, finds every triangle that touches the plane from either
+// side, without the builder listing such triangles on both sides. Away from planes the
+// decision is Havran's two comparisons.
 struct TabPoint {
-  float pos[3];
+  float lo[3], hi[3];  // the computed position widened by its rounding bound, per axis
   float t;
-  uint32_t node;  // the node to visit from here on; kNoNode ends the ray
+  uint32_t node;       // the node to visit from here on; kNoNode ends the ray
   int32_t prev;
-  uint32_t pad[2];  // 32 bytes: stack indexing becomes a shift
 };
-static_assert(sizeof(TabPoint) == 32, "TabPoint is indexed by shifting");
 
 // The two other axes of k without a division: (1 << k) & 3 maps 0, 1, 2 to 1, 2, 0.
 inline int next_axis(int k) { return (1 << k) & 3; }
 constexpr uint32_t kNoNode = 0xffffffffu;
 
-// Walks the subtree `start` over the segment [entry, exit]. Returns true when the query is
-// finished. A ray lying inside a split plane belongs to both children: the right one is
-// walked by a nested call over the same segment, then the walk goes on left (a ray can lie
-// in at most one split plane per axis on its way down, so nesting stays shallow).
+// o + t d carries at most ~5 float roundings relative to |o| + |t d| (t itself is computed
+// from a subtraction and a reciprocal); 2^-21 = 8 units in the last place leaves a margin.
+constexpr float kPointError = 1.0f / (1 << 21);
+// Along an axis with d[k] = +-0 the position is o[k] exactly, so its box has no width there:
+// a ray parallel to a plane is then on one side of it, or in it, at both ends alike.
+inline void set_point(TabPoint& p, const Ray& r, float t) {
+  const float err = kPointError * (r.max_abs_o + std::fabs(t) * r.max_abs_d);
+  for (int k = 0; k < 3; ++k) {
+    const float pos = r.o[k] + t * r.d[k];
+    p.lo[k] = pos - err * r.moving[k];
+    p.hi[k] = pos + err * r.moving[k];
+  }
+}
+
+// Stack use is bounded: the live points of a walk are its entry and the exit chain, at most
+// one per level below its start node, and a nested walk (a segment in a plane) starts just
+// above them with its two end points, so a ray uses at most depth + 2 * nesting + 2 slots,
+// below 3 * 100 (the builder's hard depth limit) + 8.
+constexpr int kTabStackSize = 3 * 100 + 8;
+
+// Walks the subtree `start` over the segment stack[base] -> stack[base + 1], using slots from
+// `base` up. Returns true when its last leaf said the query may stop.
 template <class Query>
-inline bool ta_b_walk(const Tree& tree, const Ray& r, Query& q, uint32_t start, const TabPoint& entry,
-                      const TabPoint& exit) {
-  TabPoint stack[kStackSize];
-  int en = 0, ex = 1;
-  stack[en] = entry;
-  stack[ex] = exit;
+inline bool ta_b_walk(const Tree& tree, const Ray& r, Query& q, uint32_t start, TabPoint* stack, int base) {
+  int en = base, ex = base + 1;
   stack[ex].node = kNoNode;
   stack[ex].prev = -1;
 
@@ -84,36 +109,46 @@ inline bool ta_b_walk(const Tree& tree, const Ray& r, Query& q, uint32_t start, 
     while (!node->is_leaf()) {
       const int k = node->axis();
       const float s = node->split;
-      const float e = stack[en].pos[k], x = stack[ex].pos[k];
-      uint32_t far_child;
-      if (e <= s) {
-        if (x < s) {  // entirely left
+      const TabPoint& E = stack[en];
+      const TabPoint& X = stack[ex];
+      bool left_first;
+      if (X.hi[k] < s) {            // exit left of the plane
+        if (E.hi[k] < s) {          // entirely left
           node = node + 1;
           continue;
         }
-        if (e == s) {
-          if (x > s) {  // starts in the plane, heading right
-            node = nodes + node->above_child();
-            continue;
-          }
-          // Lies in the plane (e == x == s): right child by a nested walk, then left.
-          ta_b_walk(tree, r, q, node->above_child(), stack[en], stack[ex]);
-          if (q.done()) return true;
-          node = node + 1;
-          continue;
-        }
-        far_child = node->above_child();  // crosses, or ends in the plane: left, then right
-        node = node + 1;
-      } else {
-        if (s < x) {  // entirely right
+        left_first = false;         // from the right (or the plane) to the left
+      } else if (X.lo[k] > s) {     // exit right of the plane
+        if (E.lo[k] > s) {          // entirely right
           node = nodes + node->above_child();
           continue;
         }
-        far_child = uint32_t(node - nodes) + 1;  // crosses, or ends in the plane: right, then left
-        node = nodes + node->above_child();
+        left_first = true;          // from the left (or the plane) to the right
+      } else if (E.hi[k] < s) {     // ends in the plane, coming from the left
+        left_first = true;
+      } else if (E.lo[k] > s) {     // ends in the plane, coming from the right
+        left_first = false;
+      } else if (r.d[k] != 0.0f) {  // both ends within rounding of the plane: it crosses
+        left_first = r.d[k] > 0.0f; // somewhere on the segment, or just touches it
+      } else {
+        // Lies in the plane (parallel to it, o[k] == s exactly): the right child by a nested
+        // walk over the same segment, then the left child. Live slots are en and the exit
+        // chain from ex, all <= max(en, ex), so the nested walk starts above them.
+        const int nb = (en > ex ? en : ex) + 1;
+        stack[nb] = stack[en];
+        stack[nb + 1] = stack[ex];
+        ta_b_walk(tree, r, q, node->above_child(), stack, nb);
+        if (q.done()) return true;
+        node = node + 1;
+        continue;
       }
+      const uint32_t left = uint32_t(node - nodes) + 1, right = node->above_child();
+      const uint32_t near_child = left_first ? left : right, far_child = left_first ? right : left;
       // Push the crossing point as the new exit; it must not overwrite the entry point.
-      const float t = (s - r.o[k]) * r.inv_d[k];
+      // t is kept on the segment: with an end within rounding of the plane it may not be.
+      float t = (s - r.o[k]) * r.inv_d[k];
+      if (!(t >= E.t)) t = E.t;
+      if (!(t <= X.t)) t = X.t;
       const int prev_exit = ex;
       ++ex;
       if (ex == en) ++ex;
@@ -121,10 +156,15 @@ inline bool ta_b_walk(const Tree& tree, const Ray& r, Query& q, uint32_t start, 
       p.prev = prev_exit;
       p.t = t;
       p.node = far_child;
+      const float err = kPointError * (r.max_abs_o + std::fabs(t) * r.max_abs_d);
       const int k1 = next_axis(k), k2 = next_axis(k1);
-      p.pos[k] = s;  // exact: later tests against this plane compare equal
-      p.pos[k1] = r.o[k1] + t * r.d[k1];
-      p.pos[k2] = r.o[k2] + t * r.d[k2];
+      const float p1 = r.o[k1] + t * r.d[k1], p2 = r.o[k2] + t * r.d[k2];
+      p.lo[k] = p.hi[k] = s;  // exact: the crossing lies in the plane
+      p.lo[k1] = p1 - err * r.moving[k1];
+      p.hi[k1] = p1 + err * r.moving[k1];
+      p.lo[k2] = p2 - err * r.moving[k2];
+      p.hi[k2] = p2 + err * r.moving[k2];
+      node = nodes + near_child;
     }
     if (q.leaf(tree, r, *node, stack[ex].t)) return true;
     en = ex;
@@ -138,16 +178,16 @@ template <class Query>
 inline void traverse_ta_b(const Tree& tree, const Ray& r, Query& q) {
   float a, b;
   if (tree.nodes.empty() || !clip_to_box(r, tree.bounds, a, b)) return;
-  TabPoint entry, exit;
+  TabPoint stack[kTabStackSize];
+  TabPoint& entry = stack[0];
+  TabPoint& exit = stack[1];
   entry.t = a;
   exit.t = b;
-  for (int k = 0; k < 3; ++k) {
-    entry.pos[k] = (a == 0.0f) ? r.o[k] : r.o[k] + a * r.d[k];
-    exit.pos[k] = r.o[k] + b * r.d[k];
-  }
-  entry.node = exit.node = kNoNode;
-  entry.prev = exit.prev = -1;
-  ta_b_walk(tree, r, q, 0, entry, exit);
+  set_point(entry, r, a);
+  set_point(exit, r, b);
+  entry.node = kNoNode;
+  entry.prev = -1;
+  ta_b_walk(tree, r, q, 0, stack, 0);
 }
 
 // ---------------------------------------------------------------------------------------

@@ -18,6 +18,8 @@ struct Ray {
   float d[3];
   float inv_d[3];  // 1/d per axis, +-inf where d is +-0 (the sign of zero is kept)
   float tmin, tmax;
+  float max_abs_o, max_abs_d;  // scale of o and d, for TA_B's rounding bounds
+  float moving[3];             // 1 where d[k] != 0, else 0 (o[k] + t d[k] is then exact)
   // Watertight shear: kz is the dominant axis of d; kx, ky follow it (swapped when d[kz] < 0
   // to keep the winding).
   int kx, ky, kz;
@@ -31,9 +33,12 @@ inline bool setup_ray(Ray& r, const float* o, const float* d, float tmin, float 
     r.o[k] = o[k];
     r.d[k] = d[k];
     r.inv_d[k] = 1.0f / d[k];
+    r.moving[k] = d[k] != 0.0f ? 1.0f : 0.0f;
   }
   r.tmin = tmin;
   r.tmax = tmax;
+  r.max_abs_o = std::fmax(std::fabs(o[0]), std::fmax(std::fabs(o[1]), std::fabs(o[2])));
+  r.max_abs_d = std::fmax(std::fabs(d[0]), std::fmax(std::fabs(d[1]), std::fabs(d[2])));
   if (!finite3(o) || !(tmin <= tmax)) return false;
   if (std::isnan(d[0]) || std::isnan(d[1]) || std::isnan(d[2]) || std::isinf(d[0]) || std::isinf(d[1]) ||
       std::isinf(d[2]))

@@ -21,9 +21,8 @@ VERTEX_ON_PLANE = ("TA_A picks children by the rounded plane distance t; a ray t
                    "lies on a split plane is sent to one child, and the only triangle the watertight "
                    "test accepts there touches the plane from the other side, so it is referenced in "
                    "the other child only (the build references touching triangles on one side)")
-# Where TA_A leaks on current main (measured; strict so the claim stays true). If the build
-# comes to reference triangles touching a split plane on both sides, the VERTEX_ON_PLANE
-# cases pass and their marks must go.
+# Where TA_A leaks on current main (measured; strict so the claim stays true). Which rays fail
+# depends on where the build puts its planes, so a change to the build can move these.
 
 
 def ta_a_reason(on_planes, offset):
@@ -39,7 +38,9 @@ def cases():
                 for alg in ("ta_b", "ta_a"):
                     marks = []
                     reason = ta_a_reason(on_planes, off)
-                    if alg == "ta_a" and mesh != "boxes" and reason:
+                    # The boxes' near-origin nudged case happens to miss every split plane.
+                    boxes_clean = mesh == "boxes" and not on_planes and off == "origin"
+                    if alg == "ta_a" and not boxes_clean and reason:
                         marks = [pytest.mark.xfail(strict=True, reason=reason)]
                     origin = "centre_on_planes" if on_planes else "centre_nudged"
                     yield pytest.param(mesh, on_planes, off, alg, marks=marks, id=f"{mesh}-{origin}-{off}-{alg}")
