@@ -12,7 +12,8 @@
 // Which side a triangle goes to, for a split at s on axis k:
 //   max[k] <= s, non-planar  -> left        min[k] >= s, non-planar -> right
 //   min < s < max            -> both, each clipped to its child
-//   planar at s              -> the side the SAH finds cheaper (Wald and Havran's choice)
+//   planar at s              -> the side the SAH finds cheaper (Wald and Havran's choice);
+//                               a plane on the node's boundary can cut them off into a flat cell
 // A triangle touching the plane is listed on one side only; TA_B visits both children
 // whenever a ray comes within rounding of the plane (traverse.h), so it still finds it.
 #include <algorithm>
@@ -175,7 +176,21 @@ class Builder {
         while (i < ev.size() && ev[i].pos == p && ev[i].type() == kPlanar) ++n_planar, ++i;
         while (i < ev.size() && ev[i].pos == p && ev[i].type() == kStart) ++n_start, ++i;
         nr -= n_planar + n_end;
-        if (p > lo && p < hi) {
+        if ((p == lo || p == hi) && n_planar > 0) {
+          // A plane on the node's boundary holding planar triangles (a floor, a wall) cuts
+          // them off into a flat cell, so rays through the rest of the node skip them. The
+          // other child keeps the node's box, so it is costed without the empty bonus.
+          const bool at_lo = p == lo;
+          const double flat = cap / area;
+          const double cost = ct + ci * (at_lo ? flat * double(n_planar) + double(nr)
+                                               : double(nl) + flat * double(n_planar));
+          if (cost < best.cost) {
+            best.cost = cost;
+            best.axis = k;
+            best.pos = p;
+            best.planar_left = at_lo;
+          }
+        } else if (p > lo && p < hi) {
           const double pl = (cap + rim * (double(p) - lo)) / area;
           const double pr = (cap + rim * (hi - double(p))) / area;
           for (int planar_left = 1; planar_left >= 0; --planar_left) {
