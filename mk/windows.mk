@@ -20,6 +20,8 @@ WINE64 := /usr/lib/wine/wine64
 WINESERVER64 := /usr/lib/wine/wineserver64
 # No Mono or Gecko install prompts while the throwaway prefix is created.
 WINE_ENV := WINEDEBUG=-all WINEDLLOVERRIDES="mscoree,mshtml=" WINELOADER=$(WINE64)
+# e.g. `make test-windows WINDOWS_DRIVER_ARGS="--scale 4"` for a larger random corpus.
+WINDOWS_DRIVER_ARGS ?=
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 
 TEST_TARGETS += test-windows
@@ -56,11 +58,11 @@ $(DRIVER_WINDOWS): $(DRIVER_SOURCES) $(WIN_TOOLCHAIN) | windows-deps
 # Wine run gets a fresh prefix (about 10 s to create), so runs never share state.
 test-windows: $(LIB) $(WIN_DLL) $(DRIVER_LINUX) $(DRIVER_WINDOWS) $(VENV)/.installed
 	mkdir -p $(WINDOWS_TEST_OUT)
-	set -o pipefail; $(DRIVER_LINUX) run $(LIB) $(WINDOWS_TEST_OUT)/linux.bin | tee $(WINDOWS_TEST_OUT)/linux.log
+	set -o pipefail; $(DRIVER_LINUX) run $(LIB) $(WINDOWS_TEST_OUT)/linux.bin $(WINDOWS_DRIVER_ARGS) | tee $(WINDOWS_TEST_OUT)/linux.log
 	@prefix=$$(mktemp -d /tmp/sightline-wine.XXXXXX); \
 	echo "windows: running $(DRIVER_WINDOWS) under Wine (WINEPREFIX=$$prefix)"; \
 	WINEPREFIX=$$prefix $(WINE_ENV) $(WINE64) $(DRIVER_WINDOWS) run $(WIN_DLL) \
-	  $(WINDOWS_TEST_OUT)/windows.bin > $(WINDOWS_TEST_OUT)/windows.log 2>&1; status=$$?; \
+	  $(WINDOWS_TEST_OUT)/windows.bin $(WINDOWS_DRIVER_ARGS) > $(WINDOWS_TEST_OUT)/windows.log 2>&1; status=$$?; \
 	WINEPREFIX=$$prefix $(WINESERVER64) -k 2>/dev/null; rm -rf "$$prefix"; \
 	tr -d '\r' < $(WINDOWS_TEST_OUT)/windows.log | tail -n 3; \
 	if [ $$status != 0 ]; then cat $(WINDOWS_TEST_OUT)/windows.log; exit $$status; fi
