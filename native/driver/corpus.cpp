@@ -45,7 +45,8 @@ void add_box(Scene& s, Vec3 lo, Vec3 hi) {
 // so vertices on shared edges are bit-identical.
 float grid_coord(float lo, float hi, int i, int n) { return lo + (hi - lo) * float(i) / float(n); }
 
-void add_grid_cube(Scene& s, Vec3 lo, Vec3 hi, int n, std::vector<Vec3>& vertices_out) {
+void add_grid_cube(Scene& s, Vec3 lo, Vec3 hi, int n, std::vector<Vec3>& vertices_out,
+                   std::vector<Vec3>& edge_midpoints_out) {
   const float l[3] = {lo.x, lo.y, lo.z}, h[3] = {hi.x, hi.y, hi.z};
   for (int axis = 0; axis < 3; ++axis) {
     for (int side = 0; side < 2; ++side) {
@@ -61,11 +62,16 @@ void add_grid_cube(Scene& s, Vec3 lo, Vec3 hi, int n, std::vector<Vec3>& vertice
           ids.push_back(s.add_vertex({p[0], p[1], p[2]}));
         }
       }
+      const size_t first = vertices_out.size() - ids.size();
       for (int j = 0; j < n; ++j) {
         for (int i = 0; i < n; ++i) {
           const int32_t a = ids[j * (n + 1) + i], b = a + 1, c = a + n + 2, d = a + n + 1;
           s.add_triangle(a, b, c);
           s.add_triangle(a, c, d);
+          // Midpoints of the edges a-b, a-d and the diagonal a-c (exact binary fractions).
+          const Vec3 pa = vertices_out[first + size_t(j * (n + 1) + i)];
+          for (int32_t other : {b, d, c})
+            edge_midpoints_out.push_back((pa + vertices_out[first + size_t(other - ids[0])]) * 0.5f);
         }
       }
     }
@@ -222,13 +228,12 @@ Case sphere_case() {
 Case grid_cube_case() {
   Case c;
   c.name = "closed_grid_cube_vertices_edges";
-  std::vector<Vec3> verts;
-  add_grid_cube(c.scene, {-1, -1, -1}, {1, 1, 1}, 4, verts);
+  std::vector<Vec3> verts, midpoints;
+  add_grid_cube(c.scene, {-1, -1, -1}, {1, 1, 1}, 4, verts, midpoints);
   const Vec3 eyes[3] = {{0, 0, 0}, {3, 0, 0}, {2.5f, 1.5f, -3}};
   for (const Vec3& e : eyes) {
     for (const Vec3& v : verts) c.rays.add(e, v - e, 0, kInf);
-    // Midpoints of grid edges (exact binary fractions): the shared edges of two triangles.
-    for (size_t i = 0; i + 1 < verts.size(); ++i) c.rays.add(e, (verts[i] + verts[i + 1]) * 0.5f - e, 0, kInf);
+    for (const Vec3& m : midpoints) c.rays.add(e, m - e, 0, kInf);  // edges shared by two triangles
     if (c.inside_rays == 0) c.inside_rays = c.rays.count();  // the first eye is the centre
   }
   return c;
