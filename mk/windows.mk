@@ -5,6 +5,7 @@
 #   make windows-dll    build/windows/sightline_kd.dll (static: needs only Windows' own DLLs)
 #   make test-windows   install what is missing, build both drivers and both libraries, run the
 #                       corpus natively and under Wine, compare bit for bit, check the DLL
+#                       and both platform zips (tests/windows/)
 
 WIN_BUILD := build/windows
 WIN_DLL := $(WIN_BUILD)/sightline_kd.dll
@@ -56,7 +57,7 @@ $(DRIVER_WINDOWS): $(DRIVER_SOURCES) $(WIN_TOOLCHAIN) | windows-deps
 
 # The Linux run uses the library the wrapper loads; the Wine run uses the DLL that ships. Each
 # Wine run gets a fresh prefix (about 10 s to create), so runs never share state.
-test-windows: $(LIB) $(WIN_DLL) $(DRIVER_LINUX) $(DRIVER_WINDOWS) $(VENV)/.installed
+test-windows: $(LIB) $(WIN_DLL) $(DRIVER_LINUX) $(DRIVER_WINDOWS) $(VENV)/.installed extension
 	mkdir -p $(WINDOWS_TEST_OUT)
 	set -o pipefail; $(DRIVER_LINUX) run $(LIB) $(WINDOWS_TEST_OUT)/linux.bin $(WINDOWS_DRIVER_ARGS) | tee $(WINDOWS_TEST_OUT)/linux.log
 	@prefix=$$(mktemp -d /tmp/sightline-wine.XXXXXX); \
