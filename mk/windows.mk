@@ -58,7 +58,7 @@ $(DRIVER_WINDOWS): $(DRIVER_SOURCES) $(WIN_TOOLCHAIN) | windows-deps
 # The Linux run uses the library the wrapper loads; the Wine run uses the DLL that ships. Each
 # Wine run gets a fresh prefix (about 10 s to create), so runs never share state.
 test-windows: $(LIB) $(WIN_DLL) $(DRIVER_LINUX) $(DRIVER_WINDOWS) $(VENV)/.installed extension
-	mkdir -p $(WINDOWS_TEST_OUT)
+	mkdir -p $(WINDOWS_TEST_OUT) && rm -f $(WINDOWS_TEST_OUT)/*.bin
 	set -o pipefail; $(DRIVER_LINUX) run $(LIB) $(WINDOWS_TEST_OUT)/linux.bin $(WINDOWS_DRIVER_ARGS) | tee $(WINDOWS_TEST_OUT)/linux.log
 	@prefix=$$(mktemp -d /tmp/sightline-wine.XXXXXX); \
 	echo "windows: running $(DRIVER_WINDOWS) under Wine (WINEPREFIX=$$prefix)"; \
