@@ -397,9 +397,11 @@ void build_tree(Tree& tree, SlProgress* progress) {
     }
     int spawn_depth = 0;
     while ((1 << spawn_depth) < threads) ++spawn_depth;
-    int max_depth = opt.max_depth > 0
-                        ? std::min(opt.max_depth, kHardDepthLimit)
-                        : std::min(kHardDepthLimit, int(std::lround(8 + 1.3 * std::log2(double(usable.size()) + 1))));
+    // pbrt's 8 + 1.3 log2(N), in integers so that every platform's libm gives the same tree.
+    int log2_n = 0;
+    while ((size_t(1) << (log2_n + 1)) <= usable.size()) ++log2_n;
+    int max_depth = opt.max_depth > 0 ? std::min(opt.max_depth, kHardDepthLimit)
+                                      : std::min(kHardDepthLimit, 8 + (13 * log2_n + 5) / 10);
     Subtree out;
     Builder builder(tree, opt, max_depth, spawn_depth, progress);
     builder.build(out, events, bounds, 0, usable.size());

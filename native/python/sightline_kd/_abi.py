@@ -6,6 +6,7 @@ because it is a plain C ABI loaded with ctypes, not a CPython extension module.
 """
 import ctypes
 import os
+import platform
 import sys
 
 ABI_VERSION = 1
@@ -58,8 +59,8 @@ class ProgressC(ctypes.Structure):
 
 def platform_tag():
     """Blender's platform name for this machine, e.g. 'linux-x64'."""
-    machine = os.uname().machine if hasattr(os, "uname") else os.environ.get("PROCESSOR_ARCHITECTURE", "")
-    arch = {"x86_64": "x64", "AMD64": "x64", "arm64": "arm64", "aarch64": "arm64"}.get(machine, machine)
+    machine = platform.machine().lower()
+    arch = {"x86_64": "x64", "amd64": "x64", "arm64": "arm64", "aarch64": "arm64"}.get(machine, machine)
     system = {"win32": "windows", "darwin": "macos"}.get(sys.platform, "linux" if sys.platform.startswith("linux") else sys.platform)
     return f"{system}-{arch}"
 
@@ -70,6 +71,7 @@ LIBRARY_NAMES = {
     "macos-arm64": "libsightline_kd.dylib",  # reserved: not built yet
     "macos-x64": "libsightline_kd.dylib",    # reserved: not built yet
 }
+BUILT_PLATFORMS = ("linux-x64", "windows-x64")
 
 
 def library_path():
@@ -78,9 +80,9 @@ def library_path():
         return override
     tag = platform_tag()
     name = LIBRARY_NAMES.get(tag)
-    if name is None:
-        raise OSError(f"sightline_kd has no native library for platform {tag!r}; "
-                      f"built platforms: {', '.join(sorted(LIBRARY_NAMES))}")
+    if name is None or tag not in BUILT_PLATFORMS:
+        raise OSError(f"sightline_kd is not built for platform {tag!r}; "
+                      f"it is built for: {', '.join(BUILT_PLATFORMS)}")
     return os.path.join(os.path.dirname(os.path.abspath(__file__)), "lib", name)
 
 
