@@ -1,0 +1,159 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""The engines the benchmark compares, behind one small interface.
+
+    e = Engine(...); e.build(V, T) -> dict(build_s, bytes, stats)
+    e.run(rays) -> Result (t and prim for closest hit, occ for occluded), timed by the caller.
+The Embree C harness runs in its own process and times itself (warm-up plus median).
+"""
+import json
+import os
+import subprocess
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+BIN = os.path.join(ROOT, "build", "bench")
+
+
+@dataclass
+class Result:
+    t: np.ndarray = None     # float32, inf on a miss
+    prim: np.ndarray = None  # int32, -1 on a miss
+    occ: np.ndarray = None   # bool
+
+    @property
+    def hit(self):
+        return self.occ if self.occ is not None else self.prim >= 0
+
+
+def _bounds(rays):
+    tmin = np.broadcast_to(np.float32(rays.tmin), (len(rays),))
+    tmax = np.broadcast_to(np.float32(rays.tmax), (len(rays),))
+    return tmin, tmax
+
+
+class Sightline:
+    def __init__(self, algorithm="ta_b", threads=1, **build_options):
+        self.algorithm, self.threads, self.options = algorithm, threads, build_options
+        self.tree = None
+
+    @property
+    def name(self):
+        return f"sightline {self.algorithm.upper().replace('_', '')}"
+
+    def build(self, V, T, share_with=None):
+        import sightline_kd as sk
+        if share_with is not None and share_with.tree is not None and share_with.options == self.options:
+            self.tree, self.build_info = share_with.tree, share_with.build_info
+            return self.build_info
+        t0 = time.perf_counter()
+        self.tree = sk.KDTree(V, T, **self.options)
+        wall = time.perf_counter() - t0
+        st = self.tree.stats
+        self.build_info = dict(build_s=st["build_seconds"], build_wall_s=wall, bytes=st["bytes"], stats=st)
+        return self.build_info
+
+    def run(self, rays):
+        if rays.query == "intersect":
+            h = self.tree.intersect(rays.O, rays.D, tmin=rays.tmin, tmax=rays.tmax, algorithm=self.algorithm,
+                                    threads=self.threads)
+            return Result(t=h.t, prim=h.prim)
+        return Result(occ=self.tree.occluded(rays.O, rays.D, tmin=rays.tmin, tmax=rays.tmax,
+                                             algorithm=self.algorithm, threads=self.threads))
+
+
+class Embreex:
+    name = "embreex"
+    threads = 1
+
+    def __init__(self, robust=True):
+        self.robust = robust
+
+    def build(self, V, T, share_with=None):
+        from embreex import rtcore_scene
+        from embreex.mesh_construction import TriangleMesh
+        t0 = time.perf_counter()
+        self.scene = rtcore_scene.EmbreeScene(robust=self.robust)
+        TriangleMesh(self.scene, V, T)
+        # Embree builds lazily on the first query: one empty-ish query forces the build
+        self.scene.run(np.zeros((1, 3), np.float32), np.ones((1, 3), np.float32))
+        self.build_info = dict(build_s=time.perf_counter() - t0, bytes=None, stats={})
+        return self.build_info
+
+    def run(self, rays):
+        if rays.tmin != 0:
+            raise ValueError("embreex fixes tnear at 0")
+        dists = np.full(len(rays), rays.tmax, np.float32) if np.isfinite(rays.tmax) else None
+        if rays.query == "intersect":
+            out = self.scene.run(rays.O, rays.D, dists=dists, output=1)
+            prim = out["primID"].astype(np.int32)
+            t = np.where(prim >= 0, out["tfar"], np.inf).astype(np.float32)
+            return Result(t=t, prim=prim)
+        occ = self.scene.run(rays.O, rays.D, dists=dists, query="OCCLUDED")
+        return Result(occ=np.asarray(occ) == 0)
+
+
+def write_scene(folder, V, T):
+    os.makedirs(folder, exist_ok=True)
+    np.ascontiguousarray(V, np.float32).tofile(os.path.join(folder, "V.f32"))
+    np.ascontiguousarray(T, np.int32).tofile(os.path.join(folder, "T.i32"))
+
+
+def write_rays(folder, rays):
+    tmin, tmax = _bounds(rays)
+    np.ascontiguousarray(rays.O, np.float32).tofile(os.path.join(folder, "O.f32"))
+    np.ascontiguousarray(rays.D, np.float32).tofile(os.path.join(folder, "D.f32"))
+    np.ascontiguousarray(tmin, np.float32).tofile(os.path.join(folder, "tmin.f32"))
+    np.ascontiguousarray(tmax, np.float32).tofile(os.path.join(folder, "tmax.f32"))
+
+
+class EmbreeC:
+    """Embree's C API (Debian's libembree3) through bench/embree_harness/embree_bench."""
+
+    def __init__(self, threads=1, robust=True, runs=5):
+        self.threads, self.robust, self.runs = threads, robust, runs
+        self.name = "Embree C API"
+
+    def run_folder(self, folder, query):
+        exe = os.path.join(BIN, "embree_bench")
+        out = subprocess.run([exe, folder, query, str(self.threads), str(self.runs), str(int(self.robust))],
+                             capture_output=True, text=True, check=True)
+        info = json.loads(out.stdout.strip().splitlines()[-1])
+        if query == "intersect":
+            t = np.fromfile(os.path.join(folder, "embree_t.f32"), np.float32)
+            prim = np.fromfile(os.path.join(folder, "embree_prim.i32"), np.int32)
+            return info, Result(t=t, prim=prim)
+        return info, Result(occ=np.fromfile(os.path.join(folder, "embree_occ.u8"), np.uint8).astype(bool))
+
+
+class Mathutils:
+    """Blender's mathutils BVHTree.ray_cast, one ray per Python call, on a sample of the rays."""
+    name = "mathutils BVHTree"
+    threads = 1
+
+    def build(self, V, T, share_with=None):
+        import bpy  # noqa: F401  (mathutils ships inside the bpy module)
+        from mathutils.bvhtree import BVHTree
+        t0 = time.perf_counter()
+        self.bvh = BVHTree.FromPolygons(V.tolist(), T.tolist(), all_triangles=True)
+        self.build_info = dict(build_s=time.perf_counter() - t0, bytes=None, stats={})
+        return self.build_info
+
+    def run(self, rays):
+        from mathutils import Vector
+        O, D = rays.O.astype(np.float64), rays.D.astype(np.float64)
+        length = np.linalg.norm(D, axis=1)
+        reach = length * rays.tmax if np.isfinite(rays.tmax) else np.full(len(D), 1.0e30)
+        t = np.full(len(O), np.inf, np.float32)
+        prim = np.full(len(O), -1, np.int32)
+        cast = self.bvh.ray_cast
+        for i in range(len(O)):
+            loc, nrm, idx, dist = cast(Vector(O[i]), Vector(D[i]), reach[i])
+            if idx is not None:
+                prim[i] = idx
+                t[i] = dist / length[i]
+        if rays.query == "intersect":
+            return Result(t=t, prim=prim)
+        return Result(occ=prim >= 0)

@@ -1,0 +1,55 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""What the numbers came from: CPU model, cores, load, versions."""
+import os
+import platform
+import time
+
+
+def load():
+    try:
+        return os.getloadavg()
+    except OSError:
+        return (float("nan"),) * 3
+
+
+def _cpu_model():
+    try:
+        with open("/proc/cpuinfo") as f:
+            for line in f:
+                if line.startswith("model name"):
+                    return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or "unknown"
+
+
+def _versions():
+    out = {"python": platform.python_version()}
+    try:
+        import numpy
+        out["numpy"] = numpy.__version__
+    except ImportError:
+        pass
+    try:
+        from importlib.metadata import version
+        out["embreex"] = version("embreex")
+    except Exception:
+        pass
+    try:
+        import sightline_kd
+        out["sightline_kd"] = sightline_kd.version()
+    except Exception:
+        out["sightline_kd"] = "not built"
+    return out
+
+
+def describe():
+    return dict(cpu=_cpu_model(), cores=os.cpu_count(), load_start=load(), kernel=platform.release(),
+                date=time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()), versions=_versions())
+
+
+def summary(info):
+    la = info["load_start"]
+    v = ", ".join(f"{k} {val}" for k, val in info["versions"].items())
+    return (f"machine: {info['cpu']}, {info['cores']} cores, load {la[0]:.2f} {la[1]:.2f} {la[2]:.2f}, "
+            f"Linux {info['kernel']}, {info['date']}; {v}")

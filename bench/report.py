@@ -1,0 +1,223 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""latest.csv (every row), latest.md (summaries, then every row) and speed_vs_error.png."""
+import csv
+import math
+import os
+from collections import defaultdict
+
+from .machine import summary
+
+RAYSETS = ("camera", "shadow_point", "shadow_area", "random")
+SEED_TAB_TAA = "1.54 to 2.10"
+COLUMNS = ["scene", "family", "triangles", "rays", "n_rays", "engine", "threads", "settings", "mrays", "vs_embreex",
+           "build_s", "bytes", "bytes_per_tri", "oracle_rays", "ambiguous", "disagree", "false_hits", "leaks",
+           "t_err_p99", "t_err_max", "note"]
+
+
+def _f(x, digits=2):
+    if x is None or (isinstance(x, float) and math.isnan(x)):
+        return "-"
+    if isinstance(x, float):
+        if x != 0 and (abs(x) < 10 ** -digits or abs(x) >= 1e5):
+            return f"{x:.1e}"
+        return f"{x:.{digits}f}"
+    return str(x)
+
+
+def _table(header, rows):
+    out = ["| " + " | ".join(header) + " |", "|" + "|".join("---" for _ in header) + "|"]
+    out += ["| " + " | ".join(_f(c) if not isinstance(c, str) else c for c in r) + " |" for r in rows]
+    return "\n".join(out)
+
+
+def _geomean(xs):
+    xs = [x for x in xs if x and x > 0]
+    return math.exp(sum(map(math.log, xs)) / len(xs)) if xs else None
+
+
+def _main_rows(rows):
+    return [r for r in rows if not r.get("sweep")]
+
+
+def _index(rows):
+    """(scene, rays, engine, threads) -> row, for the default settings."""
+    return {(r["scene"], r["rays"], r["engine"], r["threads"]): r for r in _main_rows(rows)}
+
+
+def _scenes(rows):
+    seen = []
+    for r in _main_rows(rows):
+        if r["scene"] not in seen:
+            seen.append(r["scene"])
+    return seen
+
+
+def ratio_table(rows, engine, threads, against, against_threads, title_cols=RAYSETS, only=None):
+    idx = _index(rows)
+    out = []
+    for s in _scenes(rows):
+        if only and not any(s.startswith(o + "-") for o in only):
+            continue
+        vals = []
+        for rs in title_cols:
+            a, b = idx.get((s, rs, engine, threads)), idx.get((s, rs, against, against_threads))
+            vals.append(a["mrays"] / b["mrays"] if a and b and b["mrays"] else None)
+        if any(v is not None for v in vals):
+            out.append([s] + vals + [_geomean(vals)])
+    return out
+
+
+def speed_table(rows, engine, threads):
+    idx = _index(rows)
+    out = []
+    for s in _scenes(rows):
+        vals = [idx.get((s, rs, engine, threads), {}).get("mrays") for rs in RAYSETS]
+        if any(v is not None for v in vals):
+            out.append([s] + vals)
+    return out
+
+
+def build_table(rows):
+    out, done = [], set()
+    for r in _main_rows(rows):
+        if r["engine"].startswith("sightline") and r["threads"] == 1 and r["scene"] not in done and r["bytes"]:
+            done.add(r["scene"])
+            out.append([r["scene"], r["triangles"], r["build_s"], r["build_s"] / r["triangles"] * 1e6, r["bytes_per_tri"]])
+    return out
+
+
+def error_table(rows):
+    agg = defaultdict(lambda: dict(rays=0, oracle=0, amb=0, dis=0, fh=0, lk=0, p99=0.0, mx=0.0))
+    for r in _main_rows(rows):
+        a = agg[(r["engine"], r["threads"])]
+        a["rays"] += r["n_rays"]
+        a["oracle"] += r.get("oracle_rays") or 0
+        a["amb"] += r.get("ambiguous") or 0
+        a["dis"] += r.get("disagree") or 0
+        a["fh"] += r.get("false_hits") or 0
+        a["lk"] += r.get("leaks") or 0
+        for k, key in (("p99", "t_err_p99"), ("mx", "t_err_max")):
+            v = r.get(key)
+            if v is not None and not math.isnan(v):
+                a[k] = max(a[k], v)
+    return [[e, t, a["rays"], a["oracle"], a["amb"], a["dis"], a["fh"], a["lk"], a["p99"], a["mx"]]
+            for (e, t), a in agg.items()]
+
+
+def write(folder, rows, offset_rows, info):
+    os.makedirs(folder, exist_ok=True)
+    paths = []
+    csv_path = os.path.join(folder, "latest.csv")
+    with open(csv_path, "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=COLUMNS + ["sweep"], extrasaction="ignore")
+        w.writeheader()
+        for r in rows:
+            w.writerow(r)
+    paths.append(csv_path)
+    png = plot(os.path.join(folder, "speed_vs_error.png"), rows)
+    if png:
+        paths.append(png)
+    md_path = os.path.join(folder, "latest.md")
+    with open(md_path, "w") as f:
+        f.write(markdown(rows, offset_rows, info, png))
+    paths.append(md_path)
+    return paths
+
+
+def markdown(rows, offset_rows, info, png):
+    cores = info["cores"]
+    L = [f"# Sightline benchmark ({info['mode']} run)", "",
+         f"{summary(info)}. Load at the end: " + " ".join(f"{x:.2f}" for x in info["load_end"]) +
+         f". Took {info['seconds']:.0f} s.", "",
+         "Speeds are medians of the timed runs after one warm-up, all engines on the same rays in one run. "
+         "Error is against a float64 oracle (brute force over every triangle, with an error bound per test; "
+         "`ambiguous` rays lie within that bound of an edge or of tmin/tmax and are not scored). "
+         "`false hits`: a hit the oracle rules out, or a claimed triangle that float64 says is missed by "
+         "more than float32 rounding; `leaks`: a miss where a hit is certain, or a hit behind a surface "
+         "that some engine's float64-verified hit shows is nearer. t error is relative, against float64 "
+         "recomputed on the claimed triangle.", ""]
+    if png:
+        L += [f"![speed against error]({os.path.basename(png)})", ""]
+    have_sl = any(r["engine"].startswith("sightline") for r in rows)
+    if have_sl:
+        L += ["## TA_B against embreex (1 thread; target >= 1.0)", "",
+              _table(["scene", *RAYSETS, "geomean"], ratio_table(rows, "sightline TAB", 1, "embreex", 1)), ""]
+        L += ["## TA_B against Embree's C API per thread (target >= 0.5)", "",
+              _table(["scene", *RAYSETS, "geomean"], ratio_table(rows, "sightline TAB", 1, "Embree C API", 1)), ""]
+        L += [f"## TA_B / TA_A per SPD scene (1 thread; the seed reports {SEED_TAB_TAA}; target >= 1.5)", "",
+              _table(["scene", *RAYSETS, "geomean"], ratio_table(rows, "sightline TAB", 1, "sightline TAA", 1,
+                                                               only=("balls", "gears", "mount", "rings", "teapot", "tetra", "tree"))), ""]
+        if cores > 1:
+            L += [f"## Threads: TA_B {cores} threads / 1 thread (target >= 1.8)", "",
+                  _table(["scene", *RAYSETS, "geomean"], ratio_table(rows, "sightline TAB", cores, "sightline TAB", 1)), ""]
+            L += [f"## Threads: Embree C API {cores} threads / 1 thread (for scale)", "",
+                  _table(["scene", *RAYSETS, "geomean"], ratio_table(rows, "Embree C API", cores, "Embree C API", 1)), ""]
+        L += ["## Build (sightline, default settings; targets: <= 2 s per million triangles, <= 40 bytes per triangle)", "",
+              _table(["scene", "triangles", "build s", "s per M triangles", "bytes per triangle"], build_table(rows)), ""]
+        L += ["## TA_B Mrays/s, 1 thread", "", _table(["scene", *RAYSETS], speed_table(rows, "sightline TAB", 1)), ""]
+    L += ["## embreex Mrays/s (1 thread)", "", _table(["scene", *RAYSETS], speed_table(rows, "embreex", 1)), ""]
+    L += ["## Errors, all scenes and ray sets", "",
+          _table(["engine", "threads", "rays", "oracle rays", "ambiguous", "disagree", "false hits", "leaks",
+                  "t err p99 (max over sets)", "t err max"], error_table(rows)), ""]
+    sweep = [r for r in rows if r.get("sweep")]
+    if sweep:
+        L += ["## Build settings (TA_B, 1 thread)", "",
+              _table(["scene", "rays", "settings", "Mrays/s", "x embreex", "build s", "bytes/tri", "disagree",
+                      "false hits", "leaks", "tree"],
+                     [[r["scene"], r["rays"], r["settings"], r["mrays"], r["vs_embreex"], r["build_s"],
+                       r["bytes_per_tri"], r["disagree"], r["false_hits"], r["leaks"], r["note"]] for r in sweep]), ""]
+    if offset_rows:
+        L += ["## Shadow-ray offset strategies (point light, against the intended answer)", "",
+              "The intended answer starts at the exact surface point and ignores the source triangle. "
+              "`rtg`: Ray Tracing Gems ch. 6 integer-ULP offset along the normal; `eps`: 1e-4 of the scene size "
+              "along the normal; `none`: the float32 surface point itself.", "",
+              _table(["scene", "offset", "engine", "rays", "wrong", "false shadow", "light leak", "ambiguous"],
+                     [[r["scene"], r["offset"], r["engine"], r["rays"], r["wrong"], r["false_shadow"], r["light_leak"],
+                       r["ambiguous"]] for r in offset_rows]), ""]
+    L += ["## Every row", "",
+          _table(["scene", "rays", "engine", "thr", "settings", "Mrays/s", "x embreex", "build s", "B/tri",
+                  "oracle", "amb", "disagree", "false", "leaks", "t err p99", "t err max"],
+                 [[r["scene"], r["rays"], r["engine"], r["threads"], r["settings"], r["mrays"], r.get("vs_embreex"),
+                   r["build_s"], r["bytes_per_tri"], r.get("oracle_rays"), r.get("ambiguous"), r.get("disagree"),
+                   r.get("false_hits"), r.get("leaks"), r.get("t_err_p99"), r.get("t_err_max")]
+                  for r in _main_rows(rows)]), ""]
+    return "\n".join(L)
+
+
+def plot(path, rows):
+    try:
+        import matplotlib
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError:
+        return None
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(12, 5))
+    markers = dict(camera="o", shadow_point="^", shadow_area="v", random="s")
+    groups = defaultdict(list)
+    for r in rows:
+        key = f"{r['engine']} x{r['threads']}" + (" (settings sweep)" if r.get("sweep") else "")
+        groups[key].append(r)
+    for i, (key, rs) in enumerate(sorted(groups.items())):
+        color = f"C{i % 10}"
+        for r in rs:
+            n = max(1, r.get("oracle_rays") or 0)
+            wrong = ((r.get("disagree") or 0) + (r.get("false_hits") or 0) + (r.get("leaks") or 0)) / n
+            a1.scatter(r["mrays"], max(wrong, 1e-7), color=color, marker=markers.get(r["rays"], "o"), s=14, alpha=0.7)
+            p99 = r.get("t_err_p99")
+            if p99 is not None and not math.isnan(p99):
+                a2.scatter(r["mrays"], max(p99, 1e-12), color=color, marker=markers.get(r["rays"], "o"), s=14, alpha=0.7)
+        a1.scatter([], [], color=color, label=key)
+    for a in (a1, a2):
+        a.set_xscale("log")
+        a.set_yscale("log")
+        a.set_xlabel("Mrays/s (higher is better)")
+        a.grid(True, which="both", alpha=0.3)
+    a1.set_ylabel("wrong answers per oracle ray (1e-7 = none)")
+    a2.set_ylabel("relative t error, p99")
+    a1.legend(fontsize=7, loc="upper left")
+    a1.set_title("hit/miss errors vs speed  (o camera, ^ point, v area, s random)", fontsize=9)
+    a2.set_title("t error vs speed", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path

@@ -1,0 +1,276 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""`make bench`: speed against error for every (scene, rays, engine, settings), side by side.
+
+    python -m bench.run [--quick] [--scenes balls,city] [--rays N] [--runs N] [--no-sweep]
+
+Every engine answers the same rays in one process (the Embree C harness in a child process,
+timing itself the same way): one warm-up, then the median of --runs runs, the engines
+interleaved run by run so that the machine's drift hits them alike.
+"""
+import argparse
+import os
+import statistics
+import sys
+import tempfile
+import time
+
+import numpy as np
+
+from . import engines, machine, oracle, rays, report, scenes
+
+RESULTS = os.path.join(os.path.dirname(os.path.abspath(__file__)), "results")
+
+QUICK = dict(sizes={name: [10_000] for name in scenes.NAMES}, rays=10_000, runs=5, oracle_sample=10_000,
+             mathutils_sample=300, mathutils_max_tris=20_000, sweep_scenes=[("city", 10_000)], sweep="short")
+FULL = dict(sizes={**{name: [10_000, 100_000, 1_000_000] for name in scenes.SPD_NAMES},
+                   **{name: [10_000, 100_000] for name in ("suzanne", "city", "grass", "room")}},
+            rays=100_000, runs=5, oracle_sample=20_000, mathutils_sample=2000, mathutils_max_tris=200_000,
+            sweep_scenes=[("balls", 100_000), ("city", 100_000), ("suzanne", 60_000)], sweep="full")
+
+
+def sightline_available():
+    try:
+        import sightline_kd
+        sightline_kd.version()
+        return True
+    except (ImportError, OSError) as exc:
+        print(f"sightline_kd not available ({exc}); measuring the other engines only", file=sys.stderr)
+        return False
+
+
+def timed(engine_list, rs, runs):
+    """Warm-up once, then `runs` interleaved rounds; returns {engine: (median_s, times, result)}."""
+    out = {}
+    for e in engine_list:
+        out[e] = [None, [], e.run(rs)]
+    for _ in range(runs):
+        for e in engine_list:
+            t0 = time.perf_counter()
+            e.run(rs)
+            out[e][1].append(time.perf_counter() - t0)
+    for e in engine_list:
+        out[e][0] = statistics.median(out[e][1])
+    return out
+
+
+def sweep_settings(kind):
+    base = [("default", {})]
+    if kind == "short":
+        return base + [("leaf=1", dict(max_leaf_size=1)), ("no perfect splits", dict(perfect_splits=False))]
+    return base + [
+        ("Ci=20", dict(traversal_cost=1.0, intersection_cost=20.0)),
+        ("Ci=40", dict(traversal_cost=1.0, intersection_cost=40.0)),
+        ("Ci=160", dict(traversal_cost=1.0, intersection_cost=160.0)),
+        ("Ct=15 Ci=20 (Mitsuba)", dict(traversal_cost=15.0, intersection_cost=20.0)),
+        ("empty bonus 0", dict(empty_bonus=0.0)),
+        ("leaf=1", dict(max_leaf_size=1)),
+        ("leaf=4", dict(max_leaf_size=4)),
+        ("leaf=8", dict(max_leaf_size=8)),
+        ("no perfect splits", dict(perfect_splits=False)),
+    ]
+
+
+class Bench:
+    def __init__(self, cfg, args):
+        self.cfg, self.args = cfg, args
+        self.rows = []
+        self.offset_rows = []
+        self.have_sightline = sightline_available()
+        self.cores = os.cpu_count() or 1
+        self.work = tempfile.mkdtemp(prefix="sightline-bench-")
+
+    def row(self, scene, rs, engine_name, threads, settings, mrays, build, err, note=""):
+        r = dict(scene=scene.label, family=scene.name, triangles=len(scene.T), rays=rs.name, n_rays=len(rs),
+                 engine=engine_name, threads=threads, settings=settings, mrays=mrays,
+                 build_s=build.get("build_s"), bytes=build.get("bytes"), note=note, **err)
+        r["bytes_per_tri"] = r["bytes"] / max(1, len(scene.T)) if r["bytes"] else None
+        self.rows.append(r)
+        return r
+
+    def engines_for(self, scene):
+        eng = []
+        if self.have_sightline:
+            for alg in ("ta_b", "ta_a"):
+                eng.append(engines.Sightline(alg, threads=1))
+                if self.cores > 1:
+                    eng.append(engines.Sightline(alg, threads=self.cores))
+        eng.append(engines.Embreex())
+        return eng
+
+    def scene(self, name, size):
+        t0 = time.perf_counter()
+        scene = scenes.load(name, size)
+        folder = os.path.join(self.work, scene.label)
+        engines.write_scene(folder, scene.V, scene.T)
+        eng = self.engines_for(scene)
+        builds = {}
+        first = None
+        for e in eng:
+            try:
+                builds[e] = e.build(scene.V, scene.T, share_with=first if isinstance(e, engines.Sightline) else None)
+                if isinstance(e, engines.Sightline) and first is None:
+                    first = e
+            except Exception as exc:  # a failing engine is reported, not fatal
+                print(f"  {e.name}: build failed: {exc}", file=sys.stderr)
+        eng = [e for e in eng if e in builds]
+        mu = None
+        if len(scene.T) <= self.cfg["mathutils_max_tris"] and not self.args.no_mathutils:
+            mu = engines.Mathutils()
+            builds[mu] = mu.build(scene.V, scene.T)
+        for rs in rays.standard_sets(scene, self.cfg["rays"]):
+            self.ray_set(scene, folder, rs, eng, builds, mu)
+        print(f"  {scene.label}: {time.perf_counter() - t0:.1f} s", flush=True)
+
+    def ray_set(self, scene, folder, rs, eng, builds, mu):
+        engines.write_rays(folder, rs)
+        timing = timed(eng, rs, self.cfg["runs"])
+        n = len(rs)
+        sample = np.arange(n) if n <= self.cfg["oracle_sample"] else np.sort(
+            np.random.default_rng(0).choice(n, self.cfg["oracle_sample"], replace=False))
+        verdict = oracle.brute(folder, rs, sample)
+        results = {e: timing[e][2] for e in eng}
+        c_rows = []
+        for th in sorted({1, self.cores}):
+            try:
+                info, res = engines.EmbreeC(threads=th, runs=self.cfg["runs"]).run_folder(folder, rs.query)
+                c_rows.append((th, info, res))
+            except Exception as exc:
+                print(f"  Embree C harness failed: {exc}", file=sys.stderr)
+        # nearest verified hit of any engine: catches one that passes through a surface
+        nearest = None
+        if rs.query == "intersect":
+            nearest = np.full(n, np.inf)
+            for res in list(results.values()) + [r for _, _, r in c_rows]:
+                t64, valid = oracle.claimed(scene.V, scene.T, rs, res.prim)
+                ok = (res.prim >= 0) & valid
+                nearest[ok] = np.minimum(nearest[ok], t64[ok])
+        ref = None
+        for e in eng:
+            if isinstance(e, engines.Embreex):
+                ref = n / timing[e][0] / 1e6
+        for e in eng:
+            mrays = n / timing[e][0] / 1e6
+            err = oracle.measure(scene.V, scene.T, rs, results[e], verdict, nearest)
+            r = self.row(scene, rs, e.name, e.threads, "default", mrays, builds[e], err)
+            r["vs_embreex"] = mrays / ref if ref else None
+        for th, info, res in c_rows:
+            err = oracle.measure(scene.V, scene.T, rs, res, verdict, nearest)
+            r = self.row(scene, rs, "Embree C API", th, f"robust, {info['version']}", info["mrays"],
+                         dict(build_s=info["build_s"]), err)
+            r["vs_embreex"] = info["mrays"] / ref if ref else None
+        if mu is not None:
+            m = min(self.cfg["mathutils_sample"], n)
+            sub = rays.RaySet(rs.name, rs.query, rs.O[sample[:m]], rs.D[sample[:m]], rs.tmin, rs.tmax)
+            t0 = time.perf_counter()
+            res = mu.run(sub)
+            mrays = m / (time.perf_counter() - t0) / 1e6
+            sub_verdict = oracle.Verdict(np.arange(m), verdict.t[:m], verdict.prim[:m], verdict.flag[:m])
+            err = oracle.measure(scene.V, scene.T, sub, res, sub_verdict, None)
+            r = self.row(scene, sub, mu.name, 1, f"Python loop, {m} rays", mrays, builds[mu], err)
+            r["vs_embreex"] = mrays / ref if ref else None
+
+    def sweep(self):
+        if not self.have_sightline:
+            return
+        for name, size in self.cfg["sweep_scenes"]:
+            scene = scenes.load(name, size)
+            folder = os.path.join(self.work, scene.label)
+            engines.write_scene(folder, scene.V, scene.T)
+            sets = rays.standard_sets(scene, self.cfg["rays"])
+            ref = engines.Embreex()
+            ref.build(scene.V, scene.T)
+            verdicts = []
+            for rs in sets:
+                engines.write_rays(folder, rs)
+                n = len(rs)
+                sample = np.arange(min(n, self.cfg["oracle_sample"]))
+                verdicts.append(oracle.brute(folder, rs, sample))
+            for label, opts in sweep_settings(self.cfg["sweep"]):
+                e = engines.Sightline("ta_b", threads=1, **opts)
+                try:
+                    b = e.build(scene.V, scene.T)
+                except Exception as exc:
+                    print(f"  sweep {label}: build failed: {exc}", file=sys.stderr)
+                    continue
+                for rs, verdict in zip(sets, verdicts):
+                    timing = timed([e, ref], rs, self.cfg["runs"])
+                    mrays = len(rs) / timing[e][0] / 1e6
+                    err = oracle.measure(scene.V, scene.T, rs, timing[e][2], verdict, None)
+                    r = self.row(scene, rs, e.name, 1, label, mrays, b, err)
+                    r["vs_embreex"] = mrays / (len(rs) / timing[ref][0] / 1e6)
+                    r["sweep"] = True
+                    st = b["stats"]
+                    r["note"] = f"depth {st['max_depth']}, leaves {st['leaves']}, refs/tri {st['triangle_refs'] / max(1, st['triangles']):.2f}, SAH {st['sah_cost']:.1f}"
+            print(f"  sweep {scene.label} done", flush=True)
+
+    def offsets(self):
+        """Shadow-ray offset strategies against the intended answer (exact surface point, source
+        triangle skipped): wrong shadows (self-hits) and light leaks per engine."""
+        for name, size in self.cfg["sweep_scenes"][:2]:
+            scene = scenes.load(name, size)
+            folder = os.path.join(self.work, scene.label)
+            engines.write_scene(folder, scene.V, scene.T)
+            eng = self.engines_for(scene)
+            eng = [e for e in eng if e.threads == 1]
+            first = None
+            for e in eng:
+                e.build(scene.V, scene.T, share_with=first if isinstance(e, engines.Sightline) else None)
+                first = first or (e if isinstance(e, engines.Sightline) else None)
+            for strategy in rays.OFFSETS:
+                rs = rays.shadow(scene.V, scene.T, scene.view, min(self.cfg["rays"], 20_000), "point", strategy)
+                engines.write_rays(folder, rs)
+                idx = np.arange(len(rs))
+                intended = oracle.brute(folder, rs, idx, intended=True)
+                for e in eng:
+                    hit = e.run(rs).hit
+                    sure = ~intended.ambiguous
+                    self.offset_rows.append(dict(
+                        scene=scene.label, offset=strategy, engine=e.name, rays=len(rs),
+                        wrong=int(np.count_nonzero(sure & (hit != intended.hit))),
+                        false_shadow=int(np.count_nonzero(hit & intended.miss)),
+                        light_leak=int(np.count_nonzero(~hit & intended.hit)),
+                        ambiguous=int(np.count_nonzero(intended.ambiguous))))
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="small scenes and few rays: under a minute")
+    ap.add_argument("--scenes", help="comma-separated scene names (default: all)")
+    ap.add_argument("--sizes", help="comma-separated triangle counts, e.g. 10000,100000")
+    ap.add_argument("--rays", type=int, help="rays per set")
+    ap.add_argument("--runs", type=int, help="timed runs after the warm-up (median is reported)")
+    ap.add_argument("--no-sweep", action="store_true")
+    ap.add_argument("--no-mathutils", action="store_true")
+    ap.add_argument("--out", default=RESULTS)
+    args = ap.parse_args(argv)
+    cfg = dict(QUICK if args.quick else FULL)
+    if args.rays:
+        cfg["rays"] = args.rays
+    if args.runs:
+        cfg["runs"] = max(5, args.runs) if not args.quick else args.runs
+    names = args.scenes.split(",") if args.scenes else list(cfg["sizes"])
+    for n in names:
+        if n not in scenes.REGISTRY:
+            ap.error(f"unknown scene {n!r}; known: {', '.join(scenes.NAMES)}")
+    sizes = {n: ([int(s) for s in args.sizes.split(",")] if args.sizes else cfg["sizes"].get(n, [10_000])) for n in names}
+
+    t0 = time.time()
+    info = machine.describe()
+    print(machine.summary(info), flush=True)
+    bench = Bench(cfg, args)
+    for n in names:
+        for size in sizes[n]:
+            bench.scene(n, size)
+    if not args.no_sweep:
+        bench.sweep()
+        if bench.have_sightline:
+            bench.offsets()
+    info["load_end"] = machine.load()
+    info["seconds"] = time.time() - t0
+    info["mode"] = "quick" if args.quick else "full"
+    paths = report.write(args.out, bench.rows, bench.offset_rows, info)
+    print(f"done in {info['seconds']:.0f} s: " + ", ".join(paths))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,37 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+# `make bench` (about 10 minutes on 2 cores), `make bench-quick` (under a minute), or
+# `make bench ARGS="--quick --scenes balls,tetra"`. Results go to bench/results/.
+BENCH_BIN := build/bench
+BENCH_CXX ?= g++
+BENCH_CXXFLAGS := -O2 -std=c++17 -Wall -Wextra
+MATPLOTLIB := matplotlib==3.9.2
+
+.PHONY: bench bench-quick bench-deps bench-harness bench-clean
+bench: setup bench-deps bench-harness
+	$(VPY) -m bench.run $(ARGS)
+
+bench-quick:
+	$(MAKE) --no-print-directory bench ARGS="--quick $(ARGS)"
+
+# Debian's Embree (the C API the harness links) and matplotlib for the plot; matplotlib goes
+# into the venv only, because the add-on and the tests do not need it.
+bench-deps: $(VENV)/.bench-installed
+	@dpkg -s libembree-dev >/dev/null 2>&1 || { apt-get update && apt-get install -y libembree-dev; }
+
+$(VENV)/.bench-installed: $(VENV)/.installed
+	$(VPY) -m pip install -q --disable-pip-version-check "$(MATPLOTLIB)"
+	touch $@
+
+bench-harness: $(BENCH_BIN)/embree_bench $(BENCH_BIN)/oracle
+
+$(BENCH_BIN)/embree_bench: bench/embree_harness/embree_bench.cpp bench/embree_harness/rayio.h
+	@dpkg -s libembree-dev >/dev/null 2>&1 || { apt-get update && apt-get install -y libembree-dev; }
+	mkdir -p $(BENCH_BIN)
+	$(BENCH_CXX) $(BENCH_CXXFLAGS) -o $@ $< -lembree3 -lpthread
+
+$(BENCH_BIN)/oracle: bench/embree_harness/oracle.cpp bench/embree_harness/rayio.h
+	mkdir -p $(BENCH_BIN)
+	$(BENCH_CXX) $(BENCH_CXXFLAGS) -o $@ $< -lpthread
+
+bench-clean:
+	rm -rf $(BENCH_BIN) build/bench/scenes
