@@ -56,16 +56,19 @@ def timed(engine_list, rs, runs):
 def sweep_settings(kind):
     base = [("default", {})]
     if kind == "short":
-        return base + [("leaf=1", dict(max_leaf_size=1)), ("no perfect splits", dict(perfect_splits=False))]
+        return base + [("Ci=6", dict(intersection_cost=6.0)), ("no perfect splits", dict(perfect_splits=False))]
+    # the defaults are traversal 1, intersection 1.5, empty bonus 0.5, leaf size 1
     return base + [
-        ("Ci=20", dict(traversal_cost=1.0, intersection_cost=20.0)),
-        ("Ci=40", dict(traversal_cost=1.0, intersection_cost=40.0)),
-        ("Ci=160", dict(traversal_cost=1.0, intersection_cost=160.0)),
+        ("Ci=0.75", dict(intersection_cost=0.75)),
+        ("Ci=3", dict(intersection_cost=3.0)),
+        ("Ci=6", dict(intersection_cost=6.0)),
+        ("Ci=20", dict(intersection_cost=20.0)),
+        ("Ci=80 (pbrt)", dict(intersection_cost=80.0)),
         ("Ct=15 Ci=20 (Mitsuba)", dict(traversal_cost=15.0, intersection_cost=20.0)),
         ("empty bonus 0", dict(empty_bonus=0.0)),
-        ("leaf=1", dict(max_leaf_size=1)),
+        ("empty bonus 0.8", dict(empty_bonus=0.8)),
+        ("leaf=2", dict(max_leaf_size=2)),
         ("leaf=4", dict(max_leaf_size=4)),
-        ("leaf=8", dict(max_leaf_size=8)),
         ("no perfect splits", dict(perfect_splits=False)),
     ]
 
