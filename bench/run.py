@@ -22,7 +22,9 @@ RESULTS = os.path.join(os.path.dirname(os.path.abspath(__file__)), "results")
 
 QUICK = dict(sizes={name: [10_000] for name in scenes.NAMES}, rays=10_000, runs=5, oracle_sample=10_000,
              mathutils_sample=300, mathutils_max_tris=20_000, sweep_scenes=[("city", 10_000)], sweep="short")
-FULL = dict(sizes={**{name: [10_000, 100_000, 1_000_000] for name in scenes.SPD_NAMES},
+# three sizes for four SPD scenes, two for the rest: a 1M-triangle scene costs about 35 s here
+BIG = ("balls", "mount", "teapot", "tetra")
+FULL = dict(sizes={**{name: [10_000, 100_000] + ([1_000_000] if name in BIG else []) for name in scenes.SPD_NAMES},
                    **{name: [10_000, 100_000] for name in ("suzanne", "city", "grass", "room")}},
             rays=100_000, runs=5, oracle_sample=20_000, mathutils_sample=2000, mathutils_max_tris=200_000,
             sweep_scenes=[("balls", 100_000), ("city", 100_000), ("suzanne", 60_000)], sweep="full")

@@ -63,6 +63,31 @@ struct CountAny {
   bool done() const { return hit; }
 };
 
+struct Counts {
+  uint64_t leaves = 0, tests = 0, empty = 0, hits = 0;
+};
+
+// Not inlined, so that callgrind can collect the traversal alone (--toggle-collect=run_rays*).
+__attribute__((noinline)) Counts run_rays(const Tree& tree, const std::string& query, int algorithm,
+                                          const std::vector<float>& O, const std::vector<float>& D,
+                                          const std::vector<float>& tmin, const std::vector<float>& tmax) {
+  Counts c;
+  size_t n = O.size() / 3;
+  for (size_t i = 0; i < n; ++i) {
+    Ray r;
+    if (query == "intersect") {
+      CountClosest q(tmax[i]);
+      if (setup_ray(r, &O[3 * i], &D[3 * i], tmin[i], tmax[i])) traverse(tree, r, q, algorithm);
+      c.leaves += q.leaves; c.tests += q.tests; c.empty += q.empty; c.hits += q.prim >= 0;
+    } else {
+      CountAny q;
+      if (setup_ray(r, &O[3 * i], &D[3 * i], tmin[i], tmax[i])) traverse(tree, r, q, algorithm);
+      c.leaves += q.leaves; c.tests += q.tests; c.empty += q.empty; c.hits += q.hit;
+    }
+  }
+  return c;
+}
+
 int main(int argc, char** argv) {
   if (argc < 5) {
     std::fprintf(stderr, "usage: %s DIR intersect|occluded ta_b|ta_a RUNS [Ci] [leaf] [perfect]\n", argv[0]);
@@ -92,20 +117,9 @@ int main(int argc, char** argv) {
   uint64_t leaves = 0, tests = 0, empty = 0, hits = 0;
   std::vector<double> times;
   for (int run = 0; run <= runs; ++run) {
-    leaves = tests = empty = hits = 0;
     auto q0 = std::chrono::steady_clock::now();
-    for (size_t i = 0; i < n; ++i) {
-      Ray r;
-      if (query == "intersect") {
-        CountClosest q(tmax[i]);
-        if (setup_ray(r, &O[3 * i], &D[3 * i], tmin[i], tmax[i])) traverse(tree, r, q, algorithm);
-        leaves += q.leaves; tests += q.tests; empty += q.empty; hits += q.prim >= 0;
-      } else {
-        CountAny q;
-        if (setup_ray(r, &O[3 * i], &D[3 * i], tmin[i], tmax[i])) traverse(tree, r, q, algorithm);
-        leaves += q.leaves; tests += q.tests; empty += q.empty; hits += q.hit;
-      }
-    }
+    Counts c = run_rays(tree, query, algorithm, O, D, tmin, tmax);
+    leaves = c.leaves; tests = c.tests; empty = c.empty; hits = c.hits;
     double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - q0).count();
     if (run > 0 || runs == 0) times.push_back(s);
   }
