@@ -10,6 +10,7 @@ from .machine import summary
 RAYSETS = ("camera", "shadow_point", "shadow_area", "random")
 SEED_TAB_TAA = "1.54 to 2.10"
 COLUMNS = ["scene", "family", "triangles", "rays", "n_rays", "engine", "threads", "settings", "mrays", "vs_embreex",
+           "mrays_cpu", "vs_embreex_cpu",
            "build_s", "bytes", "bytes_per_tri", "oracle_rays", "ambiguous", "disagree", "false_hits", "leaks",
            "t_err_p99", "t_err_max", "note"]
 
@@ -53,7 +54,9 @@ def _scenes(rows):
 
 
 def ratio_table(rows, engine, threads, against, against_threads, title_cols=RAYSETS, only=None):
+    """Speed ratios; 1-thread against 1-thread uses thread-CPU time (see run.timed)."""
     idx = _index(rows)
+    key = "mrays_cpu" if threads == 1 and against_threads == 1 else "mrays"
     out = []
     for s in _scenes(rows):
         if only and not any(s.startswith(o + "-") for o in only):
@@ -61,17 +64,17 @@ def ratio_table(rows, engine, threads, against, against_threads, title_cols=RAYS
         vals = []
         for rs in title_cols:
             a, b = idx.get((s, rs, engine, threads)), idx.get((s, rs, against, against_threads))
-            vals.append(a["mrays"] / b["mrays"] if a and b and b["mrays"] else None)
+            vals.append(a[key] / b[key] if a and b and a.get(key) and b.get(key) else None)
         if any(v is not None for v in vals):
             out.append([s] + vals + [_geomean(vals)])
     return out
 
 
-def speed_table(rows, engine, threads):
+def speed_table(rows, engine, threads, key="mrays"):
     idx = _index(rows)
     out = []
     for s in _scenes(rows):
-        vals = [idx.get((s, rs, engine, threads), {}).get("mrays") for rs in RAYSETS]
+        vals = [idx.get((s, rs, engine, threads), {}).get(key) for rs in RAYSETS]
         if any(v is not None for v in vals):
             out.append([s] + vals)
     return out
@@ -129,7 +132,10 @@ def markdown(rows, offset_rows, info, png):
     L = [f"# Sightline benchmark ({info['mode']} run)", "",
          f"{summary(info)}. Load at the end: " + " ".join(f"{x:.2f}" for x in info["load_end"]) +
          f". Took {info['seconds']:.0f} s.", "",
-         "Speeds are medians of the timed runs after one warm-up, all engines on the same rays in one run. "
+         "Speeds are medians of the timed runs after one warm-up, all engines on the same rays in one run, "
+         "interleaved run by run. Single-thread speeds and ratios use the calling thread's CPU time "
+         "(other jobs share this 2-core machine and take wall time by the second); thread scaling uses "
+         "wall time, so it is only meaningful when the load figures above are low. "
          "Error is against a float64 oracle (brute force over every triangle, with an error bound per test; "
          "`ambiguous` rays lie within that bound of an edge or of tmin/tmax and are not scored). "
          "`false hits`: a hit the oracle rules out, or a claimed triangle that float64 says is missed by "
@@ -154,17 +160,19 @@ def markdown(rows, offset_rows, info, png):
                   _table(["scene", *RAYSETS, "geomean"], ratio_table(rows, "Embree C API", cores, "Embree C API", 1)), ""]
         L += ["## Build (sightline, default settings; targets: <= 2 s per million triangles, <= 40 bytes per triangle)", "",
               _table(["scene", "triangles", "build s", "s per M triangles", "bytes per triangle"], build_table(rows)), ""]
-        L += ["## TA_B Mrays/s, 1 thread", "", _table(["scene", *RAYSETS], speed_table(rows, "sightline TAB", 1)), ""]
-    L += ["## embreex Mrays/s (1 thread)", "", _table(["scene", *RAYSETS], speed_table(rows, "embreex", 1)), ""]
+        L += ["## TA_B Mrays/s, 1 thread (thread-CPU time)", "",
+              _table(["scene", *RAYSETS], speed_table(rows, "sightline TAB", 1, "mrays_cpu")), ""]
+    L += ["## embreex Mrays/s, 1 thread (thread-CPU time)", "",
+          _table(["scene", *RAYSETS], speed_table(rows, "embreex", 1, "mrays_cpu")), ""]
     L += ["## Errors, all scenes and ray sets", "",
           _table(["engine", "threads", "rays", "oracle rays", "ambiguous", "disagree", "false hits", "leaks",
                   "t err p99 (max over sets)", "t err max"], error_table(rows)), ""]
     sweep = [r for r in rows if r.get("sweep")]
     if sweep:
         L += ["## Build settings (TA_B, 1 thread)", "",
-              _table(["scene", "rays", "settings", "Mrays/s", "x embreex", "build s", "bytes/tri", "disagree",
+              _table(["scene", "rays", "settings", "Mrays/s CPU", "x embreex CPU", "build s", "bytes/tri", "disagree",
                       "false hits", "leaks", "tree"],
-                     [[r["scene"], r["rays"], r["settings"], r["mrays"], r["vs_embreex"], r["build_s"],
+                     [[r["scene"], r["rays"], r["settings"], r.get("mrays_cpu"), r.get("vs_embreex_cpu"), r["build_s"],
                        r["bytes_per_tri"], r["disagree"], r["false_hits"], r["leaks"], r["note"]] for r in sweep]), ""]
     if offset_rows:
         L += ["## Shadow-ray offset strategies (point light, against the intended answer)", "",
@@ -175,10 +183,10 @@ def markdown(rows, offset_rows, info, png):
                      [[r["scene"], r["offset"], r["engine"], r["rays"], r["wrong"], r["false_shadow"], r["light_leak"],
                        r["ambiguous"]] for r in offset_rows]), ""]
     L += ["## Every row", "",
-          _table(["scene", "rays", "engine", "thr", "settings", "Mrays/s", "x embreex", "build s", "B/tri",
+          _table(["scene", "rays", "engine", "thr", "settings", "Mrays/s wall", "x embreex", "Mrays/s CPU", "x embreex CPU", "build s", "B/tri",
                   "oracle", "amb", "disagree", "false", "leaks", "t err p99", "t err max"],
                  [[r["scene"], r["rays"], r["engine"], r["threads"], r["settings"], r["mrays"], r.get("vs_embreex"),
-                   r["build_s"], r["bytes_per_tri"], r.get("oracle_rays"), r.get("ambiguous"), r.get("disagree"),
+                   r.get("mrays_cpu"), r.get("vs_embreex_cpu"), r["build_s"], r["bytes_per_tri"], r.get("oracle_rays"), r.get("ambiguous"), r.get("disagree"),
                    r.get("false_hits"), r.get("leaks"), r.get("t_err_p99"), r.get("t_err_max")]
                   for r in _main_rows(rows)]), ""]
     return "\n".join(L)
@@ -202,15 +210,16 @@ def plot(path, rows):
         for r in rs:
             n = max(1, r.get("oracle_rays") or 0)
             wrong = ((r.get("disagree") or 0) + (r.get("false_hits") or 0) + (r.get("leaks") or 0)) / n
-            a1.scatter(r["mrays"], max(wrong, 1e-7), color=color, marker=markers.get(r["rays"], "o"), s=14, alpha=0.7)
+            speed = r.get("mrays_cpu") or r["mrays"]
+            a1.scatter(speed, max(wrong, 1e-7), color=color, marker=markers.get(r["rays"], "o"), s=14, alpha=0.7)
             p99 = r.get("t_err_p99")
             if p99 is not None and not math.isnan(p99):
-                a2.scatter(r["mrays"], max(p99, 1e-12), color=color, marker=markers.get(r["rays"], "o"), s=14, alpha=0.7)
+                a2.scatter(speed, max(p99, 1e-12), color=color, marker=markers.get(r["rays"], "o"), s=14, alpha=0.7)
         a1.scatter([], [], color=color, label=key)
     for a in (a1, a2):
         a.set_xscale("log")
         a.set_yscale("log")
-        a.set_xlabel("Mrays/s (higher is better)")
+        a.set_xlabel("Mrays/s (1 thread: thread-CPU time; higher is better)")
         a.grid(True, which="both", alpha=0.3)
     a1.set_ylabel("wrong answers per oracle ray (1e-7 = none)")
     a2.set_ylabel("relative t error, p99")

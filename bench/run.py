@@ -41,18 +41,22 @@ def sightline_available():
 
 
 def timed(engine_list, rs, runs):
-    """Warm-up once, then `runs` interleaved rounds; returns {engine: (median_s, times, result)}."""
+    """Warm-up once, then `runs` interleaved rounds.
+
+    Returns {engine: (median wall s, median thread-CPU s, result)}. The CPU time of the calling
+    thread is what a single-threaded engine really spent: on this shared 2-core machine other
+    jobs steal wall time by the second, so the 1-thread ratios use it (multi-threaded runs can
+    only be judged by wall time)."""
     out = {}
     for e in engine_list:
-        out[e] = [None, [], e.run(rs)]
+        out[e] = [[], [], e.run(rs)]
     for _ in range(runs):
         for e in engine_list:
-            t0 = time.perf_counter()
+            c0, t0 = time.thread_time(), time.perf_counter()
             e.run(rs)
-            out[e][1].append(time.perf_counter() - t0)
-    for e in engine_list:
-        out[e][0] = statistics.median(out[e][1])
-    return out
+            out[e][0].append(time.perf_counter() - t0)
+            out[e][1].append(time.thread_time() - c0)
+    return {e: (statistics.median(w), statistics.median(c), res) for e, (w, c, res) in out.items()}
 
 
 def sweep_settings(kind):
@@ -149,30 +153,39 @@ class Bench:
                 t64, valid = oracle.claimed(scene.V, scene.T, rs, res.prim)
                 ok = (res.prim >= 0) & valid
                 nearest[ok] = np.minimum(nearest[ok], t64[ok])
-        ref = None
+        ref = ref_cpu = None
         for e in eng:
             if isinstance(e, engines.Embreex):
-                ref = n / timing[e][0] / 1e6
+                ref, ref_cpu = n / timing[e][0] / 1e6, n / timing[e][1] / 1e6
         for e in eng:
             mrays = n / timing[e][0] / 1e6
             err = oracle.measure(scene.V, scene.T, rs, results[e], verdict, nearest)
             r = self.row(scene, rs, e.name, e.threads, "default", mrays, builds[e], err)
             r["vs_embreex"] = mrays / ref if ref else None
+            if e.threads == 1:
+                r["mrays_cpu"] = n / timing[e][1] / 1e6
+                r["vs_embreex_cpu"] = r["mrays_cpu"] / ref_cpu if ref_cpu else None
         for th, info, res in c_rows:
             err = oracle.measure(scene.V, scene.T, rs, res, verdict, nearest)
             r = self.row(scene, rs, "Embree C API", th, f"robust, {info['version']}", info["mrays"],
                          dict(build_s=info["build_s"]), err)
             r["vs_embreex"] = info["mrays"] / ref if ref else None
+            if th == 1:
+                r["mrays_cpu"] = info["mrays_cpu"]
+                r["vs_embreex_cpu"] = info["mrays_cpu"] / ref_cpu if ref_cpu else None
         if mu is not None:
             m = min(self.cfg["mathutils_sample"], n)
             sub = rays.RaySet(rs.name, rs.query, rs.O[sample[:m]], rs.D[sample[:m]], rs.tmin, rs.tmax)
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.thread_time()
             res = mu.run(sub)
             mrays = m / (time.perf_counter() - t0) / 1e6
+            mrays_cpu = m / (time.thread_time() - c0) / 1e6
             sub_verdict = oracle.Verdict(np.arange(m), verdict.t[:m], verdict.prim[:m], verdict.flag[:m])
             err = oracle.measure(scene.V, scene.T, sub, res, sub_verdict, None)
             r = self.row(scene, sub, mu.name, 1, f"Python loop, {m} rays", mrays, builds[mu], err)
             r["vs_embreex"] = mrays / ref if ref else None
+            r["mrays_cpu"] = mrays_cpu
+            r["vs_embreex_cpu"] = mrays_cpu / ref_cpu if ref_cpu else None
 
     def sweep(self):
         if not self.have_sightline:
@@ -203,6 +216,8 @@ class Bench:
                     err = oracle.measure(scene.V, scene.T, rs, timing[e][2], verdict, None)
                     r = self.row(scene, rs, e.name, 1, label, mrays, b, err)
                     r["vs_embreex"] = mrays / (len(rs) / timing[ref][0] / 1e6)
+                    r["mrays_cpu"] = len(rs) / timing[e][1] / 1e6
+                    r["vs_embreex_cpu"] = timing[ref][1] / timing[e][1]
                     r["sweep"] = True
                     st = b["stats"]
                     r["note"] = f"depth {st['max_depth']}, leaves {st['leaves']}, refs/tri {st['triangle_refs'] / max(1, st['triangles']):.2f}, SAH {st['sah_cost']:.1f}"

@@ -14,10 +14,19 @@
 #include <cmath>
 #include <cstring>
 #include <thread>
+#include <time.h>
 
 #include "rayio.h"
 
 using Clock = std::chrono::steady_clock;
+
+// CPU time of the calling thread: what a 1-thread run really spent while other jobs share
+// the machine (wall time is reported too).
+static double thread_cpu() {
+  timespec ts;
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return ts.tv_sec + 1e-9 * ts.tv_nsec;
+}
 
 struct Job {
   RTCScene scene;
@@ -132,13 +141,14 @@ int main(int argc, char** argv) {
   std::vector<float> t(n);
   std::vector<int> prim(n);
   std::vector<unsigned char> occ(n);
-  std::vector<double> times;
+  std::vector<double> times, cpu_times;
   for (int r = 0; r <= runs; ++r) {  // run 0 is the warm-up
     Job job;
     job.scene = scene; job.O = O.data(); job.D = D.data(); job.tmin = tmin.data(); job.tmax = tmax.data();
     job.t = t.data(); job.prim = prim.data(); job.occ = occ.data(); job.n = n;
     auto fn = query == "intersect" ? intersect_worker : occluded_worker;
     auto q0 = Clock::now();
+    double c0 = thread_cpu();
     if (threads == 1) {
       fn(&job);
     } else {
@@ -147,19 +157,28 @@ int main(int argc, char** argv) {
       for (auto& th : pool) th.join();
     }
     double s = std::chrono::duration<double>(Clock::now() - q0).count();
-    if (r > 0) times.push_back(s);
+    double c = thread_cpu() - c0;
+    if (r > 0) {
+      times.push_back(s);
+      cpu_times.push_back(c);
+    }
   }
   std::vector<double> sorted = times;
   std::sort(sorted.begin(), sorted.end());
   double median = sorted[sorted.size() / 2];
+  std::sort(cpu_times.begin(), cpu_times.end());
+  double cpu_median = cpu_times[cpu_times.size() / 2];
   if (query == "intersect") {
     write_array(dir + "/embree_t.f32", t);
     write_array(dir + "/embree_prim.i32", prim);
   } else {
     write_array(dir + "/embree_occ.u8", occ);
   }
-  std::printf("{\"version\": \"%s\", \"threads\": %d, \"build_s\": %.6f, \"median_s\": %.6f, \"mrays\": %.4f, \"times\": [",
-              RTC_VERSION_STRING, threads, build, median, n / median / 1e6);
+  // with threads > 1 the calling thread only waits: its CPU time means nothing
+  if (threads > 1) cpu_median = median;
+  std::printf("{\"version\": \"%s\", \"threads\": %d, \"build_s\": %.6f, \"median_s\": %.6f, \"mrays\": %.4f, "
+              "\"cpu_median_s\": %.6f, \"mrays_cpu\": %.4f, \"times\": [",
+              RTC_VERSION_STRING, threads, build, median, n / median / 1e6, cpu_median, n / cpu_median / 1e6);
   for (size_t i = 0; i < times.size(); ++i) std::printf("%s%.6f", i ? ", " : "", times[i]);
   std::printf("]}\n");
   rtcReleaseScene(scene);

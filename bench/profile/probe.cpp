@@ -11,19 +11,35 @@
 #include <cstdlib>
 #include <string>
 #include <vector>
+#include <time.h>
 
 #include "../embree_harness/rayio.h"
 #include "kdtree.h"
 #include "traverse.h"
+#include "fast_tab.h"
 
 using namespace sl;
+
+// Thread-CPU seconds: the machine is shared, wall time is not what the code spent.
+static double now() {
+  timespec ts;
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return ts.tv_sec + 1e-9 * ts.tv_nsec;
+}
 
 // The same leaf rules as traverse.h's ClosestHit / AnyHit, with counters.
 struct CountClosest {
   float t = kInf;
   int32_t prim = -1;
   float limit;
-  uint64_t leaves = 0, tests = 0, empty = 0;
+  uint64_t leaves = 0, tests = 0, empty = 0, repeats = 0;
+  int32_t seen[64];
+  int nseen = 0;
+  void note(int32_t id) {
+    for (int i = 0; i < nseen; ++i)
+      if (seen[i] == id) { ++repeats; return; }
+    if (nseen < 64) seen[nseen++] = id;
+  }
   explicit CountClosest(float tmax) : limit(tmax) {}
   bool leaf(const Tree& tree, const Ray& r, const KdNode& node, float t_exit) {
     LeafList list = tree.leaf_list(node);
@@ -33,6 +49,7 @@ struct CountClosest {
       const int32_t id = int32_t(list.ids[i]);
       TriangleHit h;
       ++tests;
+      note(id);
       if (intersect_triangle(r, tree.vertex(id, 0), tree.vertex(id, 1), tree.vertex(id, 2), r.tmin, limit, h)) {
         if (h.t < t || (h.t == t && id < prim)) { t = h.t; prim = id; limit = h.t; }
       }
@@ -64,7 +81,7 @@ struct CountAny {
 };
 
 struct Counts {
-  uint64_t leaves = 0, tests = 0, empty = 0, hits = 0;
+  uint64_t leaves = 0, tests = 0, empty = 0, hits = 0, repeats = 0;
 };
 
 // Not inlined, so that callgrind can collect the traversal alone (--toggle-collect=run_rays*).
@@ -78,7 +95,7 @@ __attribute__((noinline)) Counts run_rays(const Tree& tree, const std::string& q
     if (query == "intersect") {
       CountClosest q(tmax[i]);
       if (setup_ray(r, &O[3 * i], &D[3 * i], tmin[i], tmax[i])) traverse(tree, r, q, algorithm);
-      c.leaves += q.leaves; c.tests += q.tests; c.empty += q.empty; c.hits += q.prim >= 0;
+      c.leaves += q.leaves; c.tests += q.tests; c.empty += q.empty; c.hits += q.prim >= 0; c.repeats += q.repeats;
     } else {
       CountAny q;
       if (setup_ray(r, &O[3 * i], &D[3 * i], tmin[i], tmax[i])) traverse(tree, r, q, algorithm);
@@ -86,6 +103,47 @@ __attribute__((noinline)) Counts run_rays(const Tree& tree, const std::string& q
     }
   }
   return c;
+}
+
+// The prototype of fast_tab.h; answers go to `out` (prim, or 0/1) for the comparison.
+__attribute__((noinline)) uint64_t run_fast(const Tree& tree, const proto::Packed& pk, const std::string& query,
+                                            const std::vector<float>& O, const std::vector<float>& D,
+                                            const std::vector<float>& tmin, const std::vector<float>& tmax,
+                                            std::vector<int32_t>& out) {
+  size_t n = O.size() / 3;
+  uint64_t hits = 0;
+  const bool closest = query == "intersect";
+  for (size_t i = 0; i < n; ++i) {
+    Ray r;
+    if (closest) {
+      proto::Closest q(tmax[i]);
+      if (setup_ray(r, &O[3 * i], &D[3 * i], tmin[i], tmax[i])) proto::traverse(tree, pk, r, q);
+      out[i] = q.prim;
+    } else {
+      proto::Any q;
+      if (setup_ray(r, &O[3 * i], &D[3 * i], tmin[i], tmax[i])) proto::traverse(tree, pk, r, q);
+      out[i] = q.hit;
+    }
+    hits += out[i] >= (closest ? 0 : 1);
+  }
+  return hits;
+}
+
+__attribute__((noinline)) void run_reference(const Tree& tree, const std::string& query, const std::vector<float>& O,
+                                             const std::vector<float>& D, const std::vector<float>& tmin,
+                                             const std::vector<float>& tmax, std::vector<int32_t>& out) {
+  for (size_t i = 0; i < O.size() / 3; ++i) {
+    Ray r;
+    if (query == "intersect") {
+      ClosestHit q(tmax[i]);
+      if (setup_ray(r, &O[3 * i], &D[3 * i], tmin[i], tmax[i])) traverse(tree, r, q, SL_ALGORITHM_TA_B);
+      out[i] = q.prim;
+    } else {
+      AnyHit q;
+      if (setup_ray(r, &O[3 * i], &D[3 * i], tmin[i], tmax[i])) traverse(tree, r, q, SL_ALGORITHM_TA_B);
+      out[i] = q.hit;
+    }
+  }
 }
 
 int main(int argc, char** argv) {
@@ -114,23 +172,49 @@ int main(int argc, char** argv) {
   double build = std::chrono::duration<double>(std::chrono::steady_clock::now() - b0).count();
   size_t n = O.size() / 3;
   int algorithm = alg == "ta_a" ? SL_ALGORITHM_TA_A : SL_ALGORITHM_TA_B;
-  uint64_t leaves = 0, tests = 0, empty = 0, hits = 0;
+  if (alg == "ta_b_fast" || alg == "ta_b_ref") {
+    // time the prototype against the library's TA_B, interleaved, and check the answers match
+    proto::Packed pk = proto::pack(tree);
+    std::vector<int32_t> a(n), b(n);
+    std::vector<double> tf, tr;
+    for (int run = 0; run <= runs; ++run) {
+      double q0 = now();
+      if (alg == "ta_b_fast") run_fast(tree, pk, query, O, D, tmin, tmax, a);
+      double q1 = now();
+      run_reference(tree, query, O, D, tmin, tmax, b);
+      double q2 = now();
+      if (run > 0 || runs == 0) {
+        tf.push_back(q1 - q0);
+        tr.push_back(q2 - q1);
+      }
+    }
+    std::sort(tf.begin(), tf.end());
+    std::sort(tr.begin(), tr.end());
+    size_t differ = 0;
+    if (alg == "ta_b_fast")
+      for (size_t i = 0; i < n; ++i) differ += a[i] != b[i];
+    std::printf("{\"rays\": %zu, \"fast_mrays\": %.3f, \"ref_mrays\": %.3f, \"speedup\": %.3f, \"differ\": %zu, \"packed_bytes_per_tri\": %.1f}\n",
+                n, n / tf[tf.size() / 2] / 1e6, n / tr[tr.size() / 2] / 1e6, tr[tr.size() / 2] / tf[tf.size() / 2], differ,
+                (pk.tri.size() * 4.0 + pk.ids.size() * 4.0) / std::max<size_t>(1, T.size() / 3));
+    return 0;
+  }
+  uint64_t leaves = 0, tests = 0, empty = 0, hits = 0, repeats = 0;
   std::vector<double> times;
   for (int run = 0; run <= runs; ++run) {
-    auto q0 = std::chrono::steady_clock::now();
+    double q0 = now();
     Counts c = run_rays(tree, query, algorithm, O, D, tmin, tmax);
-    leaves = c.leaves; tests = c.tests; empty = c.empty; hits = c.hits;
-    double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - q0).count();
+    leaves = c.leaves; tests = c.tests; empty = c.empty; hits = c.hits; repeats = c.repeats;
+    double s = now() - q0;
     if (run > 0 || runs == 0) times.push_back(s);
   }
   std::sort(times.begin(), times.end());
   double med = times[times.size() / 2];
   const SlTreeStats& st = tree.stats;
   std::printf("{\"alg\": \"%s\", \"rays\": %zu, \"hits\": %llu, \"mrays\": %.3f, \"leaves_per_ray\": %.2f, "
-              "\"empty_leaves_per_ray\": %.2f, \"tests_per_ray\": %.2f, \"build_s\": %.3f, \"nodes\": %lld, "
+              "\"empty_leaves_per_ray\": %.2f, \"tests_per_ray\": %.2f, \"repeated_tests_per_ray\": %.2f, \"build_s\": %.3f, \"nodes\": %lld, "
               "\"leaves\": %lld, \"empty\": %lld, \"depth\": %lld, \"refs_per_tri\": %.2f, \"sah\": %.2f}\n",
               alg.c_str(), n, (unsigned long long)hits, n / med / 1e6, double(leaves) / n, double(empty) / n,
-              double(tests) / n, build, (long long)st.nodes, (long long)st.leaves, (long long)st.empty_leaves,
+              double(tests) / n, double(repeats) / n, build, (long long)st.nodes, (long long)st.leaves, (long long)st.empty_leaves,
               (long long)st.max_depth, double(st.triangle_refs) / std::max<int64_t>(1, st.triangles), st.sah_cost);
   return 0;
 }
