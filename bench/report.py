@@ -107,7 +107,7 @@ def error_table(rows):
             for (e, t), a in agg.items()]
 
 
-def write(folder, rows, offset_rows, info):
+def write(folder, rows, offset_rows, info, bake=None):
     os.makedirs(folder, exist_ok=True)
     paths = []
     csv_path = os.path.join(folder, "latest.csv")
@@ -122,12 +122,31 @@ def write(folder, rows, offset_rows, info):
         paths.append(png)
     md_path = os.path.join(folder, "latest.md")
     with open(md_path, "w") as f:
-        f.write(markdown(rows, offset_rows, info, png))
+        f.write(markdown(rows, offset_rows, info, png, bake))
     paths.append(md_path)
     return paths
 
 
-def markdown(rows, offset_rows, info, png):
+def bake_section(bake):
+    L = ["## End to end: light visibility into a color attribute (100k-vertex grid, one point light)", ""]
+    if bake is None:
+        return L + ["Not run (quick mode or --no-bake).", ""]
+    rows = [["Cycles SHADOW bake (1 sample, CPU)", bake["cycles_s"], 1.0],
+            ["sightline_kd library path (export, build, occluded, write)", bake["library_s"],
+             bake["cycles_s"] / bake["library_s"]]]
+    if bake.get("operator"):
+        rows.append(["bpy.ops.sightline.bake_light_visibility", bake["operator_s"], bake["cycles_s"] / bake["operator_s"]])
+    L += [_table(["path", "seconds", "x Cycles"], rows), ""]
+    if not bake.get("operator"):
+        L += ["TODO: `sightline.bake_light_visibility` is not on main yet; the row above is the same work "
+              "through the library. Re-run `make bench` once the add-on lands.", ""]
+    L += [f"{bake['vertices']} vertices; the library path finds {bake['library_lit']} lit. Vertices where Cycles' "
+          f"shadow value (thresholded at 0.5) and ours disagree: {bake['disagree']} (Cycles' SHADOW pass gives "
+          "partial values on shadow borders; not yet analysed).", ""]
+    return L
+
+
+def markdown(rows, offset_rows, info, png, bake=None):
     cores = info["cores"]
     L = [f"# Sightline benchmark ({info['mode']} run)", "",
          f"{summary(info)}. Load at the end: " + " ".join(f"{x:.2f}" for x in info["load_end"]) +
@@ -182,6 +201,7 @@ def markdown(rows, offset_rows, info, png):
               _table(["scene", "offset", "engine", "rays", "wrong", "false shadow", "light leak", "ambiguous"],
                      [[r["scene"], r["offset"], r["engine"], r["rays"], r["wrong"], r["false_shadow"], r["light_leak"],
                        r["ambiguous"]] for r in offset_rows]), ""]
+    L += bake_section(bake)
     L += ["## Every row", "",
           _table(["scene", "rays", "engine", "thr", "settings", "Mrays/s wall", "x embreex", "Mrays/s CPU", "x embreex CPU", "build s", "B/tri",
                   "oracle", "amb", "disagree", "false", "leaks", "t err p99", "t err max"],

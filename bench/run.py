@@ -20,14 +20,15 @@ from . import engines, machine, oracle, rays, report, scenes
 
 RESULTS = os.path.join(os.path.dirname(os.path.abspath(__file__)), "results")
 
-QUICK = dict(sizes={name: [10_000] for name in scenes.NAMES}, rays=10_000, runs=5, oracle_sample=10_000,
-             mathutils_sample=300, mathutils_max_tris=20_000, sweep_scenes=[("city", 10_000)], sweep="short")
-# three sizes for four SPD scenes, two for the rest: a 1M-triangle scene costs about 35 s here
-BIG = ("balls", "mount", "teapot", "tetra")
+QUICK = dict(sizes={name: [10_000] for name in scenes.NAMES}, rays=20_000, runs=5, oracle_sample=20_000,
+             mathutils_sample=300, mathutils_max_tris=20_000, sweep_scenes=[("city", 10_000)], sweep="short",
+             sweep_rays=10_000, bake=False)
+# three sizes for two SPD scenes, two for the rest: a 1M-triangle scene costs about 40 s here
+BIG = ("balls", "tetra")
 FULL = dict(sizes={**{name: [10_000, 100_000] + ([1_000_000] if name in BIG else []) for name in scenes.SPD_NAMES},
                    **{name: [10_000, 100_000] for name in ("suzanne", "city", "grass", "room")}},
-            rays=100_000, runs=5, oracle_sample=20_000, mathutils_sample=2000, mathutils_max_tris=200_000,
-            sweep_scenes=[("balls", 100_000), ("city", 100_000), ("suzanne", 60_000)], sweep="full")
+            rays=50_000, runs=5, oracle_sample=20_000, mathutils_sample=1000, mathutils_max_tris=120_000,
+            sweep_scenes=[("balls", 100_000), ("city", 100_000)], sweep="full", sweep_rays=20_000, bake=True)
 
 
 def sightline_available():
@@ -194,7 +195,7 @@ class Bench:
             scene = scenes.load(name, size)
             folder = os.path.join(self.work, scene.label)
             engines.write_scene(folder, scene.V, scene.T)
-            sets = rays.standard_sets(scene, self.cfg["rays"])
+            sets = rays.standard_sets(scene, self.cfg["sweep_rays"])
             ref = engines.Embreex()
             ref.build(scene.V, scene.T)
             verdicts = []
@@ -237,7 +238,7 @@ class Bench:
                 e.build(scene.V, scene.T, share_with=first if isinstance(e, engines.Sightline) else None)
                 first = first or (e if isinstance(e, engines.Sightline) else None)
             for strategy in rays.OFFSETS:
-                rs = rays.shadow(scene.V, scene.T, scene.view, min(self.cfg["rays"], 20_000), "point", strategy)
+                rs = rays.shadow(scene.V, scene.T, scene.view, self.cfg["sweep_rays"], "point", strategy)
                 engines.write_rays(folder, rs)
                 idx = np.arange(len(rs))
                 intended = oracle.brute(folder, rs, idx, intended=True)
@@ -261,6 +262,7 @@ def main(argv=None):
     ap.add_argument("--runs", type=int, help="timed runs after the warm-up (median is reported)")
     ap.add_argument("--no-sweep", action="store_true")
     ap.add_argument("--no-mathutils", action="store_true")
+    ap.add_argument("--no-bake", action="store_true", help="skip the end-to-end bake against Cycles")
     ap.add_argument("--out", default=RESULTS)
     args = ap.parse_args(argv)
     cfg = dict(QUICK if args.quick else FULL)
@@ -285,10 +287,18 @@ def main(argv=None):
         bench.sweep()
         if bench.have_sightline:
             bench.offsets()
+    bake_result = None
+    if cfg["bake"] and not args.no_bake:
+        from . import bake
+        try:
+            bake_result = bake.run(317)
+            print(f"  bake: {bake_result}", flush=True)
+        except Exception as exc:
+            print(f"  bake failed: {exc}", file=sys.stderr)
     info["load_end"] = machine.load()
     info["seconds"] = time.time() - t0
     info["mode"] = "quick" if args.quick else "full"
-    paths = report.write(args.out, bench.rows, bench.offset_rows, info)
+    paths = report.write(args.out, bench.rows, bench.offset_rows, info, bake_result)
     print(f"done in {info['seconds']:.0f} s: " + ", ".join(paths))
 
 

@@ -184,3 +184,48 @@ void traverse(const Tree& tree, const Packed& pk, const Ray& r, Query& q) {
 }
 
 }  // namespace proto
+
+namespace proto {
+// TA_A as the 1997 papers ran it: a division at every inner node instead of the precomputed
+// reciprocal. Only to reproduce the seed's TA_B / TA_A ratio; decisions are otherwise those of
+// traverse_ta_a in traverse.h.
+template <class Query>
+inline void traverse_ta_a_div(const Tree& tree, const Ray& r, Query& q) {
+  float t0, t1;
+  if (tree.nodes.empty() || !clip_to_box(r, tree.bounds, t0, t1)) return;
+  TaaEntry stack[kStackSize];
+  int top = 0;
+  const KdNode* nodes = tree.nodes.data();
+  const KdNode* node = nodes;
+  for (;;) {
+    while (!node->is_leaf()) {
+      const int k = node->axis();
+      const float s = node->split;
+      const float t = (s - r.o[k]) / r.d[k];
+      const bool below_first = (r.o[k] < s) || (r.o[k] == s && r.d[k] <= 0.0f);
+      const KdNode* below = node + 1;
+      const KdNode* above = nodes + node->above_child();
+      const KdNode* near_child = below_first ? below : above;
+      const KdNode* far_child = below_first ? above : below;
+      if (t < 0.0f || t > t1) {
+        node = near_child;
+      } else if (t < t0) {
+        node = far_child;
+      } else {
+        stack[top].node = uint32_t(far_child - nodes);
+        stack[top].t0 = t;
+        stack[top].t1 = t1;
+        ++top;
+        node = near_child;
+        t1 = t;
+      }
+    }
+    if (q.leaf(tree, r, *node, t1)) return;
+    if (top == 0) return;
+    --top;
+    node = nodes + stack[top].node;
+    t0 = stack[top].t0;
+    t1 = stack[top].t1;
+  }
+}
+}  // namespace proto

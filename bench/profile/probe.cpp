@@ -4,7 +4,8 @@
 // tests per ray can be compared between TA_B and TA_A and against the SAH estimate. Also the
 // target for callgrind (build with -g). Reads the same DIR as the Embree harness.
 //
-//   probe DIR intersect|occluded ta_b|ta_a RUNS [Ci] [leaf] [perfect]
+//   probe DIR intersect|occluded ta_b|ta_a|ta_a_div|ta_b_fast RUNS [Ci] [leaf] [perfect]
+// ta_a_div: TA_A dividing at every node, as in the 1997 papers; ta_b_fast: fast_tab.h
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -94,11 +95,17 @@ __attribute__((noinline)) Counts run_rays(const Tree& tree, const std::string& q
     Ray r;
     if (query == "intersect") {
       CountClosest q(tmax[i]);
-      if (setup_ray(r, &O[3 * i], &D[3 * i], tmin[i], tmax[i])) traverse(tree, r, q, algorithm);
+      if (setup_ray(r, &O[3 * i], &D[3 * i], tmin[i], tmax[i])) {
+        if (algorithm == 2) proto::traverse_ta_a_div(tree, r, q);
+        else traverse(tree, r, q, algorithm);
+      }
       c.leaves += q.leaves; c.tests += q.tests; c.empty += q.empty; c.hits += q.prim >= 0; c.repeats += q.repeats;
     } else {
       CountAny q;
-      if (setup_ray(r, &O[3 * i], &D[3 * i], tmin[i], tmax[i])) traverse(tree, r, q, algorithm);
+      if (setup_ray(r, &O[3 * i], &D[3 * i], tmin[i], tmax[i])) {
+        if (algorithm == 2) proto::traverse_ta_a_div(tree, r, q);
+        else traverse(tree, r, q, algorithm);
+      }
       c.leaves += q.leaves; c.tests += q.tests; c.empty += q.empty; c.hits += q.hit;
     }
   }
@@ -171,7 +178,7 @@ int main(int argc, char** argv) {
   build_tree(tree, nullptr);
   double build = std::chrono::duration<double>(std::chrono::steady_clock::now() - b0).count();
   size_t n = O.size() / 3;
-  int algorithm = alg == "ta_a" ? SL_ALGORITHM_TA_A : SL_ALGORITHM_TA_B;
+  int algorithm = alg == "ta_a" ? SL_ALGORITHM_TA_A : alg == "ta_a_div" ? 2 : SL_ALGORITHM_TA_B;
   if (alg == "ta_b_fast" || alg == "ta_b_ref") {
     // time the prototype against the library's TA_B, interleaved, and check the answers match
     proto::Packed pk = proto::pack(tree);
