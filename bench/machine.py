@@ -43,13 +43,23 @@ def _versions():
     return out
 
 
+def _commit():
+    import subprocess
+    try:
+        root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+        return subprocess.run(["git", "-C", root, "log", "-1", "--format=%h"], capture_output=True, text=True,
+                              timeout=10).stdout.strip() or "unknown"
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
+
+
 def describe():
     return dict(cpu=_cpu_model(), cores=os.cpu_count(), load_start=load(), kernel=platform.release(),
-                date=time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()), versions=_versions())
+                date=time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()), versions=_versions(), commit=_commit())
 
 
 def summary(info):
     la = info["load_start"]
     v = ", ".join(f"{k} {val}" for k, val in info["versions"].items())
     return (f"machine: {info['cpu']}, {info['cores']} cores, load {la[0]:.2f} {la[1]:.2f} {la[2]:.2f}, "
-            f"Linux {info['kernel']}, {info['date']}; {v}")
+            f"Linux {info['kernel']}, {info['date']}, commit {info.get('commit', '?')}; {v}")

@@ -172,8 +172,10 @@ int main(int argc, char** argv) {
   auto D = read_array<float>(dir + "/D.f32");
   auto tmin = read_array<float>(dir + "/tmin.f32");
   auto tmax = read_array<float>(dir + "/tmax.f32");
-  tree.vertices = V;
-  tree.triangles.assign(T.begin(), T.end());
+  // the tree's own copy of the geometry, as sl_tree_build makes it (corners in input order)
+  tree.corners.resize(3 * T.size());
+  for (size_t i = 0; i < T.size(); ++i)
+    for (int a = 0; a < 3; ++a) tree.corners[3 * i + a] = V[3 * size_t(T[i]) + a];
   auto b0 = std::chrono::steady_clock::now();
   build_tree(tree, nullptr);
   double build = std::chrono::duration<double>(std::chrono::steady_clock::now() - b0).count();
