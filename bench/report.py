@@ -228,8 +228,11 @@ def plot(path, rows):
     for i, (key, rs) in enumerate(sorted(groups.items())):
         color = f"C{i % 10}"
         for r in rs:
+            # disagreements are scored on the oracle sample; false hits and leaks on closest-hit
+            # sets come from every ray's float64-checked claim
             n = max(1, r.get("oracle_rays") or 0)
-            wrong = ((r.get("disagree") or 0) + (r.get("false_hits") or 0) + (r.get("leaks") or 0)) / n
+            every = n if r["rays"].startswith("shadow") else max(1, r["n_rays"])
+            wrong = (r.get("disagree") or 0) / n + ((r.get("false_hits") or 0) + (r.get("leaks") or 0)) / every
             speed = r.get("mrays_cpu") or r["mrays"]
             a1.scatter(speed, max(wrong, 1e-7), color=color, marker=markers.get(r["rays"], "o"), s=14, alpha=0.7)
             p99 = r.get("t_err_p99")
@@ -241,7 +244,7 @@ def plot(path, rows):
         a.set_yscale("log")
         a.set_xlabel("Mrays/s (1 thread: thread-CPU time; higher is better)")
         a.grid(True, which="both", alpha=0.3)
-    a1.set_ylabel("wrong answers per oracle ray (1e-7 = none)")
+    a1.set_ylabel("wrong answers per ray (1e-7 = none)")
     a2.set_ylabel("relative t error, p99")
     a1.legend(fontsize=7, loc="upper left")
     a1.set_title("hit/miss errors vs speed  (o camera, ^ point, v area, s random)", fontsize=9)
