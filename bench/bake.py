@@ -3,14 +3,18 @@
 
 Cycles: bpy.ops.object.bake(type='SHADOW', target='VERTEX_COLORS'), one sample (a point light
 of radius 0 casts a hard shadow, so one sample is already exact). Sightline: the add-on's
-bpy.ops.sightline.bake_light_visibility when it is registered; until then the same work done
-through the library (read the mesh, build, shadow rays from every vertex, write the
-attribute), labelled as such.
+bpy.ops.sightline.bake_light_visibility from the built extension zip, installed into a
+throwaway profile (so this runs in its own process: Blender reads the profile location once
+at start-up), with 1 sample and with its default 16; and the same work done directly through
+the library, for the split between the add-on and the core.
 
-    python -m bench.bake [--side 317]
+    python -m bench.bake [--side 317] [--zip dist/sightline-...zip] [--json]
 """
 import argparse
+import glob
+import json
 import os
+import tempfile
 import time
 
 import numpy as np
@@ -94,16 +98,46 @@ def library_bake(grid, light):
     return time.perf_counter() - t0, int(lit.sum())
 
 
+def install(zip_path):
+    import bpy
+    result = bpy.ops.extensions.package_install_files(filepath=zip_path, repo="user_default",
+                                                      enable_on_install=True)
+    return result == {"FINISHED"}
+
+
 def operator_available():
     import bpy
     return hasattr(bpy.ops, "sightline") and "bake_light_visibility" in dir(bpy.ops.sightline)
 
 
-def run(side=317):
+def operator_bake(grid, samples):
+    import bpy
+    bpy.ops.object.select_all(action="DESELECT")
+    grid.select_set(True)
+    bpy.context.view_layer.objects.active = grid
+    t0 = time.perf_counter()
+    result = bpy.ops.sightline.bake_light_visibility(samples=samples, attribute="LightVisibility")
+    seconds = time.perf_counter() - t0
+    if result != {"FINISHED"}:
+        raise RuntimeError(f"bake_light_visibility returned {result}")
+    n = len(grid.data.vertices)
+    values = np.empty(n * 4, np.float32)
+    grid.data.color_attributes["LightVisibility"].data.foreach_get("color", values)
+    return seconds, values.reshape(-1, 4)[:, 0]
+
+
+def default_zip():
+    zips = sorted(glob.glob(os.path.join(ROOT, "dist", "sightline-*-linux_x64.zip")))
+    return zips[-1] if zips else None
+
+
+def run(side=317, zip_path=None):
     import bpy  # noqa: F401
+    out = {}
+    out["installed"] = bool(zip_path) and install(zip_path)
     scene, grid, light = make_scene(side)
     verts = len(grid.data.vertices)
-    out = dict(vertices=verts)
+    out["vertices"] = verts
     out["cycles_s"] = cycles_bake(scene, grid)
     cyc = np.empty(verts * 4, np.float32)
     grid.data.color_attributes["visibility"].data.foreach_get("color", cyc)
@@ -114,13 +148,35 @@ def run(side=317):
     out["disagree"] = int(np.count_nonzero((cyc.reshape(-1, 4)[:, 0] > 0.5) != (lib.reshape(-1, 4)[:, 0] > 0.5)))
     out["operator"] = operator_available()
     if out["operator"]:
-        t0 = time.perf_counter()
-        bpy.ops.sightline.bake_light_visibility()
-        out["operator_s"] = time.perf_counter() - t0
+        lib_lit = lib.reshape(-1, 4)[:, 0] > 0.5
+        for samples in (1, 16):
+            seconds, values = operator_bake(grid, samples)
+            out[f"operator_{samples}_s"] = seconds
+            out[f"operator_{samples}_disagree_library"] = int(np.count_nonzero((values > 0.5) != lib_lit))
     return out
+
+
+def run_isolated(side=317, zip_path=None, timeout=900):
+    """run() in a child process with a throwaway Blender profile; returns its result dict."""
+    import subprocess
+    import sys
+    zip_path = zip_path or default_zip()
+    env = dict(os.environ, BLENDER_USER_RESOURCES=tempfile.mkdtemp(prefix="sightline-bench-profile-"))
+    cmd = [sys.executable, "-m", "bench.bake", "--side", str(side), "--json"] + (["--zip", zip_path] if zip_path else [])
+    done = subprocess.run(cmd, cwd=ROOT, env=env, capture_output=True, text=True, timeout=timeout)
+    lines = [ln for ln in done.stdout.splitlines() if ln.startswith("{")]
+    if done.returncode != 0 or not lines:
+        raise RuntimeError(f"bench.bake failed ({done.returncode}): {done.stderr[-2000:]}")
+    return json.loads(lines[-1])
 
 
 if __name__ == "__main__":
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--side", type=int, default=317, help="grid vertices per side (317^2 = 100,489)")
-    print(run(ap.parse_args().side))
+    ap.add_argument("--zip", help="the extension zip to install (default: the newest in dist/)")
+    ap.add_argument("--json", action="store_true", help="print one JSON line (used by bench.run)")
+    a = ap.parse_args()
+    if "BLENDER_USER_RESOURCES" not in os.environ:
+        os.environ["BLENDER_USER_RESOURCES"] = tempfile.mkdtemp(prefix="sightline-bench-profile-")
+    result = run(a.side, a.zip or default_zip())
+    print(json.dumps(result) if a.json else result)

@@ -135,11 +135,18 @@ def bake_section(bake):
             ["sightline_kd library path (export, build, occluded, write)", bake["library_s"],
              bake["cycles_s"] / bake["library_s"]]]
     if bake.get("operator"):
-        rows.append(["bpy.ops.sightline.bake_light_visibility", bake["operator_s"], bake["cycles_s"] / bake["operator_s"]])
-    L += [_table(["path", "seconds", "x Cycles"], rows), ""]
+        for samples in (1, 16):
+            key = f"operator_{samples}_s"
+            if key in bake:
+                rows.append([f"bpy.ops.sightline.bake_light_visibility, {samples} sample{'s' if samples > 1 else ''}",
+                             bake[key], bake["cycles_s"] / bake[key]])
+    L += [_table(["path", "seconds", "x Cycles (target >= 50)"], rows), ""]
     if not bake.get("operator"):
-        L += ["TODO: `sightline.bake_light_visibility` is not on main yet; the row above is the same work "
-              "through the library. Re-run `make bench` once the add-on lands.", ""]
+        L += ["The add-on's `sightline.bake_light_visibility` was not available (no extension zip in dist/: "
+              "`make extension`); the library row is the same work without the add-on.", ""]
+    else:
+        L += ["Vertices where the operator (1 sample) and the library path disagree: "
+              f"{bake.get('operator_1_disagree_library')}; with 16 samples: {bake.get('operator_16_disagree_library')}.", ""]
     L += [f"{bake['vertices']} vertices; the library path finds {bake['library_lit']} lit. Vertices where Cycles' "
           f"shadow value (thresholded at 0.5) and ours disagree: {bake['disagree']} (Cycles' SHADOW pass gives "
           "partial values on shadow borders; not yet analysed).", ""]

@@ -291,7 +291,7 @@ def main(argv=None):
     if cfg["bake"] and not args.no_bake:
         from . import bake
         try:
-            bake_result = bake.run(317)
+            bake_result = bake.run_isolated(317)
             print(f"  bake: {bake_result}", flush=True)
         except Exception as exc:
             print(f"  bake failed: {exc}", file=sys.stderr)

@@ -7,14 +7,14 @@ BENCH_CXXFLAGS := -O2 -std=c++17 -Wall -Wextra
 MATPLOTLIB := matplotlib==3.9.2
 
 .PHONY: bench bench-quick bench-bake bench-probe bench-deps bench-harness bench-clean
-bench: setup bench-deps bench-harness
+bench: setup extension bench-deps bench-harness
 	$(VPY) -m bench.run $(ARGS)
 
 bench-quick:
 	$(MAKE) --no-print-directory bench ARGS="--quick $(ARGS)"
 
 # End to end: light visibility into a 100k-vertex color attribute, against Cycles' SHADOW bake.
-bench-bake: setup bench-deps
+bench-bake: setup extension bench-deps
 	$(VPY) -m bench.bake $(ARGS)
 
 # Counting probe and callgrind target over the native sources, built with -g (see bench/README.md).
@@ -22,7 +22,7 @@ bench-probe: $(BENCH_BIN)/probe
 $(BENCH_BIN)/probe: bench/profile/probe.cpp bench/embree_harness/rayio.h $(NATIVE_SOURCES)
 	mkdir -p $(BENCH_BIN)
 	$(BENCH_CXX) -O2 -g -std=c++17 -fno-math-errno -fno-trapping-math -ffp-contract=off -Inative/include -Inative/src \
-		-o $@ bench/profile/probe.cpp $(filter-out native/src/capi.cpp,$(wildcard native/src/*.cpp)) native/src/capi.cpp -lpthread
+		-o $@ bench/profile/probe.cpp $(wildcard native/src/*.cpp) -lpthread
 
 # Debian's Embree (the C API the harness links) and matplotlib for the plot; matplotlib goes
 # into the venv only, because the add-on and the tests do not need it.
