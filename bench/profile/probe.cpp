@@ -153,6 +153,45 @@ __attribute__((noinline)) void run_reference(const Tree& tree, const std::string
   }
 }
 
+// Leaf visits of one ray, for the packet-coherence estimate.
+struct RecordClosest : CountClosest {
+  std::vector<const KdNode*>* seen;
+  RecordClosest(float tmax, std::vector<const KdNode*>* s) : CountClosest(tmax), seen(s) {}
+  bool leaf(const Tree& tree, const Ray& r, const KdNode& node, float t_exit) {
+    seen->push_back(&node);
+    return CountClosest::leaf(tree, r, node, t_exit);
+  }
+};
+
+// How much work a packet of g consecutive rays would share: the leaves the packet must visit
+// (the union of its rays' leaves) against the sum of the rays' own leaf visits. A ratio near g
+// means a packet does one ray's walk for g rays; near 1 means no sharing.
+static void coherence(const Tree& tree, const std::vector<float>& O, const std::vector<float>& D,
+                      const std::vector<float>& tmin, const std::vector<float>& tmax) {
+  size_t n = O.size() / 3;
+  std::vector<std::vector<const KdNode*>> paths(n);
+  for (size_t i = 0; i < n; ++i) {
+    Ray r;
+    RecordClosest q(tmax[i], &paths[i]);
+    if (setup_ray(r, &O[3 * i], &D[3 * i], tmin[i], tmax[i])) traverse(tree, r, q, SL_ALGORITHM_TA_B);
+  }
+  std::printf("{");
+  for (size_t g : {2, 4, 8, 16}) {
+    double own = 0, uni = 0;
+    for (size_t b = 0; b + g <= n; b += g) {
+      std::vector<const KdNode*> u;
+      for (size_t i = b; i < b + g; ++i) {
+        own += paths[i].size();
+        u.insert(u.end(), paths[i].begin(), paths[i].end());
+      }
+      std::sort(u.begin(), u.end());
+      uni += std::unique(u.begin(), u.end()) - u.begin();
+    }
+    std::printf("%s\"sharing_%zu\": %.2f", g == 2 ? "" : ", ", own / std::max(1.0, uni), g);
+  }
+  std::printf("}\n");
+}
+
 int main(int argc, char** argv) {
   if (argc < 5) {
     std::fprintf(stderr, "usage: %s DIR intersect|occluded ta_b|ta_a RUNS [Ci] [leaf] [perfect]\n", argv[0]);
@@ -181,6 +220,10 @@ int main(int argc, char** argv) {
   double build = std::chrono::duration<double>(std::chrono::steady_clock::now() - b0).count();
   size_t n = O.size() / 3;
   int algorithm = alg == "ta_a" ? SL_ALGORITHM_TA_A : alg == "ta_a_div" ? 2 : SL_ALGORITHM_TA_B;
+  if (alg == "coherence") {
+    coherence(tree, O, D, tmin, tmax);
+    return 0;
+  }
   if (alg == "ta_b_fast" || alg == "ta_b_ref") {
     // time the prototype against the library's TA_B, interleaved, and check the answers match
     proto::Packed pk = proto::pack(tree);
