@@ -1,8 +1,10 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """latest.csv (every row), latest.md (summaries, then every row) and speed_vs_error.png."""
 import csv
+import json
 import math
 import os
+import sys
 from collections import defaultdict
 
 from .machine import summary
@@ -110,6 +112,9 @@ def error_table(rows):
 def write(folder, rows, offset_rows, info, bake=None):
     os.makedirs(folder, exist_ok=True)
     paths = []
+    # everything the markdown is made from, so `python -m bench.report` can redo it
+    with open(os.path.join(folder, "latest.json"), "w") as f:
+        json.dump(dict(rows=rows, offset_rows=offset_rows, info=info, bake=bake), f, default=float)
     csv_path = os.path.join(folder, "latest.csv")
     with open(csv_path, "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=COLUMNS + ["sweep"], extrasaction="ignore")
@@ -176,9 +181,10 @@ def markdown(rows, offset_rows, info, png, bake=None):
               _table(["scene", *RAYSETS, "geomean"], ratio_table(rows, "sightline TAB", 1, "embreex", 1)), ""]
         L += ["## TA_B against Embree's C API per thread (target >= 0.5)", "",
               _table(["scene", *RAYSETS, "geomean"], ratio_table(rows, "sightline TAB", 1, "Embree C API", 1)), ""]
+        tab_taa = ratio_table(rows, "sightline TAB", 1, "sightline TAA", 1,
+                              only=("balls", "gears", "mount", "rings", "teapot", "tetra", "tree"))
         L += [f"## TA_B / TA_A per SPD scene (1 thread; the seed reports {SEED_TAB_TAA}; target >= 1.5)", "",
-              _table(["scene", *RAYSETS, "geomean"], ratio_table(rows, "sightline TAB", 1, "sightline TAA", 1,
-                                                               only=("balls", "gears", "mount", "rings", "teapot", "tetra", "tree"))), ""]
+              _table(["scene", *RAYSETS, "geomean", "seed (Havran)"], [r + [SEED_TAB_TAA] for r in tab_taa]), ""]
         if cores > 1:
             L += [f"## Threads: TA_B {cores} threads / 1 thread (target >= 1.8)", "",
                   _table(["scene", *RAYSETS, "geomean"], ratio_table(rows, "sightline TAB", cores, "sightline TAB", 1)), ""]
@@ -260,3 +266,11 @@ def plot(path, rows):
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
+
+
+if __name__ == "__main__":
+    # Rewrite latest.md and the plot from latest.json (after changing this file, without re-running).
+    folder = sys.argv[1] if len(sys.argv) > 1 else os.path.join(os.path.dirname(os.path.abspath(__file__)), "results")
+    with open(os.path.join(folder, "latest.json")) as f:
+        saved = json.load(f)
+    print(write(folder, saved["rows"], saved["offset_rows"], saved["info"], saved["bake"]))
