@@ -2,7 +2,7 @@
 """Blender-like scenes: subdivided Suzanne (from bpy), a box city, a grass field, a room."""
 import numpy as np
 
-from .prims import MeshBuilder, boxes, cones, ground, grid_quad, sphere_triangles, spheres  # noqa: F401
+from .prims import MeshBuilder, boxes, cones, ground, grid_quad, sphere_triangles, spheres
 from .spd import _view, teapot_mesh
 
 
@@ -157,11 +157,8 @@ def room_count(detail):
     books = max(10, detail * 8)
     n = max(4, int(np.sqrt(detail * 250 / 64)))
     s = max(8, int(np.sqrt(detail * 150 / 12)) * 2 // 2)
-    return 4 * cells * cells + 12 * (4 + 4 + 4 * 6 + 5 + shelves_const() + 1 + (books // 5) * 5) + 64 * n * n + 12 * sphere_triangles(s) + 3 * 8 * s
-
-
-def shelves_const():
-    return 6
+    boxes_ = 4 + 5 + 4 * 6 + 5 + 6 + (books // 5) * 5  # walls, table, chairs, sofa and rug, shelves, books
+    return 4 * cells * cells + 12 * boxes_ + 64 * n * n + 12 * sphere_triangles(s) + 3 * 8 * s
 
 
 INTERIORS = {
