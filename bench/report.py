@@ -12,7 +12,7 @@ from .machine import summary
 RAYSETS = ("camera", "shadow_point", "shadow_area", "random")
 SEED_TAB_TAA = "1.54 to 2.10"
 COLUMNS = ["scene", "family", "triangles", "rays", "n_rays", "engine", "threads", "settings", "mrays", "vs_embreex",
-           "mrays_cpu", "vs_embreex_cpu",
+           "mrays_cpu", "vs_embreex_cpu", "process_cpu_s",
            "build_s", "bytes", "bytes_per_tri", "oracle_rays", "ambiguous", "disagree", "false_hits", "leaks",
            "t_err_p99", "t_err_max", "note"]
 
@@ -67,6 +67,20 @@ def ratio_table(rows, engine, threads, against, against_threads, title_cols=RAYS
         for rs in title_cols:
             a, b = idx.get((s, rs, engine, threads)), idx.get((s, rs, against, against_threads))
             vals.append(a[key] / b[key] if a and b and a.get(key) and b.get(key) else None)
+        if any(v is not None for v in vals):
+            out.append([s] + vals + [_geomean(vals)])
+    return out
+
+
+def work_efficiency(rows, engine, threads):
+    idx = _index(rows)
+    out = []
+    for s in _scenes(rows):
+        vals = []
+        for rs in RAYSETS:
+            one, many = idx.get((s, rs, engine, 1)), idx.get((s, rs, engine, threads))
+            ok = one and many and one.get("process_cpu_s") and many.get("process_cpu_s")
+            vals.append(one["process_cpu_s"] / many["process_cpu_s"] if ok else None)
         if any(v is not None for v in vals):
             out.append([s] + vals + [_geomean(vals)])
     return out
@@ -188,6 +202,10 @@ def markdown(rows, offset_rows, info, png, bake=None):
         if cores > 1:
             L += [f"## Threads: TA_B {cores} threads / 1 thread (target >= 1.8)", "",
                   _table(["scene", *RAYSETS, "geomean"], ratio_table(rows, "sightline TAB", cores, "sightline TAB", 1)), ""]
+            L += [f"## Threads: TA_B work efficiency, 1-thread CPU time / {cores}-thread total CPU time", "",
+                  "Independent of the load: 1.00 means the threads did no extra work, so on an idle machine "
+                  f"{cores} threads would run about {cores}x as fast (less whatever the cores share).", "",
+                  _table(["scene", *RAYSETS, "geomean"], work_efficiency(rows, "sightline TAB", cores)), ""]
             L += [f"## Threads: Embree C API {cores} threads / 1 thread (for scale)", "",
                   _table(["scene", *RAYSETS, "geomean"], ratio_table(rows, "Embree C API", cores, "Embree C API", 1)), ""]
         L += ["## Build (sightline, default settings; targets: <= 2 s per million triangles, <= 40 bytes per triangle)", "",

@@ -50,14 +50,16 @@ def timed(engine_list, rs, runs):
     only be judged by wall time)."""
     out = {}
     for e in engine_list:
-        out[e] = [[], [], e.run(rs)]
+        out[e] = [[], [], [], e.run(rs)]
     for _ in range(runs):
         for e in engine_list:
-            c0, t0 = time.thread_time(), time.perf_counter()
+            p0, c0, t0 = time.process_time(), time.thread_time(), time.perf_counter()
             e.run(rs)
             out[e][0].append(time.perf_counter() - t0)
             out[e][1].append(time.thread_time() - c0)
-    return {e: (statistics.median(w), statistics.median(c), res) for e, (w, c, res) in out.items()}
+            out[e][2].append(time.process_time() - p0)
+    return {e: (statistics.median(w), statistics.median(c), res, statistics.median(p))
+            for e, (w, c, p, res) in out.items()}
 
 
 def sweep_settings(kind):
@@ -166,6 +168,9 @@ class Bench:
             if e.threads == 1:
                 r["mrays_cpu"] = n / timing[e][1] / 1e6
                 r["vs_embreex_cpu"] = r["mrays_cpu"] / ref_cpu if ref_cpu else None
+            # CPU seconds of all the process's threads: with several threads, the work they did
+            # in all; against the 1-thread CPU time it shows the cost of threading, whatever the load
+            r["process_cpu_s"] = timing[e][3]
         for th, info, res in c_rows:
             err = oracle.measure(scene.V, scene.T, rs, res, verdict, nearest)
             r = self.row(scene, rs, "Embree C API", th, f"robust, {info['version']}", info["mrays"],
