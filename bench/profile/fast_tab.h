@@ -18,6 +18,7 @@ using namespace sl;
 
 struct Packed {
   std::vector<float> tri;       // 9 floats per leaf reference, in leaf order
+  std::vector<float> normal;    // 3 floats per leaf reference: (p1 - p0) x (p2 - p0), for plane t
   std::vector<int32_t> ids;     // triangle id per reference
   std::vector<uint32_t> first;  // per node: its first reference (leaves only)
 };
@@ -35,12 +36,23 @@ inline Packed pack(const Tree& tree) {
       p.ids.push_back(id);
       for (int c = 0; c < 3; ++c)
         for (int a = 0; a < 3; ++a) p.tri.push_back(tree.vertex(id, c)[a]);
+      const float* v0 = tree.vertex(id, 0);
+      const float* v1 = tree.vertex(id, 1);
+      const float* v2 = tree.vertex(id, 2);
+      float e1[3] = {v1[0] - v0[0], v1[1] - v0[1], v1[2] - v0[2]};
+      float e2[3] = {v2[0] - v0[0], v2[1] - v0[1], v2[2] - v0[2]};
+      p.normal.push_back(e1[1] * e2[2] - e1[2] * e2[1]);
+      p.normal.push_back(e1[2] * e2[0] - e1[0] * e2[2]);
+      p.normal.push_back(e1[0] * e2[1] - e1[1] * e2[0]);
     }
   }
   return p;
 }
 
-__attribute__((always_inline)) inline bool hit_tri(const Ray& r, const float* p, float tmin, float tmax, float& t_out) {
+// plane_n: when not null, t is the distance to the triangle's plane, n.(p0 - o) / n.d, instead
+// of the barycentric interpolation of the sheared z; the inside test is unchanged.
+__attribute__((always_inline)) inline bool hit_tri(const Ray& r, const float* p, float tmin, float tmax, float& t_out,
+                                                   const float* plane_n = nullptr) {
   const int kx = r.kx, ky = r.ky, kz = r.kz;
   const float ax0 = p[kx] - r.o[kx], ay0 = p[ky] - r.o[ky], az0 = p[kz] - r.o[kz];
   const float ax1 = p[3 + kx] - r.o[kx], ay1 = p[3 + ky] - r.o[ky], az1 = p[3 + kz] - r.o[kz];
@@ -61,8 +73,14 @@ __attribute__((always_inline)) inline bool hit_tri(const Ray& r, const float* p,
   }
   const float det = U + V + W;
   if (det == 0.0f || !std::isfinite(det)) return false;
-  const float T = U * (r.sz * az0) + V * (r.sz * az1) + W * (r.sz * az2);
-  const float t = T / det;
+  float t;
+  if (plane_n) {
+    const float nd = plane_n[0] * r.d[0] + plane_n[1] * r.d[1] + plane_n[2] * r.d[2];
+    t = (plane_n[0] * (p[0] - r.o[0]) + plane_n[1] * (p[1] - r.o[1]) + plane_n[2] * (p[2] - r.o[2])) / nd;
+  } else {
+    const float T = U * (r.sz * az0) + V * (r.sz * az1) + W * (r.sz * az2);
+    t = T / det;
+  }
   if (!(t >= tmin && t <= tmax)) return false;
   t_out = t;
   return true;
@@ -84,12 +102,13 @@ struct Closest {
   float t = kInf;
   int32_t prim = -1;
   float limit;
-  explicit Closest(float tmax) : limit(tmax) {}
+  bool plane_t = false;
+  explicit Closest(float tmax, bool plane = false) : limit(tmax), plane_t(plane) {}
   __attribute__((always_inline)) bool leaf(const Packed& pk, const Ray& r, uint32_t index, const KdNode& node, float t_exit) {
     const uint32_t n = node.prim_count(), f = pk.first[index];
     for (uint32_t i = 0; i < n; ++i) {
       float th;
-      if (hit_tri(r, &pk.tri[9 * size_t(f + i)], r.tmin, limit, th)) {
+      if (hit_tri(r, &pk.tri[9 * size_t(f + i)], r.tmin, limit, th, plane_t ? &pk.normal[3 * size_t(f + i)] : nullptr)) {
         const int32_t id = pk.ids[f + i];
         if (th < t || (th == t && id < prim)) { t = th; prim = id; limit = th; }
       }

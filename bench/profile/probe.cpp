@@ -5,7 +5,8 @@
 // target for callgrind (build with -g). Reads the same DIR as the Embree harness.
 //
 //   probe DIR intersect|occluded ta_b|ta_a|ta_a_div|ta_b_fast RUNS [Ci] [leaf] [perfect]
-// ta_a_div: TA_A dividing at every node, as in the 1997 papers; ta_b_fast: fast_tab.h
+// ta_a_div: TA_A dividing at every node, as in the 1997 papers; ta_b_fast: fast_tab.h;
+// plane_t: fast_tab.h with t from the triangle's plane; coherence: leaf sharing in ray groups
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -116,16 +117,18 @@ __attribute__((noinline)) Counts run_rays(const Tree& tree, const std::string& q
 __attribute__((noinline)) uint64_t run_fast(const Tree& tree, const proto::Packed& pk, const std::string& query,
                                             const std::vector<float>& O, const std::vector<float>& D,
                                             const std::vector<float>& tmin, const std::vector<float>& tmax,
-                                            std::vector<int32_t>& out) {
+                                            std::vector<int32_t>& out, bool plane_t = false,
+                                            std::vector<float>* t_out = nullptr) {
   size_t n = O.size() / 3;
   uint64_t hits = 0;
   const bool closest = query == "intersect";
   for (size_t i = 0; i < n; ++i) {
     Ray r;
     if (closest) {
-      proto::Closest q(tmax[i]);
+      proto::Closest q(tmax[i], plane_t);
       if (setup_ray(r, &O[3 * i], &D[3 * i], tmin[i], tmax[i])) proto::traverse(tree, pk, r, q);
       out[i] = q.prim;
+      if (t_out) (*t_out)[i] = q.t;
     } else {
       proto::Any q;
       if (setup_ray(r, &O[3 * i], &D[3 * i], tmin[i], tmax[i])) proto::traverse(tree, pk, r, q);
@@ -222,6 +225,45 @@ int main(int argc, char** argv) {
   int algorithm = alg == "ta_a" ? SL_ALGORITHM_TA_A : alg == "ta_a_div" ? 2 : SL_ALGORITHM_TA_B;
   if (alg == "coherence") {
     coherence(tree, O, D, tmin, tmax);
+    return 0;
+  }
+  if (alg == "plane_t") {
+    // t from the plane against t from the sheared z: speed, and error against double on the hit
+    proto::Packed pk = proto::pack(tree);
+    std::vector<int32_t> a(n), b(n);
+    std::vector<float> ta(n), tb(n);
+    std::vector<double> tz, tp;
+    for (int run = 0; run <= runs; ++run) {
+      double q0 = now();
+      run_fast(tree, pk, query, O, D, tmin, tmax, a, false, &ta);
+      double q1 = now();
+      run_fast(tree, pk, query, O, D, tmin, tmax, b, true, &tb);
+      double q2 = now();
+      if (run > 0 || runs == 0) { tz.push_back(q1 - q0); tp.push_back(q2 - q1); }
+    }
+    std::sort(tz.begin(), tz.end());
+    std::sort(tp.begin(), tp.end());
+    std::vector<double> ez, ep;
+    size_t differ = 0;
+    for (size_t i = 0; i < n; ++i) {
+      differ += a[i] != b[i];
+      if (a[i] < 0 || a[i] != b[i]) continue;
+      const float* v0 = tree.vertex(a[i], 0);
+      const float* v1 = tree.vertex(a[i], 1);
+      const float* v2 = tree.vertex(a[i], 2);
+      double e1[3], e2[3], nn[3], w[3];
+      for (int k = 0; k < 3; ++k) { e1[k] = double(v1[k]) - v0[k]; e2[k] = double(v2[k]) - v0[k]; w[k] = double(v0[k]) - O[3 * i + k]; }
+      nn[0] = e1[1] * e2[2] - e1[2] * e2[1]; nn[1] = e1[2] * e2[0] - e1[0] * e2[2]; nn[2] = e1[0] * e2[1] - e1[1] * e2[0];
+      double t64 = (nn[0] * w[0] + nn[1] * w[1] + nn[2] * w[2]) / (nn[0] * D[3 * i] + nn[1] * D[3 * i + 1] + nn[2] * D[3 * i + 2]);
+      ez.push_back(std::fabs(ta[i] - t64) / std::fabs(t64));
+      ep.push_back(std::fabs(tb[i] - t64) / std::fabs(t64));
+    }
+    std::sort(ez.begin(), ez.end());
+    std::sort(ep.begin(), ep.end());
+    auto q99 = [](const std::vector<double>& v) { return v.empty() ? 0.0 : v[size_t(0.99 * (v.size() - 1))]; };
+    std::printf("{\"zt_mrays\": %.3f, \"plane_mrays\": %.3f, \"prim_differ\": %zu, \"zt_err_p99\": %.2e, \"zt_err_max\": %.2e, "
+                "\"plane_err_p99\": %.2e, \"plane_err_max\": %.2e}\n", n / tz[tz.size() / 2] / 1e6, n / tp[tp.size() / 2] / 1e6,
+                differ, q99(ez), ez.empty() ? 0.0 : ez.back(), q99(ep), ep.empty() ? 0.0 : ep.back());
     return 0;
   }
   if (alg == "ta_b_fast" || alg == "ta_b_ref") {
