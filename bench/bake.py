@@ -158,12 +158,17 @@ def run(side=317, zip_path=None):
 
 def run_isolated(side=317, zip_path=None, timeout=900):
     """run() in a child process with a throwaway Blender profile; returns its result dict."""
+    import shutil
     import subprocess
     import sys
     zip_path = zip_path or default_zip()
-    env = dict(os.environ, BLENDER_USER_RESOURCES=tempfile.mkdtemp(prefix="sightline-bench-profile-"))
+    profile = tempfile.mkdtemp(prefix="sightline-bench-profile-")
+    env = dict(os.environ, BLENDER_USER_RESOURCES=profile)
     cmd = [sys.executable, "-m", "bench.bake", "--side", str(side), "--json"] + (["--zip", zip_path] if zip_path else [])
-    done = subprocess.run(cmd, cwd=ROOT, env=env, capture_output=True, text=True, timeout=timeout)
+    try:
+        done = subprocess.run(cmd, cwd=ROOT, env=env, capture_output=True, text=True, timeout=timeout)
+    finally:
+        shutil.rmtree(profile, ignore_errors=True)
     lines = [ln for ln in done.stdout.splitlines() if ln.startswith("{")]
     if done.returncode != 0 or not lines:
         raise RuntimeError(f"bench.bake failed ({done.returncode}): {done.stderr[-2000:]}")

@@ -9,6 +9,7 @@ interleaved run by run so that the machine's drift hits them alike.
 """
 import argparse
 import os
+import shutil
 import statistics
 import sys
 import tempfile
@@ -285,13 +286,16 @@ def main(argv=None):
     info = machine.describe()
     print(machine.summary(info), flush=True)
     bench = Bench(cfg, args)
-    for n in names:
-        for size in sizes[n]:
-            bench.scene(n, size)
-    if not args.no_sweep:
-        bench.sweep()
-        if bench.have_sightline:
-            bench.offsets()
+    try:
+        for n in names:
+            for size in sizes[n]:
+                bench.scene(n, size)
+        if not args.no_sweep:
+            bench.sweep()
+            if bench.have_sightline:
+                bench.offsets()
+    finally:
+        shutil.rmtree(bench.work, ignore_errors=True)  # ray files: tens of MB per large scene
     bake_result = None
     if cfg["bake"] and not args.no_bake:
         from . import bake

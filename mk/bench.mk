@@ -19,7 +19,7 @@ bench-bake: setup extension bench-deps
 
 # Counting probe and callgrind target over the native sources, built with -g (see bench/README.md).
 bench-probe: $(BENCH_BIN)/probe
-$(BENCH_BIN)/probe: bench/profile/probe.cpp bench/embree_harness/rayio.h $(NATIVE_SOURCES)
+$(BENCH_BIN)/probe: bench/profile/probe.cpp $(wildcard bench/profile/*.h) bench/embree_harness/rayio.h $(NATIVE_SOURCES)
 	mkdir -p $(BENCH_BIN)
 	$(BENCH_CXX) -O2 -g -std=c++17 -fno-math-errno -fno-trapping-math -ffp-contract=off -Inative/include -Inative/src \
 		-o $@ bench/profile/probe.cpp $(wildcard native/src/*.cpp) -lpthread
