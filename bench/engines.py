@@ -48,11 +48,12 @@ class Sightline:
         if share_with is not None and share_with.tree is not None and share_with.options == self.options:
             self.tree, self.build_info = share_with.tree, share_with.build_info
             return self.build_info
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         self.tree = sk.KDTree(V, T, **self.options)
-        wall = time.perf_counter() - t0
+        wall, cpu = time.perf_counter() - t0, time.process_time() - c0
         st = self.tree.stats
-        self.build_info = dict(build_s=st["build_seconds"], build_wall_s=wall, bytes=st["bytes"], stats=st)
+        # build_cpu_s: CPU seconds of all threads (independent of the machine's load)
+        self.build_info = dict(build_s=st["build_seconds"], build_wall_s=wall, build_cpu_s=cpu, bytes=st["bytes"], stats=st)
         return self.build_info
 
     def run(self, rays):

@@ -13,7 +13,7 @@ RAYSETS = ("camera", "shadow_point", "shadow_area", "random")
 SEED_TAB_TAA = "1.54 to 2.10"
 COLUMNS = ["scene", "family", "triangles", "rays", "n_rays", "engine", "threads", "settings", "mrays", "vs_embreex",
            "mrays_cpu", "vs_embreex_cpu", "process_cpu_s",
-           "build_s", "bytes", "bytes_per_tri", "oracle_rays", "ambiguous", "disagree", "false_hits", "leaks",
+           "build_s", "build_cpu_s", "bytes", "bytes_per_tri", "oracle_rays", "ambiguous", "disagree", "false_hits", "leaks",
            "t_err_p99", "t_err_max", "note"]
 
 
@@ -101,7 +101,9 @@ def build_table(rows):
     for r in _main_rows(rows):
         if r["engine"].startswith("sightline") and r["threads"] == 1 and r["scene"] not in done and r["bytes"]:
             done.add(r["scene"])
-            out.append([r["scene"], r["triangles"], r["build_s"], r["build_s"] / r["triangles"] * 1e6, r["bytes_per_tri"]])
+            cpu = r.get("build_cpu_s")
+            out.append([r["scene"], r["triangles"], r["build_s"], r["build_s"] / r["triangles"] * 1e6,
+                        cpu / r["triangles"] * 1e6 if cpu else None, r["bytes_per_tri"]])
     return out
 
 
@@ -209,7 +211,10 @@ def markdown(rows, offset_rows, info, png, bake=None):
             L += [f"## Threads: Embree C API {cores} threads / 1 thread (for scale)", "",
                   _table(["scene", *RAYSETS, "geomean"], ratio_table(rows, "Embree C API", cores, "Embree C API", 1)), ""]
         L += ["## Build (sightline, default settings; targets: <= 2 s per million triangles, <= 40 bytes per triangle)", "",
-              _table(["scene", "triangles", "build s", "s per M triangles", "bytes per triangle"], build_table(rows)), ""]
+              "`build s` is the tree's own wall-clock figure; `CPU s per M` counts the CPU time of all the "
+              "process's threads during the build, which the machine's load does not change.", "",
+              _table(["scene", "triangles", "build s", "s per M triangles", "CPU s per M triangles", "bytes per triangle"],
+                     build_table(rows)), ""]
         L += ["## TA_B Mrays/s, 1 thread (thread-CPU time)", "",
               _table(["scene", *RAYSETS], speed_table(rows, "sightline TAB", 1, "mrays_cpu")), ""]
     L += ["## embreex Mrays/s, 1 thread (thread-CPU time)", "",

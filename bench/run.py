@@ -95,7 +95,8 @@ class Bench:
     def row(self, scene, rs, engine_name, threads, settings, mrays, build, err, note=""):
         r = dict(scene=scene.label, family=scene.name, triangles=len(scene.T), rays=rs.name, n_rays=len(rs),
                  engine=engine_name, threads=threads, settings=settings, mrays=mrays,
-                 build_s=build.get("build_s"), bytes=build.get("bytes"), note=note, **err)
+                 build_s=build.get("build_s"), build_cpu_s=build.get("build_cpu_s"), bytes=build.get("bytes"),
+                 note=note, **err)
         r["bytes_per_tri"] = r["bytes"] / max(1, len(scene.T)) if r["bytes"] else None
         self.rows.append(r)
         return r
