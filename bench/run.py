@@ -270,9 +270,11 @@ def main(argv=None):
     ap.add_argument("--no-sweep", action="store_true")
     ap.add_argument("--no-mathutils", action="store_true")
     ap.add_argument("--no-bake", action="store_true", help="skip the end-to-end bake against Cycles")
-    ap.add_argument("--out", default=RESULTS)
+    ap.add_argument("--out", help="results folder (default bench/results; --quick: bench/results/quick)")
     args = ap.parse_args(argv)
     cfg = dict(QUICK if args.quick else FULL)
+    if not args.out:  # a quick run must not replace the full results the README shows
+        args.out = os.path.join(RESULTS, "quick") if args.quick else RESULTS
     if args.rays:
         cfg["rays"] = args.rays
     if args.runs:
