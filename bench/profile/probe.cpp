@@ -1,0 +1,363 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// Profiling probe: builds sightline's tree from the native sources (not the shared library)
+// and traverses the benchmark's rays with counting queries, so that leaf visits and triangle
+// tests per ray can be compared between TA_B and TA_A and against the SAH estimate. Also the
+// target for callgrind (build with -g). Reads the same DIR as the Embree harness.
+//
+//   probe DIR intersect|occluded ta_b|ta_a|ta_a_div|ta_b_fast RUNS [Ci] [leaf] [perfect]
+// ta_a_div: TA_A dividing at every node, as in the 1997 papers; ta_b_fast: fast_tab.h;
+// plane_t: fast_tab.h with t from the triangle's plane; coherence: leaf sharing in ray groups;
+// packet4: closest hits in SSE packets of 4 consecutive rays (packet4.h)
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <string>
+#include <vector>
+#include <time.h>
+
+#include "../embree_harness/rayio.h"
+#include "kdtree.h"
+#include "traverse.h"
+#include "fast_tab.h"
+#include "packet4.h"
+
+using namespace sl;
+
+// Thread-CPU seconds: the machine is shared, wall time is not what the code spent.
+static double now() {
+  timespec ts;
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return ts.tv_sec + 1e-9 * ts.tv_nsec;
+}
+
+// The same leaf rules as traverse.h's ClosestHit / AnyHit, with counters.
+struct CountClosest {
+  float t = kInf;
+  int32_t prim = -1;
+  float limit;
+  uint64_t leaves = 0, tests = 0, empty = 0, repeats = 0;
+  int32_t seen[64];
+  int nseen = 0;
+  void note(int32_t id) {
+    for (int i = 0; i < nseen; ++i)
+      if (seen[i] == id) { ++repeats; return; }
+    if (nseen < 64) seen[nseen++] = id;
+  }
+  explicit CountClosest(float tmax) : limit(tmax) {}
+  bool leaf(const Tree& tree, const Ray& r, const KdNode& node, float t_exit) {
+    LeafList list = tree.leaf_list(node);
+    ++leaves;
+    if (!list.count) ++empty;
+    for (uint32_t i = 0; i < list.count; ++i) {
+      const int32_t id = int32_t(list.ids[i]);
+      TriangleHit h;
+      ++tests;
+      note(id);
+      if (intersect_triangle(r, tree.vertex(id, 0), tree.vertex(id, 1), tree.vertex(id, 2), r.tmin, limit, h)) {
+        if (h.t < t || (h.t == t && id < prim)) { t = h.t; prim = id; limit = h.t; }
+      }
+    }
+    return prim >= 0 && t <= t_exit;
+  }
+  bool done() const { return false; }
+};
+
+struct CountAny {
+  bool hit = false;
+  uint64_t leaves = 0, tests = 0, empty = 0;
+  bool leaf(const Tree& tree, const Ray& r, const KdNode& node, float) {
+    LeafList list = tree.leaf_list(node);
+    ++leaves;
+    if (!list.count) ++empty;
+    for (uint32_t i = 0; i < list.count; ++i) {
+      const int32_t id = int32_t(list.ids[i]);
+      TriangleHit h;
+      ++tests;
+      if (intersect_triangle(r, tree.vertex(id, 0), tree.vertex(id, 1), tree.vertex(id, 2), r.tmin, r.tmax, h)) {
+        hit = true;
+        return true;
+      }
+    }
+    return false;
+  }
+  bool done() const { return hit; }
+};
+
+struct Counts {
+  uint64_t leaves = 0, tests = 0, empty = 0, hits = 0, repeats = 0;
+};
+
+// Not inlined, so that callgrind can collect the traversal alone (--toggle-collect=run_rays*).
+__attribute__((noinline)) Counts run_rays(const Tree& tree, const std::string& query, int algorithm,
+                                          const std::vector<float>& O, const std::vector<float>& D,
+                                          const std::vector<float>& tmin, const std::vector<float>& tmax) {
+  Counts c;
+  size_t n = O.size() / 3;
+  for (size_t i = 0; i < n; ++i) {
+    Ray r;
+    if (query == "intersect") {
+      CountClosest q(tmax[i]);
+      if (setup_ray(r, &O[3 * i], &D[3 * i], tmin[i], tmax[i])) {
+        if (algorithm == 2) proto::traverse_ta_a_div(tree, r, q);
+        else traverse(tree, r, q, algorithm);
+      }
+      c.leaves += q.leaves; c.tests += q.tests; c.empty += q.empty; c.hits += q.prim >= 0; c.repeats += q.repeats;
+    } else {
+      CountAny q;
+      if (setup_ray(r, &O[3 * i], &D[3 * i], tmin[i], tmax[i])) {
+        if (algorithm == 2) proto::traverse_ta_a_div(tree, r, q);
+        else traverse(tree, r, q, algorithm);
+      }
+      c.leaves += q.leaves; c.tests += q.tests; c.empty += q.empty; c.hits += q.hit;
+    }
+  }
+  return c;
+}
+
+// The prototype of fast_tab.h; answers go to `out` (prim, or 0/1) for the comparison.
+__attribute__((noinline)) uint64_t run_fast(const Tree& tree, const proto::Packed& pk, const std::string& query,
+                                            const std::vector<float>& O, const std::vector<float>& D,
+                                            const std::vector<float>& tmin, const std::vector<float>& tmax,
+                                            std::vector<int32_t>& out, bool plane_t = false,
+                                            std::vector<float>* t_out = nullptr) {
+  size_t n = O.size() / 3;
+  uint64_t hits = 0;
+  const bool closest = query == "intersect";
+  for (size_t i = 0; i < n; ++i) {
+    Ray r;
+    if (closest) {
+      proto::Closest q(tmax[i], plane_t);
+      if (setup_ray(r, &O[3 * i], &D[3 * i], tmin[i], tmax[i])) proto::traverse(tree, pk, r, q);
+      out[i] = q.prim;
+      if (t_out) (*t_out)[i] = q.t;
+    } else {
+      proto::Any q;
+      if (setup_ray(r, &O[3 * i], &D[3 * i], tmin[i], tmax[i])) proto::traverse(tree, pk, r, q);
+      out[i] = q.hit;
+    }
+    hits += out[i] >= (closest ? 0 : 1);
+  }
+  return hits;
+}
+
+// Closest hits in packets of 4 consecutive rays (packet4.h), falling back to single rays.
+__attribute__((noinline)) size_t run_packets(const Tree& tree, const std::vector<float>& O, const std::vector<float>& D,
+                                             const std::vector<float>& tmin, const std::vector<float>& tmax,
+                                             std::vector<int32_t>& out) {
+  size_t n = O.size() / 3, fallbacks = 0;
+  for (size_t b = 0; b < n; b += 4) {
+    Ray r[4];
+    bool ok = b + 4 <= n;
+    for (size_t l = 0; ok && l < 4; ++l) ok = setup_ray(r[l], &O[3 * (b + l)], &D[3 * (b + l)], tmin[b + l], tmax[b + l]);
+    float t[4];
+    int32_t prim[4];
+    if (ok && proto4::closest4(tree, r, t, prim)) {
+      for (int l = 0; l < 4; ++l) out[b + l] = prim[l];
+      continue;
+    }
+    ++fallbacks;
+    for (size_t i = b; i < std::min(n, b + 4); ++i) {
+      Ray one;
+      ClosestHit q(tmax[i]);
+      if (setup_ray(one, &O[3 * i], &D[3 * i], tmin[i], tmax[i])) traverse(tree, one, q, SL_ALGORITHM_TA_B);
+      out[i] = q.prim;
+    }
+  }
+  return fallbacks;
+}
+
+__attribute__((noinline)) void run_reference(const Tree& tree, const std::string& query, const std::vector<float>& O,
+                                             const std::vector<float>& D, const std::vector<float>& tmin,
+                                             const std::vector<float>& tmax, std::vector<int32_t>& out) {
+  for (size_t i = 0; i < O.size() / 3; ++i) {
+    Ray r;
+    if (query == "intersect") {
+      ClosestHit q(tmax[i]);
+      if (setup_ray(r, &O[3 * i], &D[3 * i], tmin[i], tmax[i])) traverse(tree, r, q, SL_ALGORITHM_TA_B);
+      out[i] = q.prim;
+    } else {
+      AnyHit q;
+      if (setup_ray(r, &O[3 * i], &D[3 * i], tmin[i], tmax[i])) traverse(tree, r, q, SL_ALGORITHM_TA_B);
+      out[i] = q.hit;
+    }
+  }
+}
+
+// Leaf visits of one ray, for the packet-coherence estimate.
+struct RecordClosest : CountClosest {
+  std::vector<const KdNode*>* seen;
+  RecordClosest(float tmax, std::vector<const KdNode*>* s) : CountClosest(tmax), seen(s) {}
+  bool leaf(const Tree& tree, const Ray& r, const KdNode& node, float t_exit) {
+    seen->push_back(&node);
+    return CountClosest::leaf(tree, r, node, t_exit);
+  }
+};
+
+// How much work a packet of g consecutive rays would share: the leaves the packet must visit
+// (the union of its rays' leaves) against the sum of the rays' own leaf visits. A ratio near g
+// means a packet does one ray's walk for g rays; near 1 means no sharing.
+static void coherence(const Tree& tree, const std::vector<float>& O, const std::vector<float>& D,
+                      const std::vector<float>& tmin, const std::vector<float>& tmax) {
+  size_t n = O.size() / 3;
+  std::vector<std::vector<const KdNode*>> paths(n);
+  for (size_t i = 0; i < n; ++i) {
+    Ray r;
+    RecordClosest q(tmax[i], &paths[i]);
+    if (setup_ray(r, &O[3 * i], &D[3 * i], tmin[i], tmax[i])) traverse(tree, r, q, SL_ALGORITHM_TA_B);
+  }
+  std::printf("{");
+  for (size_t g : {2, 4, 8, 16}) {
+    double own = 0, uni = 0;
+    for (size_t b = 0; b + g <= n; b += g) {
+      std::vector<const KdNode*> u;
+      for (size_t i = b; i < b + g; ++i) {
+        own += paths[i].size();
+        u.insert(u.end(), paths[i].begin(), paths[i].end());
+      }
+      std::sort(u.begin(), u.end());
+      uni += std::unique(u.begin(), u.end()) - u.begin();
+    }
+    std::printf("%s\"sharing_%zu\": %.2f", g == 2 ? "" : ", ", own / std::max(1.0, uni), g);
+  }
+  std::printf("}\n");
+}
+
+int main(int argc, char** argv) {
+  if (argc < 5) {
+    std::fprintf(stderr, "usage: %s DIR intersect|occluded ta_b|ta_a RUNS [Ci] [leaf] [perfect]\n", argv[0]);
+    return 2;
+  }
+  std::string dir = argv[1], query = argv[2], alg = argv[3];
+  int runs = std::atoi(argv[4]);
+  Tree tree;
+  sl_build_options_default(&tree.options);
+  if (argc > 5) tree.options.intersection_cost = std::atof(argv[5]);
+  if (argc > 6) tree.options.max_leaf_size = std::atoi(argv[6]);
+  if (argc > 7) tree.options.perfect_splits = std::atoi(argv[7]);
+  tree.options.threads = 1;
+  auto V = read_array<float>(dir + "/V.f32");
+  auto T = read_array<int>(dir + "/T.i32");
+  auto O = read_array<float>(dir + "/O.f32");
+  auto D = read_array<float>(dir + "/D.f32");
+  auto tmin = read_array<float>(dir + "/tmin.f32");
+  auto tmax = read_array<float>(dir + "/tmax.f32");
+  // the tree's own copy of the geometry, as sl_tree_build makes it (corners in input order)
+  tree.corners.resize(3 * T.size());
+  for (size_t i = 0; i < T.size(); ++i)
+    for (int a = 0; a < 3; ++a) tree.corners[3 * i + a] = V[3 * size_t(T[i]) + a];
+  auto b0 = std::chrono::steady_clock::now();
+  build_tree(tree, nullptr);
+  double build = std::chrono::duration<double>(std::chrono::steady_clock::now() - b0).count();
+  size_t n = O.size() / 3;
+  int algorithm = alg == "ta_a" ? SL_ALGORITHM_TA_A : alg == "ta_a_div" ? 2 : SL_ALGORITHM_TA_B;
+  if (alg == "coherence") {
+    coherence(tree, O, D, tmin, tmax);
+    return 0;
+  }
+  if (alg == "packet4") {
+    std::vector<int32_t> a(n), b(n);
+    std::vector<double> tp, tr;
+    size_t fallbacks = 0;
+    for (int run = 0; run <= runs; ++run) {
+      double q0 = now();
+      fallbacks = run_packets(tree, O, D, tmin, tmax, a);
+      double q1 = now();
+      run_reference(tree, "intersect", O, D, tmin, tmax, b);
+      double q2 = now();
+      if (run > 0 || runs == 0) { tp.push_back(q1 - q0); tr.push_back(q2 - q1); }
+    }
+    std::sort(tp.begin(), tp.end());
+    std::sort(tr.begin(), tr.end());
+    size_t differ = 0;
+    for (size_t i = 0; i < n; ++i) differ += a[i] != b[i];
+    std::printf("{\"rays\": %zu, \"packet_mrays\": %.3f, \"single_mrays\": %.3f, \"speedup\": %.3f, \"differ\": %zu, "
+                "\"fallback_packets\": %zu}\n", n, n / tp[tp.size() / 2] / 1e6, n / tr[tr.size() / 2] / 1e6,
+                tr[tr.size() / 2] / tp[tp.size() / 2], differ, fallbacks);
+    return 0;
+  }
+  if (alg == "plane_t") {
+    // t from the plane against t from the sheared z: speed, and error against double on the hit
+    proto::Packed pk = proto::pack(tree);
+    std::vector<int32_t> a(n), b(n);
+    std::vector<float> ta(n), tb(n);
+    std::vector<double> tz, tp;
+    for (int run = 0; run <= runs; ++run) {
+      double q0 = now();
+      run_fast(tree, pk, query, O, D, tmin, tmax, a, false, &ta);
+      double q1 = now();
+      run_fast(tree, pk, query, O, D, tmin, tmax, b, true, &tb);
+      double q2 = now();
+      if (run > 0 || runs == 0) { tz.push_back(q1 - q0); tp.push_back(q2 - q1); }
+    }
+    std::sort(tz.begin(), tz.end());
+    std::sort(tp.begin(), tp.end());
+    std::vector<double> ez, ep;
+    size_t differ = 0;
+    for (size_t i = 0; i < n; ++i) {
+      differ += a[i] != b[i];
+      if (a[i] < 0 || a[i] != b[i]) continue;
+      const float* v0 = tree.vertex(a[i], 0);
+      const float* v1 = tree.vertex(a[i], 1);
+      const float* v2 = tree.vertex(a[i], 2);
+      double e1[3], e2[3], nn[3], w[3];
+      for (int k = 0; k < 3; ++k) { e1[k] = double(v1[k]) - v0[k]; e2[k] = double(v2[k]) - v0[k]; w[k] = double(v0[k]) - O[3 * i + k]; }
+      nn[0] = e1[1] * e2[2] - e1[2] * e2[1]; nn[1] = e1[2] * e2[0] - e1[0] * e2[2]; nn[2] = e1[0] * e2[1] - e1[1] * e2[0];
+      double t64 = (nn[0] * w[0] + nn[1] * w[1] + nn[2] * w[2]) / (nn[0] * D[3 * i] + nn[1] * D[3 * i + 1] + nn[2] * D[3 * i + 2]);
+      ez.push_back(std::fabs(ta[i] - t64) / std::fabs(t64));
+      ep.push_back(std::fabs(tb[i] - t64) / std::fabs(t64));
+    }
+    std::sort(ez.begin(), ez.end());
+    std::sort(ep.begin(), ep.end());
+    auto q99 = [](const std::vector<double>& v) { return v.empty() ? 0.0 : v[size_t(0.99 * (v.size() - 1))]; };
+    std::printf("{\"zt_mrays\": %.3f, \"plane_mrays\": %.3f, \"prim_differ\": %zu, \"zt_err_p99\": %.2e, \"zt_err_max\": %.2e, "
+                "\"plane_err_p99\": %.2e, \"plane_err_max\": %.2e}\n", n / tz[tz.size() / 2] / 1e6, n / tp[tp.size() / 2] / 1e6,
+                differ, q99(ez), ez.empty() ? 0.0 : ez.back(), q99(ep), ep.empty() ? 0.0 : ep.back());
+    return 0;
+  }
+  if (alg == "ta_b_fast" || alg == "ta_b_ref") {
+    // time the prototype against the library's TA_B, interleaved, and check the answers match
+    proto::Packed pk = proto::pack(tree);
+    std::vector<int32_t> a(n), b(n);
+    std::vector<double> tf, tr;
+    for (int run = 0; run <= runs; ++run) {
+      double q0 = now();
+      if (alg == "ta_b_fast") run_fast(tree, pk, query, O, D, tmin, tmax, a);
+      double q1 = now();
+      run_reference(tree, query, O, D, tmin, tmax, b);
+      double q2 = now();
+      if (run > 0 || runs == 0) {
+        tf.push_back(q1 - q0);
+        tr.push_back(q2 - q1);
+      }
+    }
+    std::sort(tf.begin(), tf.end());
+    std::sort(tr.begin(), tr.end());
+    size_t differ = 0;
+    if (alg == "ta_b_fast")
+      for (size_t i = 0; i < n; ++i) differ += a[i] != b[i];
+    std::printf("{\"rays\": %zu, \"fast_mrays\": %.3f, \"ref_mrays\": %.3f, \"speedup\": %.3f, \"differ\": %zu, \"packed_bytes_per_tri\": %.1f}\n",
+                n, n / tf[tf.size() / 2] / 1e6, n / tr[tr.size() / 2] / 1e6, tr[tr.size() / 2] / tf[tf.size() / 2], differ,
+                (pk.tri.size() * 4.0 + pk.ids.size() * 4.0) / std::max<size_t>(1, T.size() / 3));
+    return 0;
+  }
+  uint64_t leaves = 0, tests = 0, empty = 0, hits = 0, repeats = 0;
+  std::vector<double> times;
+  for (int run = 0; run <= runs; ++run) {
+    double q0 = now();
+    Counts c = run_rays(tree, query, algorithm, O, D, tmin, tmax);
+    leaves = c.leaves; tests = c.tests; empty = c.empty; hits = c.hits; repeats = c.repeats;
+    double s = now() - q0;
+    if (run > 0 || runs == 0) times.push_back(s);
+  }
+  std::sort(times.begin(), times.end());
+  double med = times[times.size() / 2];
+  const SlTreeStats& st = tree.stats;
+  std::printf("{\"alg\": \"%s\", \"rays\": %zu, \"hits\": %llu, \"mrays\": %.3f, \"leaves_per_ray\": %.2f, "
+              "\"empty_leaves_per_ray\": %.2f, \"tests_per_ray\": %.2f, \"repeated_tests_per_ray\": %.2f, \"build_s\": %.3f, \"nodes\": %lld, "
+              "\"leaves\": %lld, \"empty\": %lld, \"depth\": %lld, \"refs_per_tri\": %.2f, \"sah\": %.2f}\n",
+              alg.c_str(), n, (unsigned long long)hits, n / med / 1e6, double(leaves) / n, double(empty) / n,
+              double(tests) / n, double(repeats) / n, build, (long long)st.nodes, (long long)st.leaves, (long long)st.empty_leaves,
+              (long long)st.max_depth, double(st.triangle_refs) / std::max<int64_t>(1, st.triangles), st.sah_cost);
+  return 0;
+}
