@@ -86,11 +86,26 @@ inline bool intersect_triangle(const Ray& r, const float* p0, const float* p1, c
   if ((U < 0.0f || V < 0.0f || W < 0.0f) && (U > 0.0f || V > 0.0f || W > 0.0f)) return false;
   const float det = U + V + W;
   if (det == 0.0f || !std::isfinite(det)) return false;
-  const float Az = r.sz * az0, Bz = r.sz * az1, Cz = r.sz * az2;
-  const float T = U * Az + V * Bz + W * Cz;
-  const float t = T / det;
-  if (!(t >= tmin && t <= tmax)) return false;  // also rejects NaN
-  hit.t = t;
+  // The edge functions decide hit or miss (watertight); t comes from the triangle's plane in
+  // double. The paper's t = (U Az + V Bz + W Cz) / det cancels badly for rays that graze the
+  // plane or start near it (errors up to 0.15 relative were measured); this runs only for
+  // rays that passed the inside test.
+  double t;
+  {
+    const double e1x = double(p1[0]) - p0[0], e1y = double(p1[1]) - p0[1], e1z = double(p1[2]) - p0[2];
+    const double e2x = double(p2[0]) - p0[0], e2y = double(p2[1]) - p0[1], e2z = double(p2[2]) - p0[2];
+    const double nx = e1y * e2z - e1z * e2y, ny = e1z * e2x - e1x * e2z, nz = e1x * e2y - e1y * e2x;
+    const double den = nx * r.d[0] + ny * r.d[1] + nz * r.d[2];
+    const double num = nx * (double(p0[0]) - r.o[0]) + ny * (double(p0[1]) - r.o[1]) + nz * (double(p0[2]) - r.o[2]);
+    if (den != 0.0) {
+      t = num / den;
+    } else {  // parallel in double although the edge test says it crosses: keep the paper's t
+      const float Az = r.sz * az0, Bz = r.sz * az1, Cz = r.sz * az2;
+      t = double(U * Az + V * Bz + W * Cz) / double(det);
+    }
+  }
+  if (!(t >= double(tmin) && t <= double(tmax))) return false;  // also rejects NaN
+  hit.t = float(t);
   hit.u = V / det;
   hit.v = W / det;
   return true;
