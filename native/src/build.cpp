@@ -395,8 +395,11 @@ void build_tree(Tree& tree, SlProgress* progress) {
     } else {
       for (int k = 0; k < 3; ++k) std::sort(events[k].begin(), events[k].end(), event_less);
     }
+    // Subtrees are handed to new threads down to one level below log2(threads), so an
+    // uneven split near the root still leaves every core work.
     int spawn_depth = 0;
     while ((1 << spawn_depth) < threads) ++spawn_depth;
+    if (threads > 1) ++spawn_depth;
     // pbrt's 8 + 1.3 log2(N), in integers so that every platform's libm gives the same tree.
     int log2_n = 0;
     while ((size_t(1) << (log2_n + 1)) <= usable.size()) ++log2_n;
