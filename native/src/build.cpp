@@ -159,6 +159,7 @@ class Builder {
     Split best;
     const double area = voxel.surface_area();
     if (!(area > 0.0) || !std::isfinite(area)) return best;
+    const double inv_area = 1.0 / area;
     const double ct = opt_.traversal_cost, ci = opt_.intersection_cost;
     const double bonus = 1.0 - double(opt_.empty_bonus);
     for (int k = 0; k < 3; ++k) {
@@ -166,37 +167,28 @@ class Builder {
       if (!(hi > lo)) continue;
       const int k1 = (k + 1) % 3, k2 = (k + 2) % 3;
       const double e1 = double(voxel.hi[k1]) - voxel.lo[k1], e2 = double(voxel.hi[k2]) - voxel.lo[k2];
-      const double cap = 2.0 * e1 * e2, rim = 2.0 * (e1 + e2);
+      // Surface area of a child with extent L along k: cap + rim * L, as a fraction of the node's.
+      const double cap = 2.0 * e1 * e2 * inv_area, rim = 2.0 * (e1 + e2) * inv_area;
       size_t nl = 0, nr = count;
-      const std::vector<Event>& ev = events[k];
-      for (size_t i = 0; i < ev.size();) {
+      const Event* ev = events[k].data();
+      const size_t n = events[k].size();
+      for (size_t i = 0; i < n;) {
+        // Count the events at this position by type (end, planar, start), in one pass.
         const float p = ev[i].pos;
-        size_t n_end = 0, n_planar = 0, n_start = 0;
-        while (i < ev.size() && ev[i].pos == p && ev[i].type() == kEnd) ++n_end, ++i;
-        while (i < ev.size() && ev[i].pos == p && ev[i].type() == kPlanar) ++n_planar, ++i;
-        while (i < ev.size() && ev[i].pos == p && ev[i].type() == kStart) ++n_start, ++i;
+        size_t by_type[3] = {0, 0, 0};
+        do {
+          ++by_type[ev[i].type()];
+          ++i;
+        } while (i < n && ev[i].pos == p);
+        const size_t n_end = by_type[kEnd], n_planar = by_type[kPlanar], n_start = by_type[kStart];
         nr -= n_planar + n_end;
-        if ((p == lo || p == hi) && n_planar > 0) {
-          // A plane on the node's boundary holding planar triangles (a floor, a wall) cuts
-          // them off into a flat cell, so rays through the rest of the node skip them. The
-          // other child keeps the node's box, so it is costed without the empty bonus.
-          const bool at_lo = p == lo;
-          const double flat = cap / area;
-          const double cost = ct + ci * (at_lo ? flat * double(n_planar) + double(nr)
-                                               : double(nl) + flat * double(n_planar));
-          if (cost < best.cost) {
-            best.cost = cost;
-            best.axis = k;
-            best.pos = p;
-            best.planar_left = at_lo;
-          }
-        } else if (p > lo && p < hi) {
-          const double pl = (cap + rim * (double(p) - lo)) / area;
-          const double pr = (cap + rim * (hi - double(p))) / area;
+        const double dp = double(p);
+        if (dp > lo && dp < hi) {
+          const double pl = cap + rim * (dp - lo), pr = cap + rim * (hi - dp);
           for (int planar_left = 1; planar_left >= 0; --planar_left) {
-            const double left_n = double(nl + (planar_left ? n_planar : 0));
-            const double right_n = double(nr + (planar_left ? 0 : n_planar));
-            double cost = ct + ci * (pl * left_n + pr * right_n);
+            const size_t left_n = nl + (planar_left ? n_planar : 0);
+            const size_t right_n = nr + (planar_left ? 0 : n_planar);
+            double cost = ct + ci * (pl * double(left_n) + pr * double(right_n));
             if (left_n == 0 || right_n == 0) cost *= bonus;
             if (cost < best.cost) {
               best.cost = cost;
@@ -205,6 +197,19 @@ class Builder {
               best.planar_left = planar_left != 0;
             }
             if (n_planar == 0) break;
+          }
+        } else if (n_planar > 0) {
+          // A plane on the node's boundary holding planar triangles (a floor, a wall) cuts
+          // them off into a flat cell, so rays through the rest of the node skip them. The
+          // other child keeps the node's box, so it is costed without the empty bonus.
+          const bool at_lo = dp == lo;
+          const double cost = ct + ci * (at_lo ? cap * double(n_planar) + double(nr)
+                                               : double(nl) + cap * double(n_planar));
+          if (cost < best.cost) {
+            best.cost = cost;
+            best.axis = k;
+            best.pos = p;
+            best.planar_left = at_lo;
           }
         }
         nl += n_start + n_planar;

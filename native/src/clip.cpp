@@ -2,6 +2,9 @@
 #include "clip.h"
 
 #include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <limits>
 
 namespace sl {
 
@@ -43,15 +46,26 @@ int clip_polygon(const P3* in, int n, P3* out, int axis, double plane, double si
   return m;
 }
 
-// float(x) rounded towards -inf / +inf (x finite). nextafterf is a libm call, and these run
-// for every clipped triangle, so only the rare inexact case pays for it.
+// The next float below / above a finite f, by its bits (std::nextafter is a libm call, and
+// these run for every clipped triangle).
+inline float step_down(float f) {
+  if (f == 0.0f) return -std::numeric_limits<float>::denorm_min();
+  uint32_t b;
+  std::memcpy(&b, &f, 4);
+  b = f > 0.0f ? b - 1 : b + 1;
+  std::memcpy(&f, &b, 4);
+  return f;
+}
+inline float step_up(float f) { return -step_down(-f); }
+
+// float(x) rounded towards -inf / +inf (x finite).
 inline float round_down(double x) {
   float f = float(x);
-  return double(f) > x ? std::nextafter(f, -kInf) : f;
+  return double(f) > x ? step_down(f) : f;
 }
 inline float round_up(double x) {
   float f = float(x);
-  return double(f) < x ? std::nextafter(f, kInf) : f;
+  return double(f) < x ? step_up(f) : f;
 }
 
 }  // namespace
