@@ -43,7 +43,9 @@ $(LIB): $(NATIVE_SOURCES)
 	cmake -S native -B $(BUILD) -DCMAKE_BUILD_TYPE=Release >/dev/null
 	cmake --build $(BUILD) -j $(JOBS)
 	mkdir -p $(LIBDIR)
-	cp $(BUILD)/libsightline_kd.so $(LIB)
+	# A new file renamed into place: overwriting the old one in place would crash (SIGBUS)
+	# every process that has it loaded, such as a running benchmark.
+	cp $(BUILD)/libsightline_kd.so $(LIB).tmp && mv -f $(LIB).tmp $(LIB)
 
 $(VENV313)/.installed: requirements-313.txt
 	test -x $(VENV313)/bin/python || $(PY313) -m venv $(VENV313)

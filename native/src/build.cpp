@@ -52,6 +52,18 @@ inline bool event_less(const Event& a, const Event& b) {
 
 using EventLists = std::vector<Event>[3];
 
+// The events of triangle `tri` with bounds `b` (in a node), appended to the three lists.
+void add_events(std::vector<Event>* lists, uint32_t tri, const Box& b) {
+  for (int k = 0; k < 3; ++k) {
+    if (b.lo[k] == b.hi[k]) {
+      lists[k].push_back({b.lo[k], (kPlanar << 30) | tri});
+    } else {
+      lists[k].push_back({b.lo[k], (kStart << 30) | tri});
+      lists[k].push_back({b.hi[k], (kEnd << 30) | tri});
+    }
+  }
+}
+
 enum : uint8_t { kBoth = 0, kLeftOnly = 1, kRightOnly = 2 };
 
 struct Subtree {
@@ -218,16 +230,6 @@ class Builder {
     return best;
   }
 
-  void add_events(std::vector<Event>* lists, uint32_t tri, const Box& b) const {
-    for (int k = 0; k < 3; ++k) {
-      if (b.lo[k] == b.hi[k]) {
-        lists[k].push_back({b.lo[k], (kPlanar << 30) | tri});
-      } else {
-        lists[k].push_back({b.lo[k], (kStart << 30) | tri});
-        lists[k].push_back({b.hi[k], (kEnd << 30) | tri});
-      }
-    }
-  }
 
   Box child_bounds(uint32_t tri, const Box& voxel) const {
     const float *p0 = tree_.vertex(int32_t(tri), 0), *p1 = tree_.vertex(int32_t(tri), 1),
@@ -380,14 +382,7 @@ void build_tree(Tree& tree, SlProgress* progress) {
       b.extend(tree.vertex(int32_t(t), 0));
       b.extend(tree.vertex(int32_t(t), 1));
       b.extend(tree.vertex(int32_t(t), 2));
-      for (int k = 0; k < 3; ++k) {
-        if (b.lo[k] == b.hi[k]) {
-          events[k].push_back({b.lo[k], (kPlanar << 30) | t});
-        } else {
-          events[k].push_back({b.lo[k], (kStart << 30) | t});
-          events[k].push_back({b.hi[k], (kEnd << 30) | t});
-        }
-      }
+      add_events(events, t, b);
     }
     unsigned hw = std::max(1u, std::thread::hardware_concurrency());
     int threads = opt.threads > 0 ? opt.threads : int(hw);
