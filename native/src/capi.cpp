@@ -97,7 +97,7 @@ const char* sl_last_error(void) { return g_last_error.c_str(); }
 void sl_build_options_default(SlBuildOptions* o) {
   if (!o) return;
   o->traversal_cost = 1.0f;
-  o->intersection_cost = 1.5f;
+  o->intersection_cost = 0.75f;  // bench sweep: same speed as 1.5 to 80, less memory, faster build
   o->empty_bonus = 0.5f;
   o->max_leaf_size = 1;
   o->max_depth = 0;
