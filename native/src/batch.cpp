@@ -35,11 +35,12 @@ bool parallel_chunks(int64_t count, int threads, SlProgress* progress, Body body
   const int64_t chunks = (count + kChunk - 1) / kChunk;
   int n = int(std::min<int64_t>(threads, chunks));
   std::vector<std::thread> pool;
+  pool.reserve(size_t(n > 1 ? n - 1 : 0));  // may throw, but before any thread runs
   for (int i = 1; i < n; ++i) {
     try {
       pool.emplace_back(worker);
-    } catch (const std::system_error&) {
-      break;  // fewer threads than asked: the remaining ones share the work
+    } catch (...) {
+      break;  // fewer threads than asked (no thread to be had): the others share the work
     }
   }
   worker();

@@ -115,8 +115,9 @@ class Builder {
           }
         });
         spawned = true;
-      } catch (const std::system_error&) {
-        // No thread to be had: build serially below.
+      } catch (...) {
+        // No thread to be had (std::system_error, or std::bad_alloc for its state): build
+        // serially below.
       }
       if (spawned) {
         std::exception_ptr own;
@@ -386,15 +387,23 @@ void build_tree(Tree& tree, SlProgress* progress) {
     }
     unsigned hw = std::max(1u, std::thread::hardware_concurrency());
     int threads = opt.threads > 0 ? opt.threads : int(hw);
-    if (threads > 1) {
-      std::thread sorters[2];
-      for (int k = 1; k < 3; ++k)
-        sorters[k - 1] = std::thread([&events, k] { std::sort(events[k].begin(), events[k].end(), event_less); });
-      std::sort(events[0].begin(), events[0].end(), event_less);
-      for (auto& th : sorters) th.join();
-    } else {
-      for (int k = 0; k < 3; ++k) std::sort(events[k].begin(), events[k].end(), event_less);
+    // Axes 1 and 2 sort on their own threads where one can be started (under a memory limit
+    // it may not: that axis is then sorted here). Nothing below throws while one runs.
+    std::thread sorters[2];
+    for (int k = 1; k < 3; ++k) {
+      bool started = false;
+      if (threads > 1) {
+        try {
+          sorters[k - 1] = std::thread([&events, k] { std::sort(events[k].begin(), events[k].end(), event_less); });
+          started = true;
+        } catch (...) {
+        }
+      }
+      if (!started) std::sort(events[k].begin(), events[k].end(), event_less);
     }
+    std::sort(events[0].begin(), events[0].end(), event_less);
+    for (auto& th : sorters)
+      if (th.joinable()) th.join();
     // Subtrees are handed to new threads down to one level below log2(threads), so an
     // uneven split near the root still leaves every core work.
     int spawn_depth = 0;

@@ -35,6 +35,9 @@ SlStatus guarded(const char* what, Body body) {
   } catch (const std::length_error& e) {
     return fail(SL_ERROR_OUT_OF_MEMORY, std::string(what) + ": too large (" + e.what() + ")");
   } catch (const std::system_error& e) {
+    const std::error_code c = e.code();
+    if (c == std::errc::not_enough_memory || c == std::errc::resource_unavailable_try_again)
+      return fail(SL_ERROR_OUT_OF_MEMORY, std::string(what) + ": out of memory (" + e.what() + ")");
     return fail(SL_ERROR_INTERNAL, std::string(what) + ": " + e.what());
   } catch (const std::exception& e) {
     return fail(SL_ERROR_INTERNAL, std::string(what) + ": " + e.what());

@@ -93,11 +93,18 @@ Box clip_triangle_bounds(const float* p0, const float* p1, const float* p2, cons
       lo[k] = in[i].c[k] < lo[k] ? in[i].c[k] : lo[k];
       hi[k] = in[i].c[k] > hi[k] ? in[i].c[k] : hi[k];
     }
+  // A clipped corner a + s (b - a) is off by about 2^-53 (|a| + |b|) in every coordinate, and
+  // a triangle with a far corner (1e38 next to features of 1e-5, found by the fuzzer) makes
+  // that far larger than the corner itself. Widen by the triangle's magnitude M as well (six
+  // clips at most: < 16 * 2^-53 M, so 1e-14 M leaves a margin) before rounding to float.
+  double magnitude = 0.0;
+  for (int i = 0; i < 3; ++i)
+    for (int k = 0; k < 3; ++k) magnitude = std::fmax(magnitude, std::fabs(double(src[i][k])));
+  const double slack = 1e-14 * magnitude;
   Box b;
   for (int k = 0; k < 3; ++k) {
-    // Widen by far more than the double clipping error before rounding to float.
-    lo[k] -= std::fabs(lo[k]) * 1e-12;
-    hi[k] += std::fabs(hi[k]) * 1e-12;
+    lo[k] -= std::fabs(lo[k]) * 1e-12 + slack;
+    hi[k] += std::fabs(hi[k]) * 1e-12 + slack;
     b.lo[k] = max_f(round_down(lo[k]), fallback.lo[k]);
     b.hi[k] = min_f(round_up(hi[k]), fallback.hi[k]);
     if (!(b.lo[k] <= b.hi[k])) return fallback;

@@ -92,12 +92,26 @@ inline bool intersect_triangle(const Ray& r, const float* p0, const float* p1, c
   // rays that passed the inside test.
   double t;
   {
-    const double e1x = double(p1[0]) - p0[0], e1y = double(p1[1]) - p0[1], e1z = double(p1[2]) - p0[2];
-    const double e2x = double(p2[0]) - p0[0], e2y = double(p2[1]) - p0[1], e2z = double(p2[2]) - p0[2];
-    const double nx = e1y * e2z - e1z * e2y, ny = e1z * e2x - e1x * e2z, nz = e1x * e2y - e1y * e2x;
+    // The plane's normal from the two shorter edges (they meet at the corner opposite the
+    // longest), so a sliver with one far corner keeps its small side: with e1 x e2 taken
+    // from the far corner the fuzzer found t = 0 for a true 0.998.
+    const float* q[3] = {p0, p1, p2};
+    double e[3][3], len[3];
+    for (int i = 0; i < 3; ++i) {  // e[i] = q[i+1] - q[i]
+      const float* a = q[i];
+      const float* b = q[(i + 1) % 3];
+      for (int k = 0; k < 3; ++k) e[i][k] = double(b[k]) - double(a[k]);
+      len[i] = e[i][0] * e[i][0] + e[i][1] * e[i][1] + e[i][2] * e[i][2];
+    }
+    const int longest = (len[0] >= len[1]) ? (len[0] >= len[2] ? 0 : 2) : (len[1] >= len[2] ? 1 : 2);
+    const int i1 = (longest + 1) % 3, i2 = (longest + 2) % 3;  // the other two, meeting at q[i2]
+    const double* a = e[i1];  // q[i1] -> q[i2]
+    const double* c = e[i2];  // q[i2] -> q[i1 + 2 = longest]
+    const double nx = a[1] * c[2] - a[2] * c[1], ny = a[2] * c[0] - a[0] * c[2], nz = a[0] * c[1] - a[1] * c[0];
+    const float* base = q[i2];
     const double den = nx * r.d[0] + ny * r.d[1] + nz * r.d[2];
-    const double num = nx * (double(p0[0]) - r.o[0]) + ny * (double(p0[1]) - r.o[1]) + nz * (double(p0[2]) - r.o[2]);
-    if (den != 0.0) {
+    const double num = nx * (double(base[0]) - r.o[0]) + ny * (double(base[1]) - r.o[1]) + nz * (double(base[2]) - r.o[2]);
+    if (den != 0.0 && std::isfinite(num / den)) {
       t = num / den;
     } else {  // parallel in double although the edge test says it crosses: keep the paper's t
       const float Az = r.sz * az0, Bz = r.sz * az1, Cz = r.sz * az2;
