@@ -78,12 +78,15 @@ inline bool intersect_triangle(const Ray& r, const float* p0, const float* p1, c
   float U = Cx * By - Cy * Bx;
   float V = Ax * Cy - Ay * Cx;
   float W = Bx * Ay - By * Ax;
+  // Signs that already differ reject whatever a zero among them would become, so the common
+  // miss costs one min/max test; only a zero with no such pair is recomputed in double.
+  if (min_f(U, min_f(V, W)) < 0.0f && max_f(U, max_f(V, W)) > 0.0f) return false;
   if (U == 0.0f || V == 0.0f || W == 0.0f) {
     U = float(double(Cx) * double(By) - double(Cy) * double(Bx));
     V = float(double(Ax) * double(Cy) - double(Ay) * double(Cx));
     W = float(double(Bx) * double(Ay) - double(By) * double(Ax));
+    if ((U < 0.0f || V < 0.0f || W < 0.0f) && (U > 0.0f || V > 0.0f || W > 0.0f)) return false;
   }
-  if ((U < 0.0f || V < 0.0f || W < 0.0f) && (U > 0.0f || V > 0.0f || W > 0.0f)) return false;
   const float det = U + V + W;
   if (det == 0.0f || !std::isfinite(det)) return false;
   // The edge functions decide hit or miss (watertight); t comes from the triangle's plane in
