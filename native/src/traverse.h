@@ -57,8 +57,9 @@ inline bool clip_to_box(const Ray& r, const Box& b, float& t0, float& t1) {
 // children (comparing box ends keeps the test at two comparisons on the common paths):
 //   entry \ exit    left           in plane          right
 //   left            left only      left, right       left, right
-//   in plane        right, left    both (nested)     left, right
+//   in plane        right, left    by sign of d[k]   left, right
 //   right           right, left    right, left       right only
+// (in plane at both ends and parallel to it, d[k] = 0: both, by a nested walk)
 // This is what makes TA_B exact: a ray aimed at a vertex that lies on a split plane, or an
 // origin lying in a split plane, finds every triangle that touches the plane from either
 // side, without the builder listing such triangles on both sides. Away from planes the
