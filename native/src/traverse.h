@@ -55,11 +55,10 @@ inline bool clip_to_box(const Ray& r, const Box& b, float& t0, float& t1) {
 // exact position despite rounding. A point whose box contains the plane may truly lie on
 // either side, so it counts as "in the plane", and a segment touching the plane visits both
 // children (comparing box ends keeps the test at two comparisons on the common paths):
-//   entry \ exit    left           in plane          right
-//   left            left only      left, right       left, right
-//   in plane        right, left    by sign of d[k]   left, right
-//   right           right, left    right, left       right only
-// (in plane at both ends and parallel to it, d[k] = 0: both, by a nested walk)
+//   both ends left of the plane    -> left child only
+//   both ends right of the plane   -> right child only
+//   otherwise, d[k] != 0           -> both, in the order of d[k]'s sign, split at the crossing
+//   otherwise, d[k] = 0            -> the segment lies in the plane: both, by a nested walk
 // This is what makes TA_B exact: a ray aimed at a vertex that lies on a split plane, or an
 // origin lying in a split plane, finds every triangle that touches the plane from either
 // side, without the builder listing such triangles on both sides. Away from planes the
@@ -112,29 +111,22 @@ inline bool ta_b_walk(const Tree& tree, const Ray& r, Query& q, uint32_t start, 
       const float s = node->split;
       const TabPoint& E = stack[en];
       const TabPoint& X = stack[ex];
-      bool left_first;
-      if (X.hi[k] < s) {            // exit left of the plane
+      if (X.hi[k] < s) {
         if (E.hi[k] < s) {          // entirely left
           node = node + 1;
           continue;
         }
-        left_first = false;         // from the right (or the plane) to the left
-      } else if (X.lo[k] > s) {     // exit right of the plane
+      } else if (X.lo[k] > s) {
         if (E.lo[k] > s) {          // entirely right
           node = nodes + node->above_child();
           continue;
         }
-        left_first = true;          // from the left (or the plane) to the right
-      } else if (E.hi[k] < s) {     // ends in the plane, coming from the left
-        left_first = true;
-      } else if (E.lo[k] > s) {     // ends in the plane, coming from the right
-        left_first = false;
-      } else if (r.d[k] != 0.0f) {  // both ends within rounding of the plane: it crosses
-        left_first = r.d[k] > 0.0f; // somewhere on the segment, or just touches it
-      } else {
-        // Lies in the plane (parallel to it, o[k] == s exactly): the right child by a nested
-        // walk over the same segment, then the left child. Live slots are en and the exit
-        // chain from ex, all <= max(en, ex), so the nested walk starts above them.
+      }
+      if (r.d[k] == 0.0f) {
+        // Not on one side with d[k] = 0 (where both ends sit exactly at o[k]): the segment
+        // lies in the plane. The right child by a nested walk over the same segment, then
+        // the left child. Live slots are en and the exit chain from ex, all <= max(en, ex),
+        // so the nested walk starts above them.
         const int nb = (en > ex ? en : ex) + 1;
         stack[nb] = stack[en];
         stack[nb + 1] = stack[ex];
@@ -143,6 +135,11 @@ inline bool ta_b_walk(const Tree& tree, const Ray& r, Query& q, uint32_t start, 
         node = node + 1;
         continue;
       }
+      // It crosses or touches the plane: the side it comes from is given by the direction,
+      // not by the rounding boxes, which may both straddle the plane (an end far along the
+      // ray has a wide box); the crossing t, kept on the segment, then gives each child its
+      // part, possibly a single point.
+      const bool left_first = r.d[k] > 0.0f;
       const uint32_t left = uint32_t(node - nodes) + 1, right = node->above_child();
       const uint32_t near_child = left_first ? left : right, far_child = left_first ? right : left;
       // Push the crossing point as the new exit; it must not overwrite the entry point.
