@@ -1,0 +1,74 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+# Robustness: `make check-native` (the native tests against an ASan+UBSan build of the library,
+# and the fuzz corpus replayed), `make fuzz` (libFuzzer for FUZZ_SECONDS, prints its figures)
+# and `make fuzz-ci` (a short session, part of `make test`).
+
+FUZZ_CXX ?= clang++
+FUZZ_SECONDS ?= 60
+FUZZ_CI_SECONDS ?= 20
+FUZZ_DIR := build/fuzz
+FUZZ_BIN := $(FUZZ_DIR)/fuzz_kd
+FUZZ_SEEDS := native/fuzz/corpus
+FUZZ_HARNESS := $(wildcard native/fuzz/*.cpp native/fuzz/*.h)
+# The library's own float flags (no -ffast-math, no contraction), plus the sanitizers.
+FUZZ_FLAGS := -std=c++17 -O2 -g -fno-omit-frame-pointer -fno-math-errno -fno-trapping-math \
+  -ffp-contract=off -fsanitize=address,undefined,float-cast-overflow -fno-sanitize-recover=all \
+  -Inative/include -Inative/src -pthread
+
+# The sanitized library is built by CMake (SIGHTLINE_SANITIZE=ON) with g++, whose libasan is
+# preloaded into Python: ASan must be the first library loaded.
+SAN_CXX ?= g++
+SAN_BUILD := build/native-sanitize
+SAN_LIB := $(SAN_BUILD)/libsightline_kd.so
+SAN_TESTS ?= $(wildcard tests/native tests/hard tests/hard_cases tests/stress)
+SAN_ENV = LD_PRELOAD="$$($(SAN_CXX) -print-file-name=libasan.so)" \
+  ASAN_OPTIONS=detect_leaks=0:allocator_may_return_null=1:halt_on_error=1 \
+  UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+  SIGHTLINE_KD_LIBRARY=$(abspath $(SAN_LIB)) SIGHTLINE_SANITIZED=1
+
+SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
+TEST_TARGETS += check-native fuzz-ci
+
+.PHONY: check-native fuzz fuzz-ci fuzz-regress fuzz-merge fuzz-seeds fuzz-tools
+
+# clang and its runtimes (libFuzzer, ASan) from Debian, only when missing.
+fuzz-tools:
+	@missing=; for p in clang libclang-rt-14-dev; do dpkg -s $$p >/dev/null 2>&1 || missing="$$missing $$p"; done; \
+	if [ -n "$$missing" ]; then echo "installing$$missing"; $(SUDO) apt-get install -y $$missing; fi
+
+# Library sources get coverage instrumentation; the harness (oracle, decoder) does not, so
+# the coverage figure counts library edges only.
+$(FUZZ_BIN): $(NATIVE_SOURCES) $(FUZZ_HARNESS) | fuzz-tools
+	@mkdir -p $(FUZZ_DIR)/obj
+	@set -e; objs=; \
+	for f in native/src/*.cpp; do o=$(FUZZ_DIR)/obj/lib_$$(basename $$f .cpp).o; \
+	  $(FUZZ_CXX) $(FUZZ_FLAGS) -fsanitize=fuzzer-no-link -c $$f -o $$o; objs="$$objs $$o"; done; \
+	for f in native/fuzz/*.cpp; do o=$(FUZZ_DIR)/obj/fuzz_$$(basename $$f .cpp).o; \
+	  $(FUZZ_CXX) $(FUZZ_FLAGS) -c $$f -o $$o; objs="$$objs $$o"; done; \
+	$(FUZZ_CXX) $(FUZZ_FLAGS) -fsanitize=fuzzer $$objs -o $@
+	@echo "built $@"
+
+fuzz: $(FUZZ_BIN)
+	native/fuzz/run_fuzz.sh $(FUZZ_BIN) $(FUZZ_SECONDS) $(FUZZ_DIR) $(FUZZ_SEEDS)
+
+fuzz-ci: $(FUZZ_BIN)
+	native/fuzz/run_fuzz.sh $(FUZZ_BIN) $(FUZZ_CI_SECONDS) $(FUZZ_DIR)/ci $(FUZZ_SEEDS)
+
+# Every committed corpus unit once, under ASan and UBSan: the regression part.
+fuzz-regress: $(FUZZ_BIN)
+	@$(FUZZ_BIN) -runs=0 $(FUZZ_SEEDS) >$(FUZZ_DIR)/regress.log 2>&1 || { cat $(FUZZ_DIR)/regress.log; exit 1; }
+	@echo "fuzz-regress: $$(ls $(FUZZ_SEEDS) | wc -l) corpus units replayed, clean"
+
+# Hand-made seeds, and folding what a long run found back into the (small) committed corpus.
+fuzz-seeds:
+	$(PYTHON) native/fuzz/make_seeds.py $(FUZZ_SEEDS)
+fuzz-merge: $(FUZZ_BIN)
+	$(FUZZ_BIN) -merge=1 -max_len=2048 $(FUZZ_SEEDS) $(FUZZ_DIR)/corpus
+
+$(SAN_LIB): $(NATIVE_SOURCES)
+	cmake -S native -B $(SAN_BUILD) -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_COMPILER=$(SAN_CXX) \
+	  -DSIGHTLINE_SANITIZE=ON "-DCMAKE_CXX_FLAGS=-fsanitize=float-cast-overflow -fno-sanitize-recover=all" >/dev/null
+	cmake --build $(SAN_BUILD) -j $(JOBS)
+
+check-native: venv $(SAN_LIB) fuzz-regress
+	$(SAN_ENV) $(VPY) -m pytest -q -p no:cacheprovider $(SAN_TESTS)

@@ -1,0 +1,283 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// libFuzzer target over the C ABI in sightline_kd.h: builds a tiny fuzzed scene, casts fuzzed
+// rays with TA_B and TA_A, and judges every answer against the float64 oracle (oracle.h).
+// TA_B must always be right within the margin. TA_A may be wrong only in its documented
+// failure cases (a direction component of +-0, or an origin exactly on a split plane, which
+// we recognise by the failure vanishing when the origin moves by one ulp); README.md.
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <string>
+#include <vector>
+
+#include "fuzz_input.h"
+#include "inside.h"
+#include "oracle.h"
+#include "probes.h"
+#include "report.h"
+#include "sightline_kd.h"
+
+namespace fuzz {
+namespace {
+
+const char* kAlgorithmName[] = {"TA_B", "TA_A"};
+
+struct Batch {
+  std::vector<float> t, u, v;
+  std::vector<int32_t> prim;
+  std::vector<uint8_t> occluded;
+};
+
+std::string fmt(const char* format, double a = 0, double b = 0, double c = 0, double d = 0) {
+  char buf[256];
+  std::snprintf(buf, sizeof buf, format, a, b, c, d);
+  return buf;
+}
+
+std::string status_text(SlStatus s) {
+  const char* e = sl_last_error();
+  return "status " + std::to_string(int(s)) + " (" + (e ? e : "no message") + ")";
+}
+
+// Runs both queries for rays [first, first+count) of `rays` (a Case's ray arrays).
+Batch run(const Case& c, const SlTree* tree, const std::vector<float>& origins, size_t first,
+          size_t count, int algorithm, int threads, bool shared_bounds) {
+  Batch b;
+  b.t.resize(count); b.u.resize(count); b.v.resize(count); b.prim.resize(count);
+  b.occluded.resize(count);
+  const float* tmin = &c.tmin[first];
+  const float* tmax = &c.tmax[first];
+  int64_t stride = shared_bounds ? 0 : 1;
+  SlProgress progress{};
+  SlStatus s = sl_intersect(tree, int64_t(count), &origins[3 * first], &c.directions[3 * first],
+                            tmin, stride, tmax, stride, algorithm, threads, b.t.data(),
+                            b.prim.data(), b.u.data(), b.v.data(), &progress);
+  if (s != SL_OK) fail(c, std::string("sl_intersect failed: ") + status_text(s));
+  if (progress.done != int64_t(count))
+    fail(c, "sl_intersect progress.done = " + std::to_string(progress.done) + " after " +
+                std::to_string(count) + " rays");
+  progress = SlProgress{};
+  s = sl_occluded(tree, int64_t(count), &origins[3 * first], &c.directions[3 * first], tmin, stride,
+                  tmax, stride, algorithm, threads, b.occluded.data(), &progress);
+  if (s != SL_OK) fail(c, std::string("sl_occluded failed: ") + status_text(s));
+  if (progress.done != int64_t(count))
+    fail(c, "sl_occluded progress.done = " + std::to_string(progress.done) + " after " +
+                std::to_string(count) + " rays");
+  return b;
+}
+
+std::string oracle_text(const RayOracle& r) {
+  static const char* names[] = {"MISS", "MAYBE", "HIT"};
+  std::string out = "oracle: ray class " + std::to_string(int(r.ray_class));
+  for (size_t k = 0; k < r.triangles.size(); ++k) {
+    const TriangleVerdict& tv = r.triangles[k];
+    if (tv.verdict == MISS && !tv.t_known) continue;
+    out += "\n  triangle " + std::to_string(k) + ": " + names[tv.verdict] +
+           fmt(" t = %.9g +- %.3g u = %.9g v = %.9g", tv.t, tv.t_err, tv.u, tv.v) +
+           fmt(" (+- %.3g)", tv.uv_err) + (tv.numeric_trouble ? " numeric trouble" : "");
+  }
+  return out;
+}
+
+bool triangle_finite(const Case& c, int prim) {
+  for (int j = 0; j < 3; ++j)
+    for (int k = 0; k < 3; ++k)
+      if (!std::isfinite(c.vertices[3 * size_t(c.triangles[3 * size_t(prim) + j]) + k])) return false;
+  return true;
+}
+
+// Empty when the answer is acceptable; otherwise what is wrong with it.
+std::string judge(const Case& c, const RayOracle& r, bool must_hit, size_t i, float t, int32_t prim,
+                  float u, float v, uint8_t occluded) {
+  const int m = int(c.triangles.size() / 3);
+  const float tmin = c.tmin[i], tmax = c.tmax[i];
+  // Sanity, whatever the ray.
+  if (occluded > 1) return "occluded is " + std::to_string(occluded) + ", not 0 or 1";
+  if (prim < 0) {
+    if (prim != -1) return "miss with prim " + std::to_string(prim) + " (want -1)";
+    if (!(t == INFINITY)) return fmt("miss with t = %.9g (want inf)", t);
+  } else {
+    if (prim >= m) return "prim " + std::to_string(prim) + " out of range";
+    if (!triangle_finite(c, prim)) return "hit on triangle " + std::to_string(prim) + " with a NaN/Inf vertex";
+    if (std::isnan(t)) return "hit with t = NaN";
+    if (!std::isnan(tmin) && !std::isnan(tmax) && !(tmin <= t && t <= tmax))
+      return fmt("hit t = %.9g outside [tmin, tmax] = [%.9g, %.9g]", t, tmin, tmax);
+    const float slack = 1e-5f;
+    if (!(u >= -slack && v >= -slack && u + v <= 1 + slack))
+      return fmt("barycentrics u = %.9g, v = %.9g outside the triangle", u, v);
+  }
+  if (r.ray_class == RAY_MUST_MISS) {
+    if (prim >= 0) return "a ray documented to miss (zero/NaN direction or tmin > tmax) hit triangle " + std::to_string(prim);
+    if (occluded) return "a ray documented to miss (zero/NaN direction or tmin > tmax) is occluded";
+    return "";
+  }
+  if (must_hit && prim < 0) return "leak: origin strictly inside a closed mesh, ray misses";
+  if (must_hit && !occluded) return "leak: origin strictly inside a closed mesh, occluded says free";
+  if (r.ray_class != RAY_NORMAL) return "";
+  if (prim < 0 && r.sure_hits)
+    return "lost hit: sure hit on triangle " + std::to_string(r.closest_sure) +
+           fmt(" at t = %.9g (+- %.3g), engine says miss", r.closest_sure_t,
+               r.triangles[size_t(r.closest_sure)].t_err);
+  if (prim >= 0) {
+    const TriangleVerdict& tv = r.triangles[size_t(prim)];
+    if (tv.verdict == MISS) return "false hit on triangle " + std::to_string(prim) + fmt(" at t = %.9g", t);
+    if (tv.t_known && std::fabs(double(t) - tv.t) > tv.t_err)
+      return "wrong t on triangle " + std::to_string(prim) + fmt(": %.9g, oracle %.9g +- %.3g", t, tv.t, tv.t_err);
+    if (tv.verdict == HIT && (std::fabs(u - tv.u) > tv.uv_err || std::fabs(v - tv.v) > tv.uv_err))
+      return "wrong u, v on triangle " + std::to_string(prim) +
+             fmt(": (%.9g, %.9g), oracle (%.9g, %.9g)", u, v, tv.u, tv.v);
+    if (r.sure_hits) {
+      const TriangleVerdict& q = r.triangles[size_t(r.closest_sure)];
+      double allowed = r.closest_sure_t + q.t_err + (tv.t_known ? 2 * tv.t_err : 0);
+      if (double(t) > allowed)
+        return "not the closest hit: triangle " + std::to_string(prim) + fmt(" at t = %.9g, but ", t) +
+               "triangle " + std::to_string(r.closest_sure) + fmt(" at t = %.9g", r.closest_sure_t);
+    }
+  }
+  if (r.sure_hits && !occluded) return "occluded says free, but triangle " + std::to_string(r.closest_sure) + " is a sure hit";
+  if (r.sure_hits == 0 && r.maybe_hits == 0 && occluded) return "occluded says blocked, but no triangle is within the margin";
+  return "";
+}
+
+struct Judged {
+  const Case& c;
+  std::vector<RayOracle> oracle;
+  std::vector<uint8_t> must_hit;
+};
+
+bool must_hit_ray(const Case& c, const RayOracle& r, size_t i) {
+  if (!c.origin_inside[i] || r.ray_class != RAY_NORMAL) return false;
+  if (!(c.tmin[i] <= 0) || c.tmax[i] != INFINITY) return false;
+  for (int k = 0; k < c.closed_triangles; ++k)
+    if (r.triangles[size_t(k)].numeric_trouble) return false;
+  return strictly_inside_closed_object(c, &c.origins[3 * i]);
+}
+
+bool has_zero_component(const float* d) { return d[0] == 0 || d[1] == 0 || d[2] == 0; }
+
+// TA_A's documented failure on an origin lying exactly in a split plane: the same query from
+// the origin moved by one ulp (every coordinate, up or down) is answered correctly.
+bool ta_a_fails_only_on_plane(const Case& c, const SlTree* tree, size_t i, bool shared_bounds) {
+  for (float toward : {INFINITY, -INFINITY}) {
+    std::vector<float> origins(c.origins);
+    for (int k = 0; k < 3; ++k) origins[3 * i + k] = std::nextafter(origins[3 * i + k], toward);
+    RayOracle r = brute_force(&origins[3 * i], &c.directions[3 * i], c.tmin[i], c.tmax[i], c.vertices,
+                              c.triangles);
+    Batch b = run(c, tree, origins, i, 1, SL_ALGORITHM_TA_A, 1, shared_bounds);
+    bool inside = must_hit_ray(c, r, i) && strictly_inside_closed_object(c, &origins[3 * i]);
+    if (judge(c, r, inside, i, b.t[0], b.prim[0], b.u[0], b.v[0], b.occluded[0]).empty()) return true;
+  }
+  return false;
+}
+
+void check_stats(const Case& c, const SlTree* tree) {
+  SlTreeStats s{};
+  SlStatus st = sl_tree_stats(tree, &s);
+  if (st != SL_OK) fail(c, "sl_tree_stats failed: " + status_text(st));
+  const int64_t m = int64_t(c.triangles.size() / 3);
+  int64_t surely_degenerate = 0;
+  for (int64_t i = 0; i < m; ++i) {
+    const int32_t* t = &c.triangles[3 * size_t(i)];
+    bool repeated = t[0] == t[1] || t[1] == t[2] || t[0] == t[2];
+    if (repeated || !triangle_finite(c, int(i))) ++surely_degenerate;
+  }
+  std::string why;
+  if (s.triangles != m) why = "triangles " + std::to_string(s.triangles) + " != " + std::to_string(m);
+  else if (s.degenerate_triangles < surely_degenerate || s.degenerate_triangles > m)
+    why = "degenerate_triangles " + std::to_string(s.degenerate_triangles) + " but at least " +
+          std::to_string(surely_degenerate) + " of " + std::to_string(m) + " are degenerate";
+  else if (s.nodes < 1 || s.leaves < 1 || s.nodes != 2 * s.leaves - 1)
+    why = "nodes " + std::to_string(s.nodes) + ", leaves " + std::to_string(s.leaves) + " is not a binary tree";
+  else if (s.empty_leaves < 0 || s.empty_leaves > s.leaves) why = "empty_leaves out of range";
+  else if (s.max_depth < 0 || (c.options.max_depth > 0 && s.max_depth > c.options.max_depth))
+    why = "max_depth " + std::to_string(s.max_depth) + " exceeds the limit " + std::to_string(c.options.max_depth);
+  else if (s.triangle_refs < m - s.degenerate_triangles)
+    why = "triangle_refs " + std::to_string(s.triangle_refs) + " < non-degenerate triangles";
+  else if (s.bytes <= 0 || !(s.build_seconds >= 0) || !(s.sah_cost >= 0) || !std::isfinite(s.sah_cost))
+    why = "bytes, build_seconds or sah_cost out of range";
+  if (!why.empty()) fail(c, "tree stats: " + why);
+}
+
+void check_case(const Case& c) {
+  Counters& n = counters();
+  ++n.cases;
+  SlTree* tree = nullptr;
+  SlStatus s = sl_tree_build(c.vertices.data(), int64_t(c.vertices.size() / 3), c.triangles.data(),
+                             int64_t(c.triangles.size() / 3), &c.options, nullptr, &tree);
+  if (s != SL_OK || !tree) fail(c, "sl_tree_build failed on valid input: " + status_text(s));
+  ++n.builds;
+  check_stats(c, tree);
+
+  const size_t rays = c.ray_count();
+  const bool shared = !c.per_ray_bounds;
+  std::vector<RayOracle> oracle(rays);
+  std::vector<uint8_t> must_hit(rays);
+  for (size_t i = 0; i < rays; ++i) {
+    oracle[i] = brute_force(&c.origins[3 * i], &c.directions[3 * i], c.tmin[i], c.tmax[i], c.vertices,
+                            c.triangles);
+    must_hit[i] = must_hit_ray(c, oracle[i], i);
+    ++n.rays;
+    n.rays_compared += oracle[i].ray_class == RAY_NORMAL;
+    n.rays_with_sure_hit += oracle[i].sure_hits > 0;
+    n.rays_decided += oracle[i].ray_class == RAY_NORMAL && oracle[i].maybe_hits == 0;
+    n.must_miss_rays += oracle[i].ray_class == RAY_MUST_MISS;
+    n.leak_checks += must_hit[i];
+  }
+  Batch reference[2];
+  const bool dump = std::getenv("SIGHTLINE_FUZZ_DUMP") != nullptr;  // explain a corpus file
+  if (dump) dump_scene(c);
+  for (int alg : {SL_ALGORITHM_TA_B, SL_ALGORITHM_TA_A}) {
+    Batch b = run(c, tree, c.origins, 0, rays, alg, 1, shared);
+    for (size_t i = 0; i < rays; ++i) {
+      if (dump)
+        std::fprintf(stderr, "%s %s%s\n  engine: t = %.9g prim = %d occluded = %d; oracle: %d sure, %d within margin\n",
+                     kAlgorithmName[alg], ray_text(c, i).c_str(), must_hit[i] ? " [leak check]" : "",
+                     double(b.t[i]), b.prim[i], b.occluded[i], oracle[i].sure_hits, oracle[i].maybe_hits);
+      std::string why = judge(c, oracle[i], must_hit[i], i, b.t[i], b.prim[i], b.u[i], b.v[i], b.occluded[i]);
+      if (why.empty()) {
+        if (oracle[i].maybe_hits && (b.prim[i] >= 0) != bool(b.occluded[i])) ++n.ambiguous_inconsistent;
+        continue;
+      }
+      if (alg == SL_ALGORITHM_TA_A && has_zero_component(&c.directions[3 * i])) {
+        ++n.ta_a_expected_zero_component;
+        continue;
+      }
+      if (alg == SL_ALGORITHM_TA_A && ta_a_fails_only_on_plane(c, tree, i, shared)) {
+        ++n.ta_a_expected_on_plane;
+        continue;
+      }
+      fail(c, std::string(kAlgorithmName[alg]) + ": " + why + "\n" + ray_text(c, i) +
+                  fmt("\nengine: t = %.9g prim = %.0f u = %.9g v = %.9g", b.t[i], b.prim[i], b.u[i], b.v[i]) +
+                  " occluded = " + std::to_string(b.occluded[i]) + "\n" + oracle_text(oracle[i]));
+    }
+    reference[alg] = b;
+  }
+  // The same answers with per-ray bound arrays as with shared bounds, and with 2 threads.
+  for (int alg : {SL_ALGORITHM_TA_B, SL_ALGORITHM_TA_A}) {
+    const Batch& a = reference[alg];
+    std::vector<std::pair<int, bool>> variants = {{1, false}};
+    if (c.check_threads) variants.push_back({2, shared});
+    for (auto [threads, shared_bounds] : variants) {
+      if (!shared && !shared_bounds && threads == 1) continue;
+      Batch b = run(c, tree, c.origins, 0, rays, alg, threads, shared_bounds);
+      if (std::memcmp(a.t.data(), b.t.data(), rays * 4) || std::memcmp(a.prim.data(), b.prim.data(), rays * 4) ||
+          std::memcmp(a.u.data(), b.u.data(), rays * 4) || std::memcmp(a.v.data(), b.v.data(), rays * 4) ||
+          a.occluded != b.occluded)
+        fail(c, std::string(kAlgorithmName[alg]) + ": results differ with threads = " + std::to_string(threads) +
+                    (shared_bounds ? " (shared tmin/tmax)" : " (per-ray tmin/tmax)"));
+    }
+  }
+  if (c.probe_invalid) probe_invalid_arguments(c, tree);
+  if (c.probe_cancel) probe_cancel(c, tree);
+  sl_tree_release(tree);
+}
+
+}  // namespace
+}  // namespace fuzz
+
+extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
+  fuzz::check_case(fuzz::decode(data, size));
+  return 0;
+}

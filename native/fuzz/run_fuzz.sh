@@ -1,0 +1,41 @@
+#!/usr/bin/env bash
+# SPDX-License-Identifier: GPL-3.0-or-later
+# Runs the libFuzzer target for a set time and prints its figures: executions, time,
+# coverage of the library (edges), corpus, crashes. Exits non-zero on any crash.
+# Usage: run_fuzz.sh BINARY SECONDS WORKDIR SEED_CORPUS
+set -uo pipefail
+bin=$1 seconds=$2 work=$3 seeds=$4
+mkdir -p "$work/corpus" "$work/artifacts"
+rm -f "$work"/artifacts/*
+log=$work/fuzz.log
+start=$(date +%s)
+# Leak detection stays on: a tree leaked on an error path is a bug too.
+"$bin" -max_total_time="$seconds" -print_final_stats=1 -timeout=10 -rss_limit_mb=2048 -max_len=2048 \
+  -artifact_prefix="$work/artifacts/" "$work/corpus" "$seeds" >"$log" 2>&1
+rc=$?
+elapsed=$(( $(date +%s) - start ))
+
+stat() { sed -n "s/^stat::$1: *//p" "$log" | tail -1; }
+executions=$(stat number_of_executed_units)
+per_second=$(stat average_exec_per_sec)
+edges_total=$(sed -n 's/.*Loaded 1 modules *(\([0-9]*\) inline 8-bit counters).*/\1/p' "$log" | head -1)
+last_status=$(grep -E '^#[0-9]+' "$log" | tail -1)
+coverage=$(sed -n 's/.* cov: \([0-9]*\) .*/\1/p' <<<"$last_status")
+features=$(sed -n 's/.* ft: \([0-9]*\) .*/\1/p' <<<"$last_status")
+corpus=$(ls "$work/corpus" | wc -l)
+crashes=$(find "$work/artifacts" -type f | wc -l)
+
+echo "fuzz: $bin, $seconds s requested"
+echo "  executions:  ${executions:-0} (${per_second:-0}/s) in ${elapsed} s"
+echo "  coverage:    ${coverage:-0} of ${edges_total:-?} library edges, ${features:-0} features"
+echo "  corpus:      $corpus units in $work/corpus (seeds: $seeds)"
+echo "  crashes:     $crashes"
+grep '^sightline-fuzz:' "$log" | tail -1 | sed 's/^/  /'
+if [ "$crashes" -ne 0 ] || [ "$rc" -ne 0 ]; then
+  echo "fuzz: FAILED (exit $rc); the report, from $log:"
+  grep -n -m1 -E 'sightline-fuzz FAILURE|ERROR: (AddressSanitizer|LeakSanitizer|libFuzzer)|runtime error' "$log" |
+    cut -d: -f1 | { read -r line; sed -n "${line:-1},+40p" "$log"; }
+  echo "artifacts: $(find "$work/artifacts" -type f | tr '\n' ' ')"
+  echo "replay one with: $bin ARTIFACT"
+  exit 1
+fi
