@@ -63,7 +63,7 @@ void push3(std::vector<float>& v, float x, float y, float z) {
 void options_from(uint8_t b, bool no_perfect_splits, bool build_threads, SlBuildOptions& o) {
   sl_build_options_default(&o);
   const int32_t leaf[] = {o.max_leaf_size, 1, 2, 8};
-  const int32_t depth[] = {0, 1, 4, 200};
+  const int32_t depth[] = {0, 1, 4, 100};
   const float isect[] = {o.intersection_cost, 1.5f, 15.0f, 1000.0f};
   const float bonus[] = {o.empty_bonus, 0.0f, 0.9f, 0.5f};
   o.max_leaf_size = leaf[b & 3];

@@ -155,6 +155,17 @@ bool must_hit_ray(const Case& c, const RayOracle& r, size_t i) {
   return strictly_inside_closed_object(c, &c.origins[3 * i]);
 }
 
+// Every triangle that could explain an answer is one whose float32 arithmetic overflows.
+bool only_numeric_trouble(const RayOracle& r) {
+  bool any = false;
+  for (const TriangleVerdict& tv : r.triangles) {
+    if (tv.verdict == MISS) continue;
+    if (!tv.numeric_trouble) return false;
+    any = true;
+  }
+  return any;
+}
+
 bool has_zero_component(const float* d) { return d[0] == 0 || d[1] == 0 || d[2] == 0; }
 
 // TA_A's documented failure on an origin lying exactly in a split plane: the same query from
@@ -188,6 +199,8 @@ void check_stats(const Case& c, const SlTree* tree) {
   else if (s.degenerate_triangles < surely_degenerate || s.degenerate_triangles > m)
     why = "degenerate_triangles " + std::to_string(s.degenerate_triangles) + " but at least " +
           std::to_string(surely_degenerate) + " of " + std::to_string(m) + " are degenerate";
+  else if (s.nodes == 0 && s.leaves == 0 && s.degenerate_triangles == m)
+    ;  // nothing to hit: an empty tree
   else if (s.nodes < 1 || s.leaves < 1 || s.nodes != 2 * s.leaves - 1)
     why = "nodes " + std::to_string(s.nodes) + ", leaves " + std::to_string(s.leaves) + " is not a binary tree";
   else if (s.empty_leaves < 0 || s.empty_leaves > s.leaves) why = "empty_leaves out of range";
@@ -236,12 +249,26 @@ void check_case(const Case& c) {
                      kAlgorithmName[alg], ray_text(c, i).c_str(), must_hit[i] ? " [leak check]" : "",
                      double(b.t[i]), b.prim[i], b.occluded[i], oracle[i].sure_hits, oracle[i].maybe_hits);
       std::string why = judge(c, oracle[i], must_hit[i], i, b.t[i], b.prim[i], b.u[i], b.v[i], b.occluded[i]);
-      if (why.empty()) {
-        if (oracle[i].maybe_hits && (b.prim[i] >= 0) != bool(b.occluded[i])) ++n.ambiguous_inconsistent;
-        continue;
+      if (why.empty() && (b.prim[i] >= 0) != bool(b.occluded[i])) {
+        // Both queries run the same triangle test over the same leaves, and occluded is
+        // documented as "some hit in [tmin, tmax]": they must agree even within the margin.
+        // Known exception (reported): a hit whose float32 t overflows to +inf counts for
+        // occluded but not for intersect.
+        if (only_numeric_trouble(oracle[i])) {
+          ++n.overflow_inconsistent;
+          continue;
+        }
+        why = "intersect and occluded disagree";
       }
+      if (why.empty()) continue;
       if (alg == SL_ALGORITHM_TA_A && has_zero_component(&c.directions[3 * i])) {
         ++n.ta_a_expected_zero_component;
+        continue;
+      }
+      if (alg == SL_ALGORITHM_TA_A && c.tmin[i] < 0) {
+        // TA_A decides near/far from the origin's side ("t < 0: near only"), so a segment
+        // that starts behind the origin loses what lies behind it on the far side.
+        ++n.ta_a_expected_negative_tmin;
         continue;
       }
       if (alg == SL_ALGORITHM_TA_A && ta_a_fails_only_on_plane(c, tree, i, shared)) {

@@ -33,15 +33,12 @@ RayClass classify_ray(const float o[3], const float d[3], float tmin, float tmax
   return RAY_NORMAL;
 }
 
-TriangleVerdict classify(const float o[3], const float d[3], float tmin, float tmax,
-                         const float* v0, const float* v1, const float* v2) {
-  TriangleVerdict out;
-  if (!finite3(v0) || !finite3(v1) || !finite3(v2)) return out;  // documented: never hit
+namespace {
 
-  // Shear so that the ray runs along +z' (the watertight test's frame).
-  int kz = 0;
-  for (int k = 1; k < 3; ++k)
-    if (std::fabs(double(d[k])) > std::fabs(double(d[kz]))) kz = k;
+// The verdict in the shear frame whose z' axis is kz.
+TriangleVerdict classify_in_frame(const float o[3], const float d[3], float tmin, float tmax,
+                                  const float* v0, const float* v1, const float* v2, int kz) {
+  TriangleVerdict out;
   int kx = (kz + 1) % 3, ky = (kx + 1) % 3;
   double dz = d[kz];
   double sx = d[kx] / dz, sy = d[ky] / dz, sz = 1.0 / dz;
@@ -56,6 +53,7 @@ TriangleVerdict classify(const float o[3], const float d[3], float tmin, float t
   }
   const float* p[3] = {v0, v1, v2};
   Sheared s[3];
+  double intermediate = 0;
   for (int i = 0; i < 3; ++i) {
     double ax = double(p[i][kx]) - o[kx], ay = double(p[i][ky]) - o[ky], az = double(p[i][kz]) - o[kz];
     double mx = std::fabs(double(p[i][kx])) + std::fabs(double(o[kx]));
@@ -67,9 +65,12 @@ TriangleVerdict classify(const float o[3], const float d[3], float tmin, float t
     s[i].ex = 4 * kEps * mx + 4 * esx * mz + 2 * kDenormal;
     s[i].ey = 4 * kEps * my + 4 * esy * mz + 2 * kDenormal;
     s[i].ez = 3 * esz * mz + 2 * kDenormal;
+    // Intermediates beyond float32 range (p - o, the sheared coordinates) overflow.
+    intermediate = std::max({intermediate, std::fabs(ax), std::fabs(ay), std::fabs(az), std::fabs(s[i].x),
+                             std::fabs(s[i].y), std::fabs(s[i].z), std::fabs(sx * az), std::fabs(sy * az)});
   }
   // Edge functions: e[0] = U (weight of vertex 0), e[1] = V, e[2] = W.
-  double e[3], err[3], largest = 0;
+  double e[3], err[3], largest = intermediate;
   for (int i = 0; i < 3; ++i) {
     const Sheared& b = s[(i + 1) % 3];
     const Sheared& c = s[(i + 2) % 3];
@@ -123,6 +124,34 @@ TriangleVerdict classify(const float o[3], const float d[3], float tmin, float t
   if (clearly_out) return out;
   bool inside = positive == 3 || negative == 3;
   out.verdict = (inside && clearly_in) ? HIT : MAYBE;
+  return out;
+}
+
+}  // namespace
+
+TriangleVerdict classify(const float o[3], const float d[3], float tmin, float tmax,
+                         const float* v0, const float* v1, const float* v2) {
+  if (!finite3(v0) || !finite3(v1) || !finite3(v2)) return TriangleVerdict{};  // documented: never hit
+  // The watertight test shears along the dominant axis of d. Rounding depends on that
+  // choice, and ties may go either way, so judge in every frame a tie allows: the pair is
+  // HIT or MISS only if all of them agree.
+  double largest = std::max({std::fabs(double(d[0])), std::fabs(double(d[1])), std::fabs(double(d[2]))});
+  TriangleVerdict out;
+  bool first = true;
+  for (int kz = 0; kz < 3; ++kz) {
+    if (std::fabs(double(d[kz])) != largest) continue;
+    TriangleVerdict f = classify_in_frame(o, d, tmin, tmax, v0, v1, v2, kz);
+    if (first) {
+      out = f;
+      first = false;
+      continue;
+    }
+    if (f.verdict != out.verdict) out.verdict = MAYBE;
+    out.numeric_trouble |= f.numeric_trouble;
+    out.t_known &= f.t_known;
+    out.t_err = std::max(out.t_err, f.t_err);
+    out.uv_err = std::max(out.uv_err, f.uv_err);
+  }
   return out;
 }
 

@@ -18,9 +18,10 @@ struct Counters {
   int64_t rays_decided = 0;       // no triangle within the margin: the answer is fully judged
   int64_t must_miss_rays = 0;     // zero/NaN direction or tmin > tmax
   int64_t leak_checks = 0;        // origins strictly inside a closed object
-  int64_t ambiguous_inconsistent = 0;  // intersect and occluded differ, only on MAYBE triangles
+  int64_t overflow_inconsistent = 0;  // intersect and occluded differ on a float32-overflow hit
   int64_t ta_a_expected_zero_component = 0;
   int64_t ta_a_expected_on_plane = 0;
+  int64_t ta_a_expected_negative_tmin = 0;
   int64_t options_rejected = 0;   // weird build options refused with a message
   int64_t cancel_honoured = 0;
 };

@@ -6,7 +6,7 @@
 set -uo pipefail
 bin=$1 seconds=$2 work=$3 seeds=$4
 mkdir -p "$work/corpus" "$work/artifacts"
-rm -f "$work"/artifacts/*
+mkdir -p "$work/artifacts/old"; find "$work/artifacts" -maxdepth 1 -type f -exec mv {} "$work/artifacts/old/" \;
 log=$work/fuzz.log
 start=$(date +%s)
 # Leak detection stays on: a tree leaked on an error path is a bug too.
@@ -23,7 +23,7 @@ last_status=$(grep -E '^#[0-9]+' "$log" | tail -1)
 coverage=$(sed -n 's/.* cov: \([0-9]*\) .*/\1/p' <<<"$last_status")
 features=$(sed -n 's/.* ft: \([0-9]*\) .*/\1/p' <<<"$last_status")
 corpus=$(ls "$work/corpus" | wc -l)
-crashes=$(find "$work/artifacts" -type f | wc -l)
+crashes=$(find "$work/artifacts" -maxdepth 1 -type f | wc -l)
 
 echo "fuzz: $bin, $seconds s requested"
 echo "  executions:  ${executions:-0} (${per_second:-0}/s) in ${elapsed} s"
@@ -35,7 +35,7 @@ if [ "$crashes" -ne 0 ] || [ "$rc" -ne 0 ]; then
   echo "fuzz: FAILED (exit $rc); the report, from $log:"
   grep -n -m1 -E 'sightline-fuzz FAILURE|ERROR: (AddressSanitizer|LeakSanitizer|libFuzzer)|runtime error' "$log" |
     cut -d: -f1 | { read -r line; sed -n "${line:-1},+40p" "$log"; }
-  echo "artifacts: $(find "$work/artifacts" -type f | tr '\n' ' ')"
+  echo "artifacts: $(find "$work/artifacts" -maxdepth 1 -type f | tr '\n' ' ')"
   echo "replay one with: $bin ARTIFACT"
   exit 1
 fi
