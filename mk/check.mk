@@ -20,7 +20,7 @@ FUZZ_FLAGS := -std=c++17 -O2 -g -fno-omit-frame-pointer -fno-math-errno -fno-tra
 SAN_CXX ?= g++
 SAN_BUILD := build/native-sanitize
 SAN_LIB := $(SAN_BUILD)/libsightline_kd.so
-SAN_TESTS ?= $(wildcard tests/native tests/hard tests/hard_cases tests/stress)
+SAN_TESTS ?= $(wildcard tests/native tests/hard tests/hard_cases tests/stress tests/fuzz)
 SAN_ENV = LD_PRELOAD="$$($(SAN_CXX) -print-file-name=libasan.so)" \
   ASAN_OPTIONS=detect_leaks=0:allocator_may_return_null=1:halt_on_error=1 \
   UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \

@@ -4,6 +4,7 @@
 // TA_B must always be right within the margin. TA_A may be wrong only in its documented
 // failure cases (a direction component of +-0, or an origin exactly on a split plane, which
 // we recognise by the failure vanishing when the origin moves by one ulp); README.md.
+#include <cfloat>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -155,15 +156,16 @@ bool must_hit_ray(const Case& c, const RayOracle& r, size_t i) {
   return strictly_inside_closed_object(c, &c.origins[3 * i]);
 }
 
-// Every triangle that could explain an answer is one whose float32 arithmetic overflows.
-bool only_numeric_trouble(const RayOracle& r) {
-  bool any = false;
-  for (const TriangleVerdict& tv : r.triangles) {
-    if (tv.verdict == MISS) continue;
-    if (!tv.numeric_trouble) return false;
-    any = true;
-  }
-  return any;
+// The known exception to intersect/occluded agreement (reported to the lead): a triangle
+// test whose float32 t overflows to +inf passes "t <= tmax" for tmax = inf, so occluded says
+// blocked while intersect, which only keeps hits closer than +inf, says miss. Recognised by
+// occluded turning free when tmax is FLT_MAX instead of inf.
+bool only_hit_at_infinity(const Case& c, const SlTree* tree, size_t i, int algorithm, bool shared_bounds) {
+  if (c.tmax[i] != INFINITY) return false;
+  Case finite = c;
+  for (float& t : finite.tmax) t = FLT_MAX;
+  Batch b = run(finite, tree, finite.origins, i, 1, algorithm, 1, shared_bounds);
+  return b.occluded[0] == 0;
 }
 
 bool has_zero_component(const float* d) { return d[0] == 0 || d[1] == 0 || d[2] == 0; }
@@ -254,7 +256,7 @@ void check_case(const Case& c) {
         // documented as "some hit in [tmin, tmax]": they must agree even within the margin.
         // Known exception (reported): a hit whose float32 t overflows to +inf counts for
         // occluded but not for intersect.
-        if (only_numeric_trouble(oracle[i])) {
+        if (b.occluded[i] && only_hit_at_infinity(c, tree, i, alg, shared)) {
           ++n.overflow_inconsistent;
           continue;
         }
