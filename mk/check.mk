@@ -16,12 +16,13 @@ FUZZ_FLAGS := -std=c++17 -O2 -g -fno-omit-frame-pointer -fno-math-errno -fno-tra
   -Inative/include -Inative/src -pthread
 
 # The sanitized library is built by CMake (SIGHTLINE_SANITIZE=ON) with g++, whose libasan is
-# preloaded into Python: ASan must be the first library loaded.
+# preloaded into Python: ASan must be the first library loaded, and libstdc++ must be loaded
+# with it, or ASan's __cxa_throw interceptor finds no real __cxa_throw at the first C++ throw.
 SAN_CXX ?= g++
 SAN_BUILD := build/native-sanitize
 SAN_LIB := $(SAN_BUILD)/libsightline_kd.so
 SAN_TESTS ?= $(wildcard tests/native tests/hard tests/hard_cases tests/stress tests/fuzz)
-SAN_ENV = LD_PRELOAD="$$($(SAN_CXX) -print-file-name=libasan.so)" \
+SAN_ENV = LD_PRELOAD="$$($(SAN_CXX) -print-file-name=libasan.so) $$($(SAN_CXX) -print-file-name=libstdc++.so)" \
   ASAN_OPTIONS=detect_leaks=0:allocator_may_return_null=1:halt_on_error=1 \
   UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
   SIGHTLINE_KD_LIBRARY=$(abspath $(SAN_LIB)) SIGHTLINE_SANITIZED=1
