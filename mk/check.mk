@@ -71,5 +71,9 @@ $(SAN_LIB): $(NATIVE_SOURCES)
 	  -DSIGHTLINE_SANITIZE=ON "-DCMAKE_CXX_FLAGS=-fsanitize=float-cast-overflow -fno-sanitize-recover=all" >/dev/null
 	cmake --build $(SAN_BUILD) -j $(JOBS)
 
-check-native: venv $(SAN_LIB) fuzz-regress
-	$(SAN_ENV) $(VPY) -m pytest -q -p no:cacheprovider $(SAN_TESTS)
+# Both halves always run; the target fails if either does.
+check-native: venv $(SAN_LIB) $(FUZZ_BIN)
+	@status=0; \
+	$(SAN_ENV) $(VPY) -m pytest -q -p no:cacheprovider $(SAN_TESTS) || status=1; \
+	$(MAKE) --no-print-directory fuzz-regress || status=1; \
+	exit $$status

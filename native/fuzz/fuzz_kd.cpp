@@ -168,6 +168,29 @@ bool only_hit_at_infinity(const Case& c, const SlTree* tree, size_t i, int algor
   return b.occluded[0] == 0;
 }
 
+// SIGHTLINE_FUZZ_KNOWN=1 lets a run look past a reported, unfixed bug to find the next one.
+bool known_bugs_tolerated() {
+  static const bool on = std::getenv("SIGHTLINE_FUZZ_KNOWN") != nullptr;
+  return on;
+}
+
+// Known bug (tests/fuzz/test_fuzz_findings.py): perfect-split clipping loses part of a
+// triangle with a far vertex. The same tree without perfect splits answers correctly.
+bool clip_bug_explains(const Case& c, size_t i, int algorithm, bool shared_bounds) {
+  if (!c.options.perfect_splits) return false;
+  Case plain = c;
+  plain.options.perfect_splits = 0;
+  SlTree* tree = nullptr;
+  if (sl_tree_build(plain.vertices.data(), int64_t(plain.vertices.size() / 3), plain.triangles.data(),
+                    int64_t(plain.triangles.size() / 3), &plain.options, nullptr, &tree) != SL_OK)
+    return false;
+  Batch b = run(plain, tree, plain.origins, i, 1, algorithm, 1, shared_bounds);
+  sl_tree_release(tree);
+  RayOracle r = brute_force(&c.origins[3 * i], &c.directions[3 * i], c.tmin[i], c.tmax[i], c.vertices, c.triangles);
+  bool inside = must_hit_ray(c, r, i);
+  return judge(c, r, inside, i, b.t[0], b.prim[0], b.u[0], b.v[0], b.occluded[0]).empty();
+}
+
 bool has_zero_component(const float* d) { return d[0] == 0 || d[1] == 0 || d[2] == 0; }
 
 // TA_A's documented failure on an origin lying exactly in a split plane: the same query from
@@ -263,6 +286,10 @@ void check_case(const Case& c) {
         why = "intersect and occluded disagree";
       }
       if (why.empty()) continue;
+      if (known_bugs_tolerated() && clip_bug_explains(c, i, alg, shared)) {
+        ++n.known_clip_bug;
+        continue;
+      }
       if (alg == SL_ALGORITHM_TA_A && has_zero_component(&c.directions[3 * i])) {
         ++n.ta_a_expected_zero_component;
         continue;

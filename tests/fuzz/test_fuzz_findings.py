@@ -26,3 +26,30 @@ def test_overflowing_t_is_not_a_hit_for_occluded_only():
         hits = tree.intersect(origin, direction, algorithm=algorithm)
         blocked = tree.occluded(origin, direction, algorithm=algorithm)
         assert bool(hits.hit[0]) == bool(blocked[0]), (algorithm, hits.t, hits.prim, blocked)
+
+
+def test_clipping_a_triangle_with_a_far_vertex_keeps_all_of_it():
+    # A tetrahedron with far-out vertices (x = 3.3e24 and -1.75e38) next to features of 1e-5.
+    # The ray hits triangle 1 at t = 3.2286e-8, well inside it (float64), at x = 1.55e-6.
+    # With perfect splits the builder clips triangle 1 to each voxel (clip.cpp). Sutherland-
+    # Hodgman computes a clipped corner as a + s * (b - a) from whichever endpoint comes first;
+    # from the far endpoint (|a| = 3.3e24, s close to 1) the result has an absolute error of
+    # about 1e-16 * |a|, far beyond the 1e-12 * |result| widening, so the clipped box ends at
+    # x <= 0. The tree then splits at x = 0 with triangle 1 on the left only, and the ray meets
+    # an empty leaf: a lost hit (perfect_splits=False finds it). The widening must scale with
+    # the endpoints' magnitude, or the corner be computed from the nearer endpoint.
+    vertices = np.array([[-1.99999999e-06, -1.50000005e-06, -1.40000002e-05],
+                         [3.25611089e+24, -2.19029246e+24, -1.40000002e-05],
+                         [-1.75473632e+38, -1.35e-05, -1.36250001e-05],
+                         [-9.37500045e-06, -1.31249999e-05, -1.38750001e-05]], np.float32)
+    triangles = np.array([[0, 1, 2], [0, 3, 1], [0, 2, 3], [1, 3, 2]], np.int32)
+    origin = np.array([[1.99999999e-06, -9.87499971e-06, -1.35e-05]], np.float32)
+    direction = np.array([[-13.875, -11.875, -14]], np.float32)
+    options = dict(threads=1, intersection_cost=15.0, empty_bonus=0.0)
+    reference = sk.KDTree(vertices, triangles, perfect_splits=False, **options).intersect(origin, direction)
+    assert reference.prim[0] == 1 and abs(reference.t[0] - 3.22857067e-08) < 1e-12
+    tree = sk.KDTree(vertices, triangles, **options)
+    for algorithm in ("ta_b", "ta_a"):
+        hits = tree.intersect(origin, direction, algorithm=algorithm)
+        assert hits.prim[0] == 1, (algorithm, hits.t, hits.prim)
+        assert tree.occluded(origin, direction, algorithm=algorithm)[0], algorithm
