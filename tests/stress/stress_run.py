@@ -84,9 +84,10 @@ def main():
     peak_before = peak_rss_bytes()
 
     print("stress: building (all cores)", file=sys.stderr, flush=True)
-    t0 = time.perf_counter()
+    t0, cpu0 = time.perf_counter(), time.process_time()
     tree = sk.KDTree(vertices, triangles)
     build_seconds = time.perf_counter() - t0
+    build_cpu = time.process_time() - cpu0
     peak_after = peak_rss_bytes()
     rss_tree = rss_bytes()
     stats = tree.stats
@@ -102,7 +103,7 @@ def main():
     printer = progress_printer("rays", args.rays, state)
     hits = 0
     wall0 = time.perf_counter()
-    cast = 0
+    cast, cpu_seconds = 0, 0.0
     for begin in range(0, args.rays, args.chunk):
         if args.ray_seconds and time.perf_counter() - wall0 > args.ray_seconds:
             break
@@ -110,8 +111,10 @@ def main():
         origins, directions = rays(n, rng)
         progress = sk.Progress()
         state.update(progress=progress, before=begin, call_start=time.perf_counter())
+        cpu0 = time.process_time()
         result = tree.intersect(origins, directions, progress=progress)
         state["native_seconds"] += time.perf_counter() - state["call_start"]
+        cpu_seconds += time.process_time() - cpu0
         assert progress.done == n
         hits += int(np.count_nonzero(result.prim >= 0))
         cast += n
@@ -125,7 +128,8 @@ def main():
         ("machine", f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
                     f"{platform.system()} {platform.release()}"),
         ("scene", f"random triangle soup, {args.triangles:,} triangles (size 3/sqrt(n) in the unit cube)"),
-        ("build (all cores)", f"{build_seconds:.1f} s ({build_seconds / mtri:.2f} s per million triangles)"),
+        ("build (all cores)", f"{build_seconds:.1f} s wall ({build_seconds / mtri:.2f} s per million triangles), "
+                              f"{build_cpu:.1f} s CPU"),
         ("peak RSS during build", f"{peak_after / MIB:,.0f} MiB, of which inputs {input_bytes / MIB:,.0f} MiB"),
         ("peak memory per million triangles", f"{build_peak_extra / MIB / mtri:.1f} MiB above the inputs "
                                               f"({peak_after / MIB / mtri:.1f} MiB in all)"),
@@ -135,13 +139,17 @@ def main():
         ("rays", f"{cast:,} of {args.rays:,} closest-hit rays cast"
                  + (f" (stopped by --ray-seconds {args.ray_seconds:.0f})" if cast < args.rays else "")
                  + f", in chunks of {args.chunk:,}, all cores, with progress"),
-        ("rays per second", f"{cast / native_seconds / 1e6:.3f} Mrays/s over {cast / 1e6:.0f}M rays "
+        ("rays per second", f"{cast / native_seconds / 1e6:.3f} Mrays/s over {cast / 1e6:.1f}M rays "
                             f"({native_seconds:.0f} s in intersect, {wall_seconds:.0f} s wall with ray generation)"),
+        ("rays per CPU second", f"{cast / max(cpu_seconds, 1e-9) / 1e6:.3f} Mrays per CPU-second "
+                                f"(load-independent; {cpu_seconds:.0f} CPU-s over {os.cpu_count()} cores)"),
         ("hits", f"{hits / max(cast, 1):.1%} of rays"),
         ("peak RSS at the end", f"{peak_end / MIB:,.0f} MiB"),
     ]
     lines = ["# Stress run", "", f"`make stress` on {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}; "
-             "the machine is shared, so rates drift (DESIGN.md: up to 1.7x).", "",
+             "the machine is shared with other jobs, so wall-clock rates depend on its load "
+             f"(load average at the end: {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores); "
+             "CPU-second rates do less.", "",
              "| measure | value |", "|---|---|"] + [f"| {k} | {v} |" for k, v in rows]
     os.makedirs(os.path.dirname(os.path.abspath(args.out)), exist_ok=True)
     with open(args.out, "w") as f:
