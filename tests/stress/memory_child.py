@@ -13,7 +13,7 @@ import resource
 import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from conftest import random_rays, triangle_soup  # noqa: E402
+from stress_scenes import random_rays, triangle_soup  # noqa: E402
 
 import sightline_kd as sk  # noqa: E402
 

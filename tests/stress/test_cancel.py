@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 import sightline_kd as sk
-from conftest import random_rays, triangle_soup
+from stress_scenes import random_rays, triangle_soup
 
 BATCH = 400_000
 CANCEL_AT = 20_000        # rays done when the watcher cancels

@@ -4,7 +4,7 @@ import threading
 
 import numpy as np
 
-from conftest import SANITIZED, random_rays
+from stress_scenes import SANITIZED, random_rays
 
 THREADS = 8
 RAYS = 5_000 if SANITIZED else 20_000
@@ -53,7 +53,7 @@ def test_eight_python_threads_on_one_tree_match_serial(soup_tree):
 
 def test_trees_built_concurrently_match_one_built_alone():
     import sightline_kd as sk
-    from conftest import triangle_soup
+    from stress_scenes import triangle_soup
     vertices, triangles = triangle_soup(5_000, seed=3)
     origins, directions = random_rays(5_000, seed=4)
     alone = sk.KDTree(vertices, triangles, threads=1)

@@ -9,7 +9,7 @@ import sys
 
 import pytest
 
-from conftest import SANITIZED
+from stress_scenes import SANITIZED
 
 CHILD = os.path.join(os.path.dirname(os.path.abspath(__file__)), "memory_child.py")
 

@@ -5,7 +5,7 @@ import os
 import pytest
 
 import sightline_kd as sk
-from conftest import SANITIZED
+from stress_scenes import SANITIZED
 
 
 @pytest.mark.skipif(not SANITIZED, reason="only meaningful under make check-native")
