@@ -57,7 +57,9 @@ fuzz-ci: $(FUZZ_BIN)
 
 # Every committed corpus unit once, under ASan and UBSan: the regression part.
 fuzz-regress: $(FUZZ_BIN)
-	@$(FUZZ_BIN) -runs=0 -artifact_prefix=$(FUZZ_DIR)/ $(FUZZ_SEEDS) >$(FUZZ_DIR)/regress.log 2>&1 || { cat $(FUZZ_DIR)/regress.log; exit 1; }
+	@$(FUZZ_BIN) -runs=0 -artifact_prefix=$(FUZZ_DIR)/ $(FUZZ_SEEDS) >$(FUZZ_DIR)/regress.log 2>&1 || { \
+	  grep -m1 -A12 -E 'sightline-fuzz FAILURE|ERROR: (AddressSanitizer|LeakSanitizer)|runtime error' $(FUZZ_DIR)/regress.log; \
+	  echo "fuzz-regress: FAILED (full log: $(FUZZ_DIR)/regress.log)"; exit 1; }
 	@echo "fuzz-regress: $$(ls $(FUZZ_SEEDS) | wc -l) corpus units replayed, clean"
 
 # Hand-made seeds, and folding what a long run found back into the (small) committed corpus.

@@ -129,9 +129,28 @@ TriangleVerdict classify_in_frame(const float o[3], const float d[3], float tmin
 
 }  // namespace
 
+// Zero area as far as float64 can tell: edges from the float32 corners, rounded to double,
+// have an exactly zero cross product. A long sliver with one corner 1e16 times farther out
+// than its width looks like that. The library may count such triangles as degenerate.
+bool zero_area_in_double(const float* a, const float* b, const float* c) {
+  double e1[3], e2[3];
+  for (int k = 0; k < 3; ++k) {
+    e1[k] = double(b[k]) - a[k];
+    e2[k] = double(c[k]) - a[k];
+  }
+  return e1[1] * e2[2] - e1[2] * e2[1] == 0 && e1[2] * e2[0] - e1[0] * e2[2] == 0 &&
+         e1[0] * e2[1] - e1[1] * e2[0] == 0;
+}
+
 TriangleVerdict classify(const float o[3], const float d[3], float tmin, float tmax,
                          const float* v0, const float* v1, const float* v2) {
   if (!finite3(v0) || !finite3(v1) || !finite3(v2)) return TriangleVerdict{};  // documented: never hit
+  if (zero_area_in_double(v0, v1, v2)) {
+    TriangleVerdict maybe;
+    maybe.verdict = MAYBE;
+    maybe.numeric_trouble = true;
+    return maybe;
+  }
   // The watertight test shears along the dominant axis of d. Rounding depends on that
   // choice, and ties may go either way, so judge in every frame a tie allows: the pair is
   // HIT or MISS only if all of them agree.
