@@ -162,13 +162,9 @@ def test_light_inside_the_baked_mesh_itself(empty_scene):
     assert np.all(values[:, :3] == values[0, 0])
 
 
-def test_cancel_in_the_middle_of_a_bake_changes_nothing(scene):
-    """The native batch is cancelled from another thread while it runs: no values, and the
-    old attribute is exactly as it was."""
-    big = scenes.grid(name="Big", n=160, z=-0.5)
-    old_attribute(big, "LightVisibility", 0.125)
-    scenes.select_only(big)
-    before = snapshot()
+def light_job(samples):
+    """The light bake's job for the current selection, built from the add-on's own parts as
+    the operator's make_job builds it, so a test can stop it between compute and apply."""
     export = importlib.import_module(MODULE + ".addon.export")
     visibility = importlib.import_module(MODULE + ".addon.core.visibility")
     bake_mod = importlib.import_module(MODULE + ".addon.operators.bake")
@@ -178,15 +174,24 @@ def test_cancel_in_the_middle_of_a_bake_changes_nothing(scene):
     geometry = export.export_scene(bpy.context, "shadow", depsgraph=depsgraph)
     receivers = receivers_mod.Receivers(bpy.context, depsgraph, "LightVisibility", geometry)
     lights, _ = lights_mod.shadow_lights(bpy.context, depsgraph)
-    samples = 256
 
     def run(tree, job):
         return visibility.light_visibility(tree, receivers.points, receivers.normals, lights, samples,
                                            tracker=job.tracker)
 
     total = visibility.light_ray_count(len(receivers), lights, samples)
-    job = bake_mod.BakeJob(geometry, receivers, "LightVisibility", "POINT", {}, "normal", total,
-                           "Light visibility", run)
+    return bake_mod.BakeJob(geometry, receivers, "LightVisibility", "POINT", {}, "normal", total,
+                            "Light visibility", run)
+
+
+def test_cancel_in_the_middle_of_a_bake_changes_nothing(scene):
+    """The native batch is cancelled from another thread while it runs: no values, and the
+    old attribute is exactly as it was."""
+    big = scenes.grid(name="Big", n=160, z=-0.5)
+    old_attribute(big, "LightVisibility", 0.125)
+    scenes.select_only(big)
+    before = snapshot()
+    job = light_job(samples=256)
     worker = threading.Thread(target=job.run_compute)
     worker.start()
     deadline = time.monotonic() + 60
@@ -226,3 +231,21 @@ def test_baking_twice_gives_identical_results(scene, op, options):
     second = scenes.color_values(scene, name)
     assert first.tobytes() == second.tobytes()
     assert not np.all(first[:, 0] == first[0, 0]), "a constant result would not show a difference"
+
+
+def test_bake_failing_at_write_time_writes_no_mesh(scene):
+    """All or nothing: the second receiver disappears while the bake computes (the modal path
+    lets the user edit meanwhile), so writing fails, and the first mesh keeps its old values."""
+    other = scenes.grid(name="Other", n=5, z=-1.0)
+    old_attribute(other, "LightVisibility", 0.75)
+    scenes.select_only(scene, other)
+    common = importlib.import_module(MODULE + ".addon.operators.common")
+    job = light_job(samples=2)
+    job.run_compute()
+    assert job.error is None and job.values is not None
+    bpy.data.objects.remove(other)
+    before = snapshot()
+    with pytest.raises(common.UserError, match="nothing was changed"):
+        job.apply(bpy.context, None)
+    assert differences(before, snapshot()) == []
+    assert np.all(scenes.color_values(scene, "LightVisibility") == 0.25)
