@@ -13,14 +13,14 @@ struct PrintAtExit {
     std::fprintf(stderr,
                  "sightline-fuzz: cases %lld builds %lld rays %lld compared %lld "
                  "(with a sure hit %lld, fully decided %lld) must-miss %lld leak-checks %lld "
-                 "overflow-inconsistent %lld ta_a-expected zero-component %lld on-plane %lld negative-tmin %lld "
+                 "overflow-inconsistent %lld ta_a-expected zero-component %lld on-plane %lld negative-tmin %lld other-skip %lld "
                  "options-rejected %lld cancel-honoured %lld known-clip-bug %lld\n",
                  (long long)c.cases, (long long)c.builds, (long long)c.rays,
                  (long long)c.rays_compared, (long long)c.rays_with_sure_hit,
                  (long long)c.rays_decided, (long long)c.must_miss_rays,
                  (long long)c.leak_checks, (long long)c.overflow_inconsistent,
                  (long long)c.ta_a_expected_zero_component, (long long)c.ta_a_expected_on_plane,
-                 (long long)c.ta_a_expected_negative_tmin,
+                 (long long)c.ta_a_expected_negative_tmin, (long long)c.ta_a_expected_other_skip,
                  (long long)c.options_rejected, (long long)c.cancel_honoured, (long long)c.known_clip_bug);
   }
 };
