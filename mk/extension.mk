@@ -5,14 +5,16 @@
 # Each platform gets a staging folder holding exactly what ships: the manifest, the root
 # __init__.py, addon/ (Python only) and the sightline_kd wrapper with that platform's compiled
 # library as a subpackage of the extension (sightline_kd/lib/<library>). blender_ext.py's
-# --split-platforms names the zip and writes [build.generated] platforms into its manifest.
-# To add a platform: list it in the manifest's `platforms` and here, and name its library:
-#   EXT_PLATFORMS += windows-x64
-#   EXT_LIB_windows-x64 := native/python/sightline_kd/lib/sightline_kd.dll
+# --split-platforms names the zip and writes [build.generated] platforms into its manifest
+# (it builds a zip for every manifest platform from each staging folder; only the one that
+# matches the folder's library is kept). To add a platform: list it in the manifest's
+# `platforms` and in EXT_PLATFORMS, and name its library with EXT_LIB_<platform>.
 
 EXT_VERSION := $(shell sed -n 's/^version = "\(.*\)"/\1/p' blender_manifest.toml)
-EXT_PLATFORMS := linux-x64
+EXT_PLATFORMS := linux-x64 windows-x64
 EXT_LIB_linux-x64 := $(LIB)
+# $(WIN_DLL) of mk/windows.mk (read after this file, so spelled out; its rule builds it).
+EXT_LIB_windows-x64 := build/windows/sightline_kd.dll
 EXT_STAGE := build/extension
 BLENDER_EXT = $(firstword $(wildcard $(VENV)/lib/python*/site-packages/bpy/*/scripts/addons_core/bl_pkg/cli/blender_ext.py))
 EXT_PY_SOURCES := blender_manifest.toml __init__.py $(shell find addon -name '*.py' 2>/dev/null) \

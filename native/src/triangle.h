@@ -18,6 +18,8 @@ struct Ray {
   float d[3];
   float inv_d[3];  // 1/d per axis, +-inf where d is +-0 (the sign of zero is kept)
   float tmin, tmax;
+  float max_abs_o, max_abs_d;  // scale of o and d, for TA_B's rounding bounds
+  float moving[3];             // 1 where d[k] != 0, else 0 (o[k] + t d[k] is then exact)
   // Watertight shear: kz is the dominant axis of d; kx, ky follow it (swapped when d[kz] < 0
   // to keep the winding).
   int kx, ky, kz;
@@ -31,9 +33,12 @@ inline bool setup_ray(Ray& r, const float* o, const float* d, float tmin, float 
     r.o[k] = o[k];
     r.d[k] = d[k];
     r.inv_d[k] = 1.0f / d[k];
+    r.moving[k] = d[k] != 0.0f ? 1.0f : 0.0f;
   }
   r.tmin = tmin;
   r.tmax = tmax;
+  r.max_abs_o = std::fmax(std::fabs(o[0]), std::fmax(std::fabs(o[1]), std::fabs(o[2])));
+  r.max_abs_d = std::fmax(std::fabs(d[0]), std::fmax(std::fabs(d[1]), std::fabs(d[2])));
   if (!finite3(o) || !(tmin <= tmax)) return false;
   if (std::isnan(d[0]) || std::isnan(d[1]) || std::isnan(d[2]) || std::isinf(d[0]) || std::isinf(d[1]) ||
       std::isinf(d[2]))
@@ -81,11 +86,26 @@ inline bool intersect_triangle(const Ray& r, const float* p0, const float* p1, c
   if ((U < 0.0f || V < 0.0f || W < 0.0f) && (U > 0.0f || V > 0.0f || W > 0.0f)) return false;
   const float det = U + V + W;
   if (det == 0.0f || !std::isfinite(det)) return false;
-  const float Az = r.sz * az0, Bz = r.sz * az1, Cz = r.sz * az2;
-  const float T = U * Az + V * Bz + W * Cz;
-  const float t = T / det;
-  if (!(t >= tmin && t <= tmax)) return false;  // also rejects NaN
-  hit.t = t;
+  // The edge functions decide hit or miss (watertight); t comes from the triangle's plane in
+  // double. The paper's t = (U Az + V Bz + W Cz) / det cancels badly for rays that graze the
+  // plane or start near it (errors up to 0.15 relative were measured); this runs only for
+  // rays that passed the inside test.
+  double t;
+  {
+    const double e1x = double(p1[0]) - p0[0], e1y = double(p1[1]) - p0[1], e1z = double(p1[2]) - p0[2];
+    const double e2x = double(p2[0]) - p0[0], e2y = double(p2[1]) - p0[1], e2z = double(p2[2]) - p0[2];
+    const double nx = e1y * e2z - e1z * e2y, ny = e1z * e2x - e1x * e2z, nz = e1x * e2y - e1y * e2x;
+    const double den = nx * r.d[0] + ny * r.d[1] + nz * r.d[2];
+    const double num = nx * (double(p0[0]) - r.o[0]) + ny * (double(p0[1]) - r.o[1]) + nz * (double(p0[2]) - r.o[2]);
+    if (den != 0.0) {
+      t = num / den;
+    } else {  // parallel in double although the edge test says it crosses: keep the paper's t
+      const float Az = r.sz * az0, Bz = r.sz * az1, Cz = r.sz * az2;
+      t = double(U * Az + V * Bz + W * Cz) / double(det);
+    }
+  }
+  if (!(t >= double(tmin) && t <= double(tmax))) return false;  // also rejects NaN
+  hit.t = float(t);
   hit.u = V / det;
   hit.v = W / det;
   return true;
