@@ -10,10 +10,12 @@ import sightline_kd as sk
 
 def test_overflowing_t_is_not_a_hit_for_occluded_only():
     # A tetrahedron with one vertex at x = -1.7e38 and a ray with a tiny direction: the true
-    # hit on triangle 3 is at t = 1.0423 (float64). In the watertight test Az = sz * (p.x - o.x)
-    # = 2.1e5 * 1.7e38 overflows float32, so T and t come out +inf. "t <= tmax" accepts
-    # t = inf when tmax = inf, so occluded() says blocked, while intersect(), which keeps
-    # only hits closer than +inf, says miss. The two queries must agree (and the hit exists).
+    # hit on triangle 3 is at t = 1.0423 (float64). The watertight test computed
+    # Az = sz * (p.x - o.x) = 2.1e5 * 1.7e38, which overflows float32, so T and t came out +inf;
+    # "t <= tmax" accepted t = inf for tmax = inf, so occluded() said blocked while intersect(),
+    # which keeps only hits closer than +inf, said miss. Fixed on main by 3cd302b (t from the
+    # triangle's plane in double); kept as a regression test. The same mismatch remains
+    # possible where the true t exceeds FLT_MAX (the float t is then inf).
     vertices = np.array([[-9.99999997e-07, 3.00000011e-06, -1.40000002e-05],
                          [-1.40000002e-05, -1.28749998e-05, -1.35e-05],
                          [-1.70143617e+38, 1.84028323e-40, -1.3375e-05],
