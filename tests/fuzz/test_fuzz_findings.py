@@ -55,3 +55,21 @@ def test_clipping_a_triangle_with_a_far_vertex_keeps_all_of_it():
         hits = tree.intersect(origin, direction, algorithm=algorithm)
         assert hits.prim[0] == 1, (algorithm, hits.t, hits.prim)
         assert tree.occluded(origin, direction, algorithm=algorithm)[0], algorithm
+
+
+def test_t_of_a_sliver_with_a_far_vertex():
+    # One triangle, two corners near the origin and one at (-14, -1e34, 1.6e34); the ray from
+    # (-13, -14, -14) along (14, 14, 14) crosses it well inside (exact rational arithmetic:
+    # t = 0.998264846, u = 0.97571, v = 0.02429). The watertight edge test accepts it, but t
+    # comes out 0: since 3cd302b t is taken from the plane n = e1 x e2 in double, and with
+    # edges of 1e34 the small side (0.5, 13.75) is below double's resolution, so n, and t with
+    # it, is noise. The paper's t = (U Az + V Bz + W Cz) / det weights the far corner by its tiny
+    # barycentric and stays accurate here (the fuzzer's float64 model of it: t = 0.998 +- 4e-5).
+    vertices = np.array([[-14, -1.00183993e+34, 1.63076911e+34], [1, 0.5, 0],
+                         [3.00000065e-39, -13.25, -13.75]], np.float32)
+    tree = sk.KDTree(vertices, np.array([[0, 1, 2]], np.int32), threads=1)
+    origin = np.array([[-13, -14, -14]], np.float32)
+    for scale, expected in ((14.0, 0.998264846531689), (1.0, 14 * 0.998264846531689)):
+        hits = tree.intersect(origin, np.full((1, 3), scale, np.float32))
+        assert hits.prim[0] == 0
+        assert abs(hits.t[0] - expected) < 1e-4 * expected, (scale, hits.t[0], expected)
