@@ -14,7 +14,7 @@ struct PrintAtExit {
                  "sightline-fuzz: cases %lld builds %lld rays %lld compared %lld "
                  "(with a sure hit %lld, fully decided %lld) must-miss %lld leak-checks %lld "
                  "overflow-inconsistent %lld ta_a-expected zero-component %lld on-plane %lld negative-tmin %lld other-skip %lld "
-                 "options-rejected %lld cancel-honoured %lld known-clip-bug %lld\n",
+                 "options-rejected %lld cancel-honoured %lld known-far-vertex-bugs %lld\n",
                  (long long)c.cases, (long long)c.builds, (long long)c.rays,
                  (long long)c.rays_compared, (long long)c.rays_with_sure_hit,
                  (long long)c.rays_decided, (long long)c.must_miss_rays,

@@ -23,7 +23,7 @@ struct Counters {
   int64_t ta_a_expected_on_plane = 0;
   int64_t ta_a_expected_negative_tmin = 0;
   int64_t ta_a_expected_other_skip = 0;  // vertex on a split plane, far-away rounding
-  int64_t known_clip_bug = 0;     // only with SIGHTLINE_FUZZ_KNOWN=1
+  int64_t known_clip_bug = 0;     // far-vertex clip and t bugs, only with SIGHTLINE_FUZZ_KNOWN=1
   int64_t options_rejected = 0;   // weird build options refused with a message
   int64_t cancel_honoured = 0;
 };
