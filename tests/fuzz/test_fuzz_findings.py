@@ -1,7 +1,8 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """Inputs the fuzzer (native/fuzz) found, replayed through the Python API.
 
-Each test states the bug it pins. Float literals are the fuzzer's float32 values, exactly.
+Each test states the bug it pinned and where it was fixed; they stay as regression tests.
+Float literals are the fuzzer's float32 values, exactly.
 """
 import numpy as np
 
@@ -38,8 +39,8 @@ def test_clipping_a_triangle_with_a_far_vertex_keeps_all_of_it():
     # from the far endpoint (|a| = 3.3e24, s close to 1) the result has an absolute error of
     # about 1e-16 * |a|, far beyond the 1e-12 * |result| widening, so the clipped box ends at
     # x <= 0. The tree then splits at x = 0 with triangle 1 on the left only, and the ray meets
-    # an empty leaf: a lost hit (perfect_splits=False finds it). The widening must scale with
-    # the endpoints' magnitude, or the corner be computed from the nearer endpoint.
+    # an empty leaf: a lost hit (perfect_splits=False finds it). Fixed in 0cac392 (the
+    # widening scales with the triangle's magnitude).
     vertices = np.array([[-1.99999999e-06, -1.50000005e-06, -1.40000002e-05],
                          [3.25611089e+24, -2.19029246e+24, -1.40000002e-05],
                          [-1.75473632e+38, -1.35e-05, -1.36250001e-05],
@@ -65,6 +66,7 @@ def test_t_of_a_sliver_with_a_far_vertex():
     # edges of 1e34 the small side (0.5, 13.75) is below double's resolution, so n, and t with
     # it, is noise. The paper's t = (U Az + V Bz + W Cz) / det weights the far corner by its tiny
     # barycentric and stays accurate here (the fuzzer's float64 model of it: t = 0.998 +- 4e-5).
+    # Fixed in 0cac392 (the normal from the two shorter edges).
     vertices = np.array([[-14, -1.00183993e+34, 1.63076911e+34], [1, 0.5, 0],
                          [3.00000065e-39, -13.25, -13.75]], np.float32)
     tree = sk.KDTree(vertices, np.array([[0, 1, 2]], np.int32), threads=1)

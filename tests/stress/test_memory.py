@@ -44,18 +44,18 @@ def sweep():
 
 
 def test_memory_limit_sweep_never_crashes(sweep):
-    # Found by this sweep: with about 9 MiB of headroom, build_tree (build.cpp) starts the
-    # first event-sorting std::thread, the second one fails with std::system_error, and the
-    # exception unwinds past the first, still joinable, thread: std::terminate, SIGABRT.
+    # Found by this sweep (fixed in 0cac392): with about 9 MiB of headroom, build_tree started
+    # the first event-sorting std::thread, the second one failed with std::system_error, and
+    # the exception unwound past the first, still joinable, thread: std::terminate, SIGABRT.
     proc, outcomes, lines = sweep
     assert proc.returncode == 0, describe(proc) + f"; last attempts: {lines[-3:]}"
     assert lines[-1].startswith("recovered")
 
 
 def test_memory_limit_failures_are_memory_errors(sweep):
-    # Found by this sweep: when no thread can be started (std::system_error, EAGAIN) the
-    # build fails with SL_ERROR_INTERNAL, a RuntimeError, instead of MemoryError (or building
-    # on the calling thread, as Builder::build already does when it cannot spawn).
+    # Found by this sweep (fixed in 0cac392): when no thread could be started (std::system_error,
+    # EAGAIN) the build failed with SL_ERROR_INTERNAL, a RuntimeError, instead of MemoryError or
+    # building on the calling thread.
     proc, outcomes, _ = sweep
     assert outcomes, describe(proc)
     wrong = [f"{mib} MiB: {outcome}" for mib, outcome in outcomes if outcome not in ("ok", "MemoryError")]
