@@ -75,3 +75,27 @@ def test_t_of_a_sliver_with_a_far_vertex():
         hits = tree.intersect(origin, np.full((1, 3), scale, np.float32))
         assert hits.prim[0] == 0
         assert abs(hits.t[0] - expected) < 1e-4 * expected, (scale, hits.t[0], expected)
+
+
+def test_ray_from_a_split_plane_with_a_tiny_drift_hits_the_face_beside_it():
+    # Open on main after 0cac392. A box x in [-4, 0], y in [-1e6, -13.625], z in [1.2e-7, 4]
+    # (12 triangles) and one more triangle (1, 0, -13.625)-(0, -1e6, 4)-(-4, -13.625, 4). The
+    # ray starts at (0, 0.625, 0.625), in the plane x = 0 of the box's side (a split plane),
+    # and runs along -y with a drift of 2.2e-9 in -x and 3.4e-9 in +z. It meets the face
+    # y = -13.625 at t = 11.8886, x = -2.6e-8: inside the face (the watertight test alone
+    # accepts it; the fuzzer found it with y = -2.6e36 and a drift of 1e-36). TA_B misses, with
+    # and without perfect splits; a depth-1 tree finds it, and so does a box only 100 long.
+    far = -1e6
+    vertices = np.array([[-4, -13.625, 4], [0, -13.625, 4], [-4, far, 4], [0, far, 4],
+                         [-4, -13.625, 1.17339333e-07], [0, -13.625, 1.17339333e-07], [-4, far, 1.17339333e-07],
+                         [0, far, 1.17339333e-07], [-13.125, 0, -6.125], [0, 0, 4], [1, 0, -13.625]], np.float32)
+    triangles = np.array([[0, 2, 1], [2, 3, 1], [4, 5, 6], [5, 7, 6], [0, 1, 4], [1, 5, 4], [2, 6, 3], [6, 7, 3],
+                          [0, 4, 2], [4, 6, 2], [1, 3, 5], [3, 7, 5], [10, 3, 0]], np.int32)
+    origin = np.array([[0, 0.625, 0.625]], np.float32)
+    direction = np.array([[-2.16470575e-9, -1.19863043, 3.375e-9]], np.float32)
+    assert sk.KDTree(vertices, triangles, max_depth=1).intersect(origin, direction).prim[0] == 5
+    for options in ({}, {"perfect_splits": False}):
+        tree = sk.KDTree(vertices, triangles, threads=1, **options)
+        hits = tree.intersect(origin, direction, algorithm="ta_b")
+        assert hits.prim[0] == 5 and abs(hits.t[0] - 11.8885679) < 1e-5, (options, hits.t, hits.prim)
+        assert tree.occluded(origin, direction, algorithm="ta_b")[0], options
