@@ -85,6 +85,14 @@ def test_ray_from_a_split_plane_with_a_tiny_drift_hits_the_face_beside_it():
     # y = -13.625 at t = 11.8886, x = -2.6e-8: inside the face (the watertight test alone
     # accepts it; the fuzzer found it with y = -2.6e36 and a drift of 1e-36). TA_B misses, with
     # and without perfect splits; a depth-1 tree finds it, and so does a box only 100 long.
+    # Cause (traverse.h, ta_b_walk): a point's rounding box uses err = kPointError * (max|o| +
+    # |t| max|d|) on every moving axis, so the exit point (t = 8.3e5) gets an x box about +-1
+    # wide around x = -1.8e-3. At the root's x split 0.227 that box straddles the plane while
+    # the entry is left of it, so the walk takes "left to right" (left_first) although d.x < 0;
+    # the crossing t = 0.227 / d.x = -1e8 is clamped to the entry's t, the left child gets an
+    # empty segment, and the whole segment goes to the empty right leaf. Per-axis errors
+    # (|t| |d[k]|), or taking the side from the sign of d[k] when the clamped t falls off the
+    # segment, would keep it.
     far = -1e6
     vertices = np.array([[-4, -13.625, 4], [0, -13.625, 4], [-4, far, 4], [0, far, 4],
                          [-4, -13.625, 1.17339333e-07], [0, -13.625, 1.17339333e-07], [-4, far, 1.17339333e-07],
