@@ -35,7 +35,8 @@ TEST_TARGETS += check-native fuzz-ci
 # clang and its runtimes (libFuzzer, ASan) from Debian, only when missing.
 fuzz-tools:
 	@missing=; for p in clang libclang-rt-14-dev; do dpkg -s $$p >/dev/null 2>&1 || missing="$$missing $$p"; done; \
-	if [ -n "$$missing" ]; then echo "installing$$missing"; $(SUDO) apt-get install -y $$missing; fi
+	if [ -n "$$missing" ]; then echo "installing$$missing"; \
+	  $(SUDO) apt-get install -y $$missing || { $(SUDO) apt-get update && $(SUDO) apt-get install -y $$missing; }; fi
 
 # Library sources get coverage instrumentation; the harness (oracle, decoder) does not, so
 # the coverage figure counts library edges only.

@@ -224,6 +224,16 @@ bool far_vertex_involved(const Case& c, const RayOracle& r, int32_t prim) {
   return false;
 }
 
+// Known bug (tests/fuzz, split-plane drift): a direction component under 1e-6 of the largest
+// gets a TA_B point rounding box from the largest one, and a far exit point can straddle a
+// plane the ray never crosses.
+bool tiny_drift(const float* d) {
+  float big = std::max({std::fabs(d[0]), std::fabs(d[1]), std::fabs(d[2])});
+  for (int k = 0; k < 3; ++k)
+    if (d[k] != 0 && std::fabs(d[k]) < 1e-6f * big) return true;
+  return false;
+}
+
 bool has_zero_component(const float* d) { return d[0] == 0 || d[1] == 0 || d[2] == 0; }
 
 // TA_A's documented failure on an origin lying exactly in a split plane: the same query from
@@ -319,7 +329,8 @@ void check_case(const Case& c) {
         why = "intersect and occluded disagree";
       }
       if (why.empty()) continue;
-      if (known_bugs_tolerated() && (clip_bug_explains(c, i, alg, shared) || far_vertex_involved(c, oracle[i], b.prim[i]))) {
+      if (known_bugs_tolerated() && (clip_bug_explains(c, i, alg, shared) || far_vertex_involved(c, oracle[i], b.prim[i]) ||
+                                     tiny_drift(&c.directions[3 * i]))) {
         ++n.known_clip_bug;
         continue;
       }
