@@ -109,7 +109,13 @@ TriangleVerdict classify_in_frame(const float o[3], const float d[3], float tmin
   double t = T / det;
   out.t_known = T_largest < kOverflow && std::fabs(t) < kOverflow;
   out.t = t;
-  out.t_err = kMargin * ((T_err + std::fabs(t) * det_err) / std::fabs(det) + 2 * kEps * std::fabs(t));
+  // Plus the position error of the hit point itself (float32 coordinates), as a t: the
+  // library may compute t another way (its t comes from the triangle's plane in double).
+  double reach = 0, dmax = std::max({std::fabs(double(d[0])), std::fabs(double(d[1])), std::fabs(double(d[2]))});
+  for (int i = 0; i < 3; ++i)
+    for (int k = 0; k < 3; ++k) reach = std::max(reach, std::fabs(double(p[i][k]) - o[k]));
+  out.t_err = kMargin * ((T_err + std::fabs(t) * det_err) / std::fabs(det) + 2 * kEps * std::fabs(t) +
+                         kEps * reach / dmax);
   out.u = e[1] / det;
   out.v = e[2] / det;
   out.uv_err = kMargin * ((std::max(err[1], err[2]) + std::max(std::fabs(out.u), std::fabs(out.v)) * det_err) /
