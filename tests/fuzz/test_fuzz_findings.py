@@ -1,0 +1,109 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Inputs the fuzzer (native/fuzz) found, replayed through the Python API.
+
+Each test states the bug it pinned and where it was fixed; they stay as regression tests.
+Float literals are the fuzzer's float32 values, exactly.
+"""
+import numpy as np
+
+import sightline_kd as sk
+
+
+def test_overflowing_t_is_not_a_hit_for_occluded_only():
+    # A tetrahedron with one vertex at x = -1.7e38 and a ray with a tiny direction: the true
+    # hit on triangle 3 is at t = 1.0423 (float64). The watertight test computed
+    # Az = sz * (p.x - o.x) = 2.1e5 * 1.7e38, which overflows float32, so T and t came out +inf;
+    # "t <= tmax" accepted t = inf for tmax = inf, so occluded() said blocked while intersect(),
+    # which keeps only hits closer than +inf, said miss. Fixed on main by 3cd302b (t from the
+    # triangle's plane in double); kept as a regression test. The same mismatch remains
+    # possible where the true t exceeds FLT_MAX (the float t is then inf).
+    vertices = np.array([[-9.99999997e-07, 3.00000011e-06, -1.40000002e-05],
+                         [-1.40000002e-05, -1.28749998e-05, -1.35e-05],
+                         [-1.70143617e+38, 1.84028323e-40, -1.3375e-05],
+                         [9.99999997e-07, 4.99999999e-07, -1.40000002e-05]], np.float32)
+    triangles = np.array([[0, 1, 2], [0, 3, 1], [0, 2, 3], [1, 3, 2]], np.int32)
+    origin = np.array([[-7.25000018e-06, -1.32499999e-05, -1.31249999e-05]], np.float32)
+    direction = np.array([[-4.71078465e-06, 2.86519662e-06, -4.53431312e-07]], np.float32)
+    tree = sk.KDTree(vertices, triangles, threads=1)
+    for algorithm in ("ta_b", "ta_a"):
+        hits = tree.intersect(origin, direction, algorithm=algorithm)
+        blocked = tree.occluded(origin, direction, algorithm=algorithm)
+        assert bool(hits.hit[0]) == bool(blocked[0]), (algorithm, hits.t, hits.prim, blocked)
+
+
+def test_clipping_a_triangle_with_a_far_vertex_keeps_all_of_it():
+    # A tetrahedron with far-out vertices (x = 3.3e24 and -1.75e38) next to features of 1e-5.
+    # The ray hits triangle 1 at t = 3.2286e-8, well inside it (float64), at x = 1.55e-6.
+    # With perfect splits the builder clips triangle 1 to each voxel (clip.cpp). Sutherland-
+    # Hodgman computes a clipped corner as a + s * (b - a) from whichever endpoint comes first;
+    # from the far endpoint (|a| = 3.3e24, s close to 1) the result has an absolute error of
+    # about 1e-16 * |a|, far beyond the 1e-12 * |result| widening, so the clipped box ends at
+    # x <= 0. The tree then splits at x = 0 with triangle 1 on the left only, and the ray meets
+    # an empty leaf: a lost hit (perfect_splits=False finds it). Fixed in 0cac392 (the
+    # widening scales with the triangle's magnitude).
+    vertices = np.array([[-1.99999999e-06, -1.50000005e-06, -1.40000002e-05],
+                         [3.25611089e+24, -2.19029246e+24, -1.40000002e-05],
+                         [-1.75473632e+38, -1.35e-05, -1.36250001e-05],
+                         [-9.37500045e-06, -1.31249999e-05, -1.38750001e-05]], np.float32)
+    triangles = np.array([[0, 1, 2], [0, 3, 1], [0, 2, 3], [1, 3, 2]], np.int32)
+    origin = np.array([[1.99999999e-06, -9.87499971e-06, -1.35e-05]], np.float32)
+    direction = np.array([[-13.875, -11.875, -14]], np.float32)
+    options = dict(threads=1, intersection_cost=15.0, empty_bonus=0.0)
+    reference = sk.KDTree(vertices, triangles, perfect_splits=False, **options).intersect(origin, direction)
+    assert reference.prim[0] == 1 and abs(reference.t[0] - 3.22857067e-08) < 1e-12
+    tree = sk.KDTree(vertices, triangles, **options)
+    for algorithm in ("ta_b", "ta_a"):
+        hits = tree.intersect(origin, direction, algorithm=algorithm)
+        assert hits.prim[0] == 1, (algorithm, hits.t, hits.prim)
+        assert tree.occluded(origin, direction, algorithm=algorithm)[0], algorithm
+
+
+def test_t_of_a_sliver_with_a_far_vertex():
+    # One triangle, two corners near the origin and one at (-14, -1e34, 1.6e34); the ray from
+    # (-13, -14, -14) along (14, 14, 14) crosses it well inside (exact rational arithmetic:
+    # t = 0.998264846, u = 0.97571, v = 0.02429). The watertight edge test accepts it, but t
+    # comes out 0: since 3cd302b t is taken from the plane n = e1 x e2 in double, and with
+    # edges of 1e34 the small side (0.5, 13.75) is below double's resolution, so n, and t with
+    # it, is noise. The paper's t = (U Az + V Bz + W Cz) / det weights the far corner by its tiny
+    # barycentric and stays accurate here (the fuzzer's float64 model of it: t = 0.998 +- 4e-5).
+    # Fixed in 0cac392 (the normal from the two shorter edges).
+    vertices = np.array([[-14, -1.00183993e+34, 1.63076911e+34], [1, 0.5, 0],
+                         [3.00000065e-39, -13.25, -13.75]], np.float32)
+    tree = sk.KDTree(vertices, np.array([[0, 1, 2]], np.int32), threads=1)
+    origin = np.array([[-13, -14, -14]], np.float32)
+    for scale, expected in ((14.0, 0.998264846531689), (1.0, 14 * 0.998264846531689)):
+        hits = tree.intersect(origin, np.full((1, 3), scale, np.float32))
+        assert hits.prim[0] == 0
+        assert abs(hits.t[0] - expected) < 1e-4 * expected, (scale, hits.t[0], expected)
+
+
+def test_ray_from_a_split_plane_with_a_tiny_drift_hits_the_face_beside_it():
+    # Open on main after 0cac392. A box x in [-4, 0], y in [-1e6, -13.625], z in [1.2e-7, 4]
+    # (12 triangles) and one more triangle (1, 0, -13.625)-(0, -1e6, 4)-(-4, -13.625, 4). The
+    # ray starts at (0, 0.625, 0.625), in the plane x = 0 of the box's side (a split plane),
+    # and runs along -y with a drift of 2.2e-9 in -x and 3.4e-9 in +z. It meets the face
+    # y = -13.625 at t = 11.8886, x = -2.6e-8: inside the face (the watertight test alone
+    # accepts it; the fuzzer found it with y = -2.6e36 and a drift of 1e-36). TA_B misses, with
+    # and without perfect splits; a depth-1 tree finds it, and so does a box only 100 long.
+    # Cause (traverse.h, ta_b_walk): a point's rounding box uses err = kPointError * (max|o| +
+    # |t| max|d|) on every moving axis, so the exit point (t = 8.3e5) gets an x box about +-1
+    # wide around x = -1.8e-3. At the root's x split 0.227 that box straddles the plane while
+    # the entry is left of it, so the walk takes "left to right" (left_first) although d.x < 0;
+    # the crossing t = 0.227 / d.x = -1e8 is clamped to the entry's t, the left child gets an
+    # empty segment, and the whole segment goes to the empty right leaf. Per-axis errors
+    # (|t| |d[k]|), or taking the side from the sign of d[k] when the clamped t falls off the
+    # segment, would keep it.
+    far = -1e6
+    vertices = np.array([[-4, -13.625, 4], [0, -13.625, 4], [-4, far, 4], [0, far, 4],
+                         [-4, -13.625, 1.17339333e-07], [0, -13.625, 1.17339333e-07], [-4, far, 1.17339333e-07],
+                         [0, far, 1.17339333e-07], [-13.125, 0, -6.125], [0, 0, 4], [1, 0, -13.625]], np.float32)
+    triangles = np.array([[0, 2, 1], [2, 3, 1], [4, 5, 6], [5, 7, 6], [0, 1, 4], [1, 5, 4], [2, 6, 3], [6, 7, 3],
+                          [0, 4, 2], [4, 6, 2], [1, 3, 5], [3, 7, 5], [10, 3, 0]], np.int32)
+    origin = np.array([[0, 0.625, 0.625]], np.float32)
+    direction = np.array([[-2.16470575e-9, -1.19863043, 3.375e-9]], np.float32)
+    assert sk.KDTree(vertices, triangles, max_depth=1).intersect(origin, direction).prim[0] == 5
+    for options in ({}, {"perfect_splits": False}):
+        tree = sk.KDTree(vertices, triangles, threads=1, **options)
+        hits = tree.intersect(origin, direction, algorithm="ta_b")
+        assert hits.prim[0] == 5 and abs(hits.t[0] - 11.8885679) < 1e-5, (options, hits.t, hits.prim)
+        assert tree.occluded(origin, direction, algorithm="ta_b")[0], options
