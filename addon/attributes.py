@@ -15,6 +15,8 @@ def refusal(obj, name):
         return f"{obj.name} uses linked library data, which cannot be changed; make it local first"
     if getattr(obj.data, "override_library", None) is not None:
         return f"{obj.name} uses library-override mesh data; make it local first"
+    if len(obj.data.vertices) == 0:
+        return f"{obj.name} has no vertices (an empty mesh): there is nothing to bake"
     if not name or not name.strip():
         return "the attribute name is empty"
     existing = obj.data.attributes.get(name)
