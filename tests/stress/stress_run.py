@@ -46,7 +46,13 @@ def soup(count, seed=1, chunk=1_000_000):
     return vertices, triangles
 
 
-def rays(count, rng):
+def rays(count, rng, kind="random"):
+    """random: from a sphere around the cube to a point inside it, through the whole soup.
+    short: segments of length ~0.02 inside the cube (as shadow rays to a nearby light), so
+    the rate measures the batch machinery over 100M rays rather than the soup's depth."""
+    if kind == "short":
+        start = rng.random((count, 3), dtype=np.float32)
+        return start, (rng.normal(size=(count, 3)) * 0.01).astype(np.float32)
     start = rng.normal(size=(count, 3)).astype(np.float32)
     start = 0.5 + 1.5 * start / np.linalg.norm(start, axis=1, keepdims=True)
     target = rng.random((count, 3), dtype=np.float32)
@@ -73,6 +79,8 @@ def main():
     ap.add_argument("--rays", type=int, default=100_000_000)
     ap.add_argument("--chunk", type=int, default=1_000_000)
     ap.add_argument("--out", default="bench/results/stress.md")
+    ap.add_argument("--ray-kind", choices=("random", "short"), default="random",
+                    help="random: through the whole soup; short: segments of length ~0.02 (t <= 1)")
     ap.add_argument("--ray-seconds", type=float, default=0,
                     help="stop casting after this many seconds (0: cast all --rays); the report says how many were cast")
     args = ap.parse_args()
@@ -108,11 +116,12 @@ def main():
         if args.ray_seconds and time.perf_counter() - wall0 > args.ray_seconds:
             break
         n = min(args.chunk, args.rays - begin)
-        origins, directions = rays(n, rng)
+        origins, directions = rays(n, rng, args.ray_kind)
         progress = sk.Progress()
         state.update(progress=progress, before=begin, call_start=time.perf_counter())
         cpu0 = time.process_time()
-        result = tree.intersect(origins, directions, progress=progress)
+        result = tree.intersect(origins, directions, tmax=1.0 if args.ray_kind == "short" else np.inf,
+                                progress=progress)
         state["native_seconds"] += time.perf_counter() - state["call_start"]
         cpu_seconds += time.process_time() - cpu0
         assert progress.done == n
@@ -136,7 +145,7 @@ def main():
         ("tree size", f"{stats['bytes'] / MIB:,.0f} MiB ({stats['bytes'] / args.triangles:.1f} bytes per triangle), "
                       f"{stats['nodes']:,} nodes, depth {stats['max_depth']}, {stats['triangle_refs']:,} refs"),
         ("RSS with the tree built", f"{rss_tree / MIB:,.0f} MiB"),
-        ("rays", f"{cast:,} of {args.rays:,} closest-hit rays cast"
+        ("rays", f"{cast:,} of {args.rays:,} closest-hit rays ({args.ray_kind}) cast"
                  + (f" (stopped by --ray-seconds {args.ray_seconds:.0f})" if cast < args.rays else "")
                  + f", in chunks of {args.chunk:,}, all cores, with progress"),
         ("rays per second", f"{cast / native_seconds / 1e6:.3f} Mrays/s over {cast / 1e6:.1f}M rays "
