@@ -10,7 +10,7 @@ from .. import engine
 from ..core import visibility
 from ..export import camera_params, export_scene
 from ..properties import ALGORITHM_ITEMS
-from .common import Job, JobOperator, UserError, not_running, option, record_summary
+from .common import Job, JobOperator, UserError, not_running_with_camera, option, record_summary
 
 IMAGE_NAME = "Sightline Camera"
 FILE_KINDS = (".exr", ".npz")
@@ -90,12 +90,7 @@ class SIGHTLINE_OT_cast_camera_rays(JobOperator, bpy.types.Operator):
 
     @classmethod
     def poll(cls, context):
-        if not not_running(cls, context):
-            return False
-        if context.scene.camera is None:
-            cls.poll_message_set("The scene has no active camera")
-            return False
-        return True
+        return not_running_with_camera(cls, context)
 
     def make_job(self, context):
         scene = context.scene

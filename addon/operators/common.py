@@ -65,6 +65,16 @@ def not_running(cls, context):
     return True
 
 
+def not_running_with_camera(cls, context):
+    """not_running, and the scene has an active camera (the camera operators' poll)."""
+    if not not_running(cls, context):
+        return False
+    if context.scene.camera is None:
+        cls.poll_message_set("The scene has no active camera")
+        return False
+    return True
+
+
 def redraw_panels(context):
     wm = context.window_manager
     for window in wm.windows:
