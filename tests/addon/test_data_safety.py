@@ -14,6 +14,7 @@ import pytest
 
 import addon_scenes as scenes
 from addon_env import MODULE
+from addon_jobs import light_job
 from safety_state import differences, snapshot
 
 BAKES = ["bake_light_visibility", "bake_camera_visibility"]
@@ -160,28 +161,6 @@ def test_light_inside_the_baked_mesh_itself(empty_scene):
     values = scenes.color_values(box, "LightVisibility")
     assert values.shape == (8, 4) and np.all((values >= 0) & (values <= 1))
     assert np.all(values[:, :3] == values[0, 0])
-
-
-def light_job(samples):
-    """The light bake's job for the current selection, built from the add-on's own parts as
-    the operator's make_job builds it, so a test can stop it between compute and apply."""
-    export = importlib.import_module(MODULE + ".addon.export")
-    visibility = importlib.import_module(MODULE + ".addon.core.visibility")
-    bake_mod = importlib.import_module(MODULE + ".addon.operators.bake")
-    receivers_mod = importlib.import_module(MODULE + ".addon.operators.receivers")
-    lights_mod = importlib.import_module(MODULE + ".addon.scene_lights")
-    depsgraph = bpy.context.evaluated_depsgraph_get()
-    geometry = export.export_scene(bpy.context, "shadow", depsgraph=depsgraph)
-    receivers = receivers_mod.Receivers(bpy.context, depsgraph, "LightVisibility", geometry)
-    lights, _ = lights_mod.shadow_lights(bpy.context, depsgraph)
-
-    def run(tree, job):
-        return visibility.light_visibility(tree, receivers.points, receivers.normals, lights, samples,
-                                           tracker=job.tracker)
-
-    total = visibility.light_ray_count(len(receivers), lights, samples)
-    return bake_mod.BakeJob(geometry, receivers, "LightVisibility", "POINT", {}, "normal", total,
-                            "Light visibility", run)
 
 
 def test_cancel_in_the_middle_of_a_bake_changes_nothing(scene):

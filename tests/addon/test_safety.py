@@ -1,13 +1,12 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """A bake that is refused, fails or is cancelled changes nothing; a finished bake is one undo step."""
-import importlib
 
 import bpy
 import numpy as np
 import pytest
 
 import addon_scenes as scenes
-from addon_env import MODULE
+from addon_jobs import light_job
 
 
 @pytest.fixture
@@ -86,32 +85,16 @@ def test_cancelled_job_changes_nothing(lit_grid):
     """The modal path cancels through the job's tracker (Esc); the job then never applies."""
     g = lit_grid
     put_old_attribute(g)
-    export = importlib.import_module(MODULE + ".addon.export")
-    visibility = importlib.import_module(MODULE + ".addon.core.visibility")
-    bake = importlib.import_module(MODULE + ".addon.operators.bake")
-    receivers_mod = importlib.import_module(MODULE + ".addon.operators.receivers")
-    lights_mod = importlib.import_module(MODULE + ".addon.scene_lights")
-    depsgraph = bpy.context.evaluated_depsgraph_get()
-    geometry = export.export_scene(bpy.context, "shadow", depsgraph=depsgraph)
-    receivers = receivers_mod.Receivers(bpy.context, depsgraph, "LightVisibility", geometry)
-    lights, _ = lights_mod.shadow_lights(bpy.context, depsgraph)
-
-    def run(tree, job):
-        return visibility.light_visibility(tree, receivers.points, receivers.normals, lights, 4,
-                                           tracker=job.tracker)
-
-    job = bake.BakeJob(geometry, receivers, "LightVisibility", "POINT", {}, "normal", len(receivers) * 4,
-                       "Light visibility", run)
+    job = light_job(samples=4)
     job.tracker.cancel()
     job.run_compute()
     assert job.cancelled and job.error is None and job.values is None
     assert np.all(scenes.color_values(g, "LightVisibility") == 0.25)
     # the same job uncancelled does produce values (so the test above could fail)
-    job2 = bake.BakeJob(geometry, receivers, "LightVisibility", "POINT", {}, "normal", len(receivers) * 4,
-                        "Light visibility", run)
+    job2 = light_job(samples=4)
     job2.run_compute()
     assert job2.error is None and job2.values is not None and job2.values.min() == 0.0
-    assert job2.tracker.fraction() == 1.0 and job2.tracker.rays == len(receivers) * 4  # the panel's bar
+    assert job2.tracker.fraction() == 1.0 and job2.tracker.rays == len(job2.receivers) * 4  # the panel's bar
 
 
 def test_successful_bake_replaces_the_old_attribute(lit_grid):
