@@ -8,7 +8,8 @@ from ..core import visibility
 from ..export import camera_params, export_scene
 from ..properties import ALGORITHM_ITEMS, DOMAIN_ITEMS, LIGHTS_ITEMS, OFFSET_ITEMS
 from ..scene_lights import shadow_lights
-from .common import Job, JobOperator, UserError, not_running, not_running_with_camera, option, record_summary
+from .common import (Job, JobOperator, UserError, has_selected_mesh, not_running, not_running_with_camera,
+                     option, record_summary)
 from .receivers import Receivers
 
 
@@ -58,12 +59,7 @@ class SIGHTLINE_OT_bake_light_visibility(JobOperator, bpy.types.Operator):
 
     @classmethod
     def poll(cls, context):
-        if not not_running(cls, context):
-            return False
-        if not any(ob.type == "MESH" for ob in context.selected_objects):
-            cls.poll_message_set("Select one or more mesh objects to bake")
-            return False
-        return True
+        return not_running(cls, context) and has_selected_mesh(cls, context)
 
     def make_job(self, context):
         attribute = option(self, context, "attribute", "light_attribute")
@@ -100,12 +96,7 @@ class SIGHTLINE_OT_bake_camera_visibility(JobOperator, bpy.types.Operator):
 
     @classmethod
     def poll(cls, context):
-        if not not_running_with_camera(cls, context):
-            return False
-        if not any(ob.type == "MESH" for ob in context.selected_objects):
-            cls.poll_message_set("Select one or more mesh objects to bake")
-            return False
-        return True
+        return not_running_with_camera(cls, context) and has_selected_mesh(cls, context)
 
     def make_job(self, context):
         scene = context.scene

@@ -65,6 +65,14 @@ def not_running(cls, context):
     return True
 
 
+def has_selected_mesh(cls, context):
+    """A bake's poll: something to bake into."""
+    if not any(ob.type == "MESH" for ob in context.selected_objects):
+        cls.poll_message_set("Select one or more mesh objects to bake")
+        return False
+    return True
+
+
 def not_running_with_camera(cls, context):
     """not_running, and the scene has an active camera (the camera operators' poll)."""
     if not not_running(cls, context):
