@@ -69,11 +69,5 @@ class SIGHTLINE_PT_last_run(bpy.types.Panel):
 CLASSES = (SIGHTLINE_PT_main, SIGHTLINE_PT_last_run)
 
 
-def register():
-    for cls in CLASSES:
-        bpy.utils.register_class(cls)
-
-
-def unregister():
-    for cls in reversed(CLASSES):
-        bpy.utils.unregister_class(cls)
+# Blender's own helper: registers in order, unregisters in reverse.
+register, unregister = bpy.utils.register_classes_factory(CLASSES)

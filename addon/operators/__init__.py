@@ -7,11 +7,5 @@ from . import bake, cast, compare, show
 CLASSES = (*bake.CLASSES, *cast.CLASSES, *compare.CLASSES, *show.CLASSES)
 
 
-def register():
-    for cls in CLASSES:
-        bpy.utils.register_class(cls)
-
-
-def unregister():
-    for cls in reversed(CLASSES):
-        bpy.utils.unregister_class(cls)
+# Blender's own helper: registers in order, unregisters in reverse.
+register, unregister = bpy.utils.register_classes_factory(CLASSES)
