@@ -40,6 +40,17 @@ struct Job {
 
 static const size_t CHUNK = 1024;  // rays per work item: small enough to balance two threads
 
+// Ray i of the job, as both queries take it.
+static void fill_ray(RTCRay& r, const Job* job, size_t i) {
+  r.org_x = job->O[3 * i]; r.org_y = job->O[3 * i + 1]; r.org_z = job->O[3 * i + 2];
+  r.dir_x = job->D[3 * i]; r.dir_y = job->D[3 * i + 1]; r.dir_z = job->D[3 * i + 2];
+  r.tnear = job->tmin[i];
+  r.tfar = job->tmax[i];
+  r.mask = 0xFFFFFFFFu;
+  r.flags = 0;
+  r.time = 0.f;
+}
+
 static void intersect_worker(Job* job) {
   RTCIntersectContext ctx;
   rtcInitIntersectContext(&ctx);
@@ -49,13 +60,7 @@ static void intersect_worker(Job* job) {
     size_t end = std::min(job->n, begin + CHUNK);
     for (size_t i = begin; i < end; ++i) {
       RTCRayHit rh;
-      rh.ray.org_x = job->O[3 * i]; rh.ray.org_y = job->O[3 * i + 1]; rh.ray.org_z = job->O[3 * i + 2];
-      rh.ray.dir_x = job->D[3 * i]; rh.ray.dir_y = job->D[3 * i + 1]; rh.ray.dir_z = job->D[3 * i + 2];
-      rh.ray.tnear = job->tmin[i];
-      rh.ray.tfar = job->tmax[i];
-      rh.ray.mask = 0xFFFFFFFFu;
-      rh.ray.flags = 0;
-      rh.ray.time = 0.f;
+      fill_ray(rh.ray, job, i);
       rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
       rh.hit.primID = RTC_INVALID_GEOMETRY_ID;
       rtcIntersect1(job->scene, &ctx, &rh);
@@ -75,13 +80,7 @@ static void occluded_worker(Job* job) {
     size_t end = std::min(job->n, begin + CHUNK);
     for (size_t i = begin; i < end; ++i) {
       RTCRay r;
-      r.org_x = job->O[3 * i]; r.org_y = job->O[3 * i + 1]; r.org_z = job->O[3 * i + 2];
-      r.dir_x = job->D[3 * i]; r.dir_y = job->D[3 * i + 1]; r.dir_z = job->D[3 * i + 2];
-      r.tnear = job->tmin[i];
-      r.tfar = job->tmax[i];
-      r.mask = 0xFFFFFFFFu;
-      r.flags = 0;
-      r.time = 0.f;
+      fill_ray(r, job, i);
       rtcOccluded1(job->scene, &ctx, &r);
       job->occ[i] = r.tfar == -INFINITY ? 1 : 0;
     }
