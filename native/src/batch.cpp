@@ -56,11 +56,13 @@ bool run_intersect(const Tree& tree, const RayBatch& batch, const HitOutputs& ou
   return parallel_chunks(batch.count, threads, progress, [&](int64_t begin, int64_t end) {
     for (int64_t i = begin; i < end; ++i) {
       Ray r;
-      const float tmax = bound(batch.tmax, batch.tmax_stride, i);
-      ClosestHit q(tmax);
-      if (setup_ray(r, batch.origins + 3 * i, batch.directions + 3 * i, bound(batch.tmin, batch.tmin_stride, i), tmax))
+      ClosestHit q(kInf);
+      if (setup_ray(r, batch.origins + 3 * i, batch.directions + 3 * i, bound(batch.tmin, batch.tmin_stride, i),
+                    bound(batch.tmax, batch.tmax_stride, i))) {
+        q.limit = r.tmax;  // in the ray's scaled units, as every t inside the traversal
         traverse(tree, r, q, batch.algorithm);
-      out.t[i] = q.prim >= 0 ? q.t : kInf;
+      }
+      out.t[i] = q.prim >= 0 ? q.t_user : kInf;
       out.prim[i] = q.prim;
       if (out.u) out.u[i] = q.prim >= 0 ? q.u : 0.0f;
       if (out.v) out.v[i] = q.prim >= 0 ? q.v : 0.0f;

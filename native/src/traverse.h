@@ -245,7 +245,8 @@ inline void traverse_ta_a(const Tree& tree, const Ray& r, Query& q) {
 // own interval: a triangle clipped into a neighbour leaf by rounding is still found, and the
 // traversal stops only once the best hit lies before the leaf's exit.
 struct ClosestHit {
-  float t = kInf;
+  float t = kInf;       // in the ray's scaled units, for ordering and pruning
+  float t_user = kInf;  // the same hit in the caller's units, for the answer
   int32_t prim = -1;
   float u = 0.0f, v = 0.0f;
   float limit;  // tmax, shrinking to the best hit
@@ -261,6 +262,7 @@ struct ClosestHit {
         // Ties at equal t go to the lower id so the answer does not depend on leaf order.
         if (h.t < t || (h.t == t && id < prim)) {
           t = h.t;
+          t_user = h.t_user;
           prim = id;
           u = h.u;
           v = h.v;

@@ -20,6 +20,8 @@ struct Ray {
   float tmin, tmax;
   float max_abs_o, max_abs_d;  // scale of o and d, for TA_B's rounding bounds
   float moving[3];             // 1 where d[k] != 0, else 0 (o[k] + t d[k] is then exact)
+  double t_unscale;            // d is scaled by it, tmin, tmax divided; a found t is multiplied by it
+  double tmin_user, tmax_user; // the caller's bounds, which a hit must meet exactly
   // Watertight shear: kz is the dominant axis of d; kx, ky follow it (swapped when d[kz] < 0
   // to keep the winding).
   int kx, ky, kz;
@@ -28,23 +30,45 @@ struct Ray {
 
 // False for a ray that can hit nothing: NaN or infinite origin, zero or NaN direction,
 // NaN bounds or tmin > tmax.
-inline bool setup_ray(Ray& r, const float* o, const float* d, float tmin, float tmax) {
+//
+// The direction is rescaled by a power of two so that its largest component lies in
+// [2^63, 2^64), and tmin, tmax with it; the caller multiplies the t it finds by t_unscale.
+// Power-of-two scaling is exact, so for ordinary rays every result is bit for bit what it
+// would be unscaled, but t = distance / |d| then stays a normal float32 for any distance
+// between about 2e-19 and 2 * FLT_MAX: a direction of 1e36 no longer pushes t into the
+// denormals, where its rounding is far worse than the bounds TA_B relies on (a fuzzer
+// finding: a ray from inside a closed box leaked with t = 4e-42), and an origin at -1e38 with
+// a unit-sized direction no longer overflows t (a scale of [0.5, 1) did, found next).
+inline bool setup_ray(Ray& r, const float* o, const float* d_in, float tmin, float tmax) {
+  r.t_unscale = 1.0;
+  if (!finite3(o) || !(tmin <= tmax)) return false;
+  if (!finite3(d_in)) return false;
+  const float m = std::fmax(std::fabs(d_in[0]), std::fmax(std::fabs(d_in[1]), std::fabs(d_in[2])));
+  if (m == 0.0f) return false;
+  int e = 0;
+  std::frexp(m, &e);
+  const double scale = std::ldexp(1.0, 64 - e);  // d is multiplied, every t divided, by it
+  float d[3];
+  for (int k = 0; k < 3; ++k) d[k] = float(double(d_in[k]) * scale);
+  r.t_unscale = scale;
   for (int k = 0; k < 3; ++k) {
     r.o[k] = o[k];
     r.d[k] = d[k];
     r.inv_d[k] = 1.0f / d[k];
     r.moving[k] = d[k] != 0.0f ? 1.0f : 0.0f;
   }
-  r.tmin = tmin;
-  r.tmax = tmax;
+  // The scaled bounds are rounded outward (they only prune); a hit is accepted against the
+  // caller's own bounds, in double, so a tmin that underflows when scaled still holds.
+  r.tmin_user = tmin;
+  r.tmax_user = tmax;
+  const double lo = double(tmin) / scale, hi = double(tmax) / scale;
+  r.tmin = float(lo);
+  if (double(r.tmin) > lo) r.tmin = std::nextafter(r.tmin, -kInf);
+  r.tmax = float(hi);
+  if (double(r.tmax) < hi) r.tmax = std::nextafter(r.tmax, kInf);
   r.max_abs_o = std::fmax(std::fabs(o[0]), std::fmax(std::fabs(o[1]), std::fabs(o[2])));
   r.max_abs_d = std::fmax(std::fabs(d[0]), std::fmax(std::fabs(d[1]), std::fabs(d[2])));
-  if (!finite3(o) || !(tmin <= tmax)) return false;
-  if (std::isnan(d[0]) || std::isnan(d[1]) || std::isnan(d[2]) || std::isinf(d[0]) || std::isinf(d[1]) ||
-      std::isinf(d[2]))
-    return false;
   float ax = std::fabs(d[0]), ay = std::fabs(d[1]), az = std::fabs(d[2]);
-  if (ax == 0.0f && ay == 0.0f && az == 0.0f) return false;
   int kz = (ax > ay) ? (ax > az ? 0 : 2) : (ay > az ? 1 : 2);
   int kx = (kz + 1) % 3, ky = (kx + 1) % 3;
   if (d[kz] < 0.0f) {
@@ -62,7 +86,8 @@ inline bool setup_ray(Ray& r, const float* o, const float* d, float tmin, float 
 }
 
 struct TriangleHit {
-  float t, u, v;  // u, v weight vertices 1 and 2 (Embree's convention)
+  float t, u, v;  // t in the ray's scaled units; u, v weight vertices 1 and 2 (Embree's convention)
+  float t_user;   // t in the caller's units (the direction it gave)
 };
 
 // Hit test for t in [tmin, tmax]; fills `hit` and returns true on a hit.
@@ -122,7 +147,10 @@ inline bool intersect_triangle(const Ray& r, const float* p0, const float* p1, c
     }
   }
   if (!(t >= double(tmin) && t <= double(tmax))) return false;  // also rejects NaN
+  const double t_user = t * r.t_unscale;
+  if (!(t_user >= r.tmin_user && t_user <= r.tmax_user)) return false;
   hit.t = float(t);
+  hit.t_user = float(t_user);
   hit.u = V / det;
   hit.v = W / det;
   return true;
