@@ -6,6 +6,7 @@
 FUZZ_CXX ?= clang++
 FUZZ_SECONDS ?= 60
 FUZZ_CI_SECONDS ?= 20
+FUZZ_CI_RUNS ?= 12000
 FUZZ_DIR := build/fuzz
 FUZZ_BIN := $(FUZZ_DIR)/fuzz_kd
 FUZZ_SEEDS := native/fuzz/corpus
@@ -53,8 +54,11 @@ $(FUZZ_BIN): $(NATIVE_SOURCES) $(FUZZ_HARNESS) | fuzz-tools
 fuzz: $(FUZZ_BIN)
 	native/fuzz/run_fuzz.sh $(FUZZ_BIN) $(FUZZ_SECONDS) $(FUZZ_DIR) $(FUZZ_SEEDS)
 
+# Deterministic: a fixed seed and number of runs from the committed corpus alone, so CI gives
+# the same verdict every time; `make fuzz` is the open-ended search.
 fuzz-ci: $(FUZZ_BIN)
-	native/fuzz/run_fuzz.sh $(FUZZ_BIN) $(FUZZ_CI_SECONDS) $(FUZZ_DIR)/ci $(FUZZ_SEEDS)
+	rm -rf $(FUZZ_DIR)/ci
+	FUZZ_RUNS=$(FUZZ_CI_RUNS) FUZZ_SEED=1 native/fuzz/run_fuzz.sh $(FUZZ_BIN) $(FUZZ_CI_SECONDS) $(FUZZ_DIR)/ci $(FUZZ_SEEDS)
 
 # Every committed corpus unit once, under ASan and UBSan: the regression part.
 fuzz-regress: $(FUZZ_BIN)

@@ -9,8 +9,12 @@ mkdir -p "$work/corpus" "$work/artifacts"
 mkdir -p "$work/artifacts/old"; find "$work/artifacts" -maxdepth 1 -type f -exec mv {} "$work/artifacts/old/" \;
 log=$work/fuzz.log
 start=$(date +%s)
+# FUZZ_RUNS set: a fixed number of executions from FUZZ_SEED (default 1) instead of a time
+# limit, so the run is the same every time (CI must not pass or fail by luck).
+limit=(-max_total_time="$seconds")
+if [ -n "${FUZZ_RUNS:-}" ]; then limit=(-runs="$FUZZ_RUNS" -seed="${FUZZ_SEED:-1}"); fi
 # Leak detection stays on: a tree leaked on an error path is a bug too.
-"$bin" -max_total_time="$seconds" -print_final_stats=1 -timeout=10 -rss_limit_mb=2048 -max_len=2048 \
+"$bin" "${limit[@]}" -print_final_stats=1 -timeout=10 -rss_limit_mb=2048 -max_len=2048 \
   -artifact_prefix="$work/artifacts/" "$work/corpus" "$seeds" >"$log" 2>&1
 rc=$?
 elapsed=$(( $(date +%s) - start ))
@@ -25,7 +29,7 @@ features=$(sed -n 's/.* ft: \([0-9]*\) .*/\1/p' <<<"$last_status")
 corpus=$(ls "$work/corpus" | wc -l)
 crashes=$(find "$work/artifacts" -maxdepth 1 -type f | wc -l)
 
-echo "fuzz: $bin, $seconds s requested"
+echo "fuzz: $bin, ${FUZZ_RUNS:+$FUZZ_RUNS runs from seed ${FUZZ_SEED:-1}, }$seconds s requested"
 echo "  executions:  ${executions:-0} (${per_second:-0}/s) in ${elapsed} s"
 echo "  coverage:    ${coverage:-0} of ${edges_total:-?} library edges, ${features:-0} features"
 echo "  corpus:      $corpus units in $work/corpus (seeds: $seeds)"
