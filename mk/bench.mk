@@ -6,7 +6,7 @@ BENCH_CXX ?= g++
 BENCH_CXXFLAGS := -O2 -std=c++17 -Wall -Wextra
 MATPLOTLIB := matplotlib==3.9.2
 
-.PHONY: bench bench-quick bench-bake bench-probe bench-deps bench-harness bench-clean
+.PHONY: bench bench-quick bench-bake bench-probe bench-build-probe bench-deps bench-harness bench-clean
 bench: setup extension bench-deps bench-harness
 	$(VPY) -m bench.run $(ARGS)
 
@@ -23,6 +23,13 @@ $(BENCH_BIN)/probe: bench/profile/probe.cpp $(wildcard bench/profile/*.h) bench/
 	mkdir -p $(BENCH_BIN)
 	$(BENCH_CXX) -O2 -g -std=c++17 -fno-math-errno -fno-trapping-math -ffp-contract=off -Inative/include -Inative/src \
 		-o $@ bench/profile/probe.cpp $(wildcard native/src/*.cpp) -lpthread
+
+# Build-time probe: CPU seconds and a hash of the tree over a raw scene (bench/profile/build_probe.cpp).
+bench-build-probe: $(BENCH_BIN)/build_probe
+$(BENCH_BIN)/build_probe: bench/profile/build_probe.cpp $(NATIVE_SOURCES)
+	mkdir -p $(BENCH_BIN)
+	$(BENCH_CXX) -O2 -g -std=c++17 -fno-math-errno -fno-trapping-math -ffp-contract=off -Inative/include -Inative/src \
+		-o $@ bench/profile/build_probe.cpp $(wildcard native/src/*.cpp) -lpthread
 
 # Debian's Embree (the C API the harness links) and matplotlib for the plot; matplotlib goes
 # into the venv only, because the add-on and the tests do not need it.
