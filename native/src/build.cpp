@@ -21,6 +21,7 @@
 #include <chrono>
 #include <cmath>
 #include <exception>
+#include <memory>
 #include <new>
 #include <stdexcept>
 #include <system_error>
@@ -50,7 +51,89 @@ inline bool event_less(const Event& a, const Event& b) {
   return a.pos < b.pos || (a.pos == b.pos && a.key < b.key);
 }
 
-using EventLists = std::vector<Event>[3];
+// The same order as event_less, inlined into std::sort (a function pointer is not).
+struct EventLess {
+  bool operator()(const Event& a, const Event& b) const { return event_less(a, b); }
+};
+
+// One node's events on one axis, in memory taken from and handed back to a BufferPool. The
+// contents are not initialised: every slot is written before it is read.
+class EventList {
+ public:
+  Event* begin() { return mem_.get(); }
+  Event* end() { return mem_.get() + size_; }
+  const Event* begin() const { return mem_.get(); }
+  const Event* end() const { return mem_.get() + size_; }
+  Event* data() { return mem_.get(); }
+  const Event* data() const { return mem_.get(); }
+  size_t size() const { return size_; }
+  size_t capacity() const { return capacity_; }
+  // Sets the size to n, reallocating (contents lost) when the capacity is short.
+  void resize_discard(size_t n) {
+    if (n > capacity_) {
+      mem_.reset(new Event[n]);
+      capacity_ = n;
+    }
+    size_ = n;
+  }
+  void shrink(size_t n) { size_ = n; }  // n <= size()
+
+ private:
+  std::unique_ptr<Event[]> mem_;
+  size_t size_ = 0, capacity_ = 0;
+};
+
+using EventLists = EventList[3];
+
+// Event memory of one build thread. Every node takes six lists and gives back three, so
+// reusing them spares the allocator (and, for the large lists near the root, the kernel's
+// fresh zeroed pages). Free lists wait in size classes a quarter octave apart (at most 19%
+// unused); the pool lives for one build only, so nothing stays allocated afterwards.
+class BufferPool {
+ public:
+  EventList take(size_t n) {
+    EventList list;
+    if (n == 0) return list;
+    const int c = class_holding(n);
+    std::vector<EventList>& bucket = free_[c];
+    if (!bucket.empty()) {
+      list = std::move(bucket.back());
+      bucket.pop_back();
+    }
+    list.resize_discard(class_capacity(c));  // allocates only when the bucket was empty
+    list.resize_discard(n);
+    return list;
+  }
+  // A list too small for any class (only a root list can be) is freed.
+  void give(EventList& list) {
+    const size_t cap = list.capacity();
+    if (cap >= class_capacity(0)) free_[class_within(cap)].push_back(std::move(list));
+    list = EventList();
+  }
+
+ private:
+  static constexpr int kSteps = 4;  // classes per octave
+  // 16, 20, 24, 28, 32, 40, 48, 56, 64, 80, ...: strictly increasing.
+  static size_t class_capacity(int c) { return size_t(kSteps + c % kSteps) << (c / kSteps + 2); }
+  static int octave_start(size_t n) {  // the first class of n's octave (n >= 16)
+    const int log2_n = 63 - __builtin_clzll((unsigned long long)n);
+    return kSteps * (log2_n - 4);
+  }
+  // The smallest class whose capacity is at least n (n >= 1).
+  static int class_holding(size_t n) {
+    if (n <= class_capacity(0)) return 0;
+    int c = octave_start(n);
+    while (class_capacity(c) < n) ++c;
+    return c;
+  }
+  // The largest class whose capacity is at most cap (cap >= 16).
+  static int class_within(size_t cap) {
+    int c = octave_start(cap) + kSteps - 1;
+    while (class_capacity(c) > cap) --c;
+    return c;
+  }
+  std::vector<EventList> free_[64 * kSteps];
+};
 
 // The events of triangle `tri` with bounds `b` (in a node), appended to the three lists.
 void add_events(std::vector<Event>* lists, uint32_t tri, const Box& b) {
@@ -78,17 +161,28 @@ struct Split {
   double cost = INFINITY;
 };
 
+// Working memory of one build thread, kept from node to node.
+struct Scratch {
+  explicit Scratch(size_t triangles) : side(triangles, kBoth) {}
+  std::vector<uint8_t> side;  // by triangle id; kBoth outside split_events
+  std::vector<uint32_t> both, ids;
+  std::vector<Event> new_left[3], new_right[3];
+  BufferPool pool;
+};
+
 class Builder {
  public:
   Builder(const Tree& tree, const SlBuildOptions& opt, int max_depth, int spawn_depth, SlProgress* progress)
       : tree_(tree), opt_(opt), max_depth_(max_depth), spawn_depth_(spawn_depth), progress_(progress) {}
 
-  void build(Subtree& out, EventLists& events, const Box& voxel, int depth, size_t count) {
+  // Builds the subtree over `events` (which it consumes) into `out`.
+  void build(Scratch& scratch, Subtree& out, EventLists& events, const Box& voxel, int depth, size_t count) {
     if (progress_ && __atomic_load_n(&progress_->cancel, __ATOMIC_RELAXED)) throw BuildCancelled();
     Split split;
     if (count > size_t(std::max(0, opt_.max_leaf_size)) && depth < max_depth_) split = find_split(events, voxel, count);
     if (split.axis < 0 || !(split.cost < double(opt_.intersection_cost) * double(count))) {
-      make_leaf(out, events[0]);
+      make_leaf(scratch, out, events[0]);
+      for (EventList& list : events) scratch.pool.give(list);
       return;
     }
     Box left_voxel = voxel, right_voxel = voxel;
@@ -97,7 +191,7 @@ class Builder {
 
     EventLists left, right;
     size_t left_count = 0, right_count = 0;
-    split_events(events, split, left_voxel, right_voxel, left, right, left_count, right_count);
+    split_events(scratch, events, split, left_voxel, right_voxel, left, right, left_count, right_count);
 
     const uint32_t index = uint32_t(out.nodes.size());
     out.nodes.push_back(KdNode::inner(split.axis, split.pos));
@@ -109,7 +203,8 @@ class Builder {
       try {
         worker = std::thread([&] {
           try {
-            build(right_tree, right, right_voxel, depth + 1, right_count);
+            Scratch own(tree_.triangle_count());
+            build(own, right_tree, right, right_voxel, depth + 1, right_count);
           } catch (...) {
             failure = std::current_exception();
           }
@@ -122,7 +217,7 @@ class Builder {
       if (spawned) {
         std::exception_ptr own;
         try {
-          build(out, left, left_voxel, depth + 1, left_count);
+          build(scratch, out, left, left_voxel, depth + 1, left_count);
         } catch (...) {
           own = std::current_exception();
         }
@@ -134,9 +229,9 @@ class Builder {
         return;
       }
     }
-    build(out, left, left_voxel, depth + 1, left_count);
+    build(scratch, out, left, left_voxel, depth + 1, left_count);
     out.nodes[index].set_above_child(uint32_t(out.nodes.size()));
-    build(out, right, right_voxel, depth + 1, right_count);
+    build(scratch, out, right, right_voxel, depth + 1, right_count);
   }
 
  private:
@@ -146,15 +241,8 @@ class Builder {
   int spawn_depth_;
   SlProgress* progress_;
 
-  // Per-thread side flags indexed by triangle id (each build thread has its own).
-  static std::vector<uint8_t>& side_flags(size_t n) {
-    thread_local std::vector<uint8_t> flags;
-    if (flags.size() < n) flags.assign(n, kBoth);
-    return flags;
-  }
-
-  void make_leaf(Subtree& out, const std::vector<Event>& axis0) {
-    thread_local std::vector<uint32_t> ids;
+  static void make_leaf(Scratch& scratch, Subtree& out, const EventList& axis0) {
+    std::vector<uint32_t>& ids = scratch.ids;
     ids.clear();
     for (const Event& e : axis0)
       if (e.type() != kEnd) ids.push_back(e.tri());
@@ -232,71 +320,119 @@ class Builder {
   }
 
 
-  Box child_bounds(uint32_t tri, const Box& voxel) const {
+  // The bounds of triangle `tri` in each child.
+  void child_bounds(uint32_t tri, int axis, const Box& left_voxel, const Box& right_voxel, Box& left,
+                    Box& right) const {
     const float *p0 = tree_.vertex(int32_t(tri), 0), *p1 = tree_.vertex(int32_t(tri), 1),
                 *p2 = tree_.vertex(int32_t(tri), 2);
-    return opt_.perfect_splits ? clip_triangle_bounds(p0, p1, p2, voxel) : overlap_bounds(p0, p1, p2, voxel);
+    if (opt_.perfect_splits) clip_triangle_bounds_split(p0, p1, p2, left_voxel, right_voxel, axis, left, right);
+    else overlap_bounds_split(p0, p1, p2, left_voxel, right_voxel, left, right);
   }
 
-  void split_events(EventLists& events, const Split& split, const Box& left_voxel, const Box& right_voxel,
-                    EventLists& left, EventLists& right, size_t& left_count, size_t& right_count) const {
-    std::vector<uint8_t>& side = side_flags(tree_.triangle_count());
-    const int k = split.axis;
+  // Marks every triangle of the node kLeftOnly or kRightOnly, or leaves it kBoth where it
+  // straddles the plane, from its events on the split axis; counts the one-sided ones.
+  static void classify(const EventList& axis_events, const Split& split, uint8_t* side, size_t& left_only,
+                       size_t& right_only) {
     const float s = split.pos;
-    // Classify every triangle of the node (all start as kBoth).
-    for (const Event& e : events[k]) {
+    size_t n_left = 0, n_right = 0;
+    // A non-planar triangle is marked by at most one of its two events (both would need
+    // min == max == s), a planar one by its only event, so these count triangles.
+    for (const Event& e : axis_events) {
       const uint32_t t = e.tri(), type = e.type();
-      if (type == kEnd && e.pos <= s) side[t] = kLeftOnly;
-      else if (type == kStart && e.pos >= s) side[t] = kRightOnly;
-      else if (type == kPlanar) side[t] = (e.pos < s || (e.pos == s && split.planar_left)) ? kLeftOnly : kRightOnly;
+      if (type == kEnd && e.pos <= s) {
+        side[t] = kLeftOnly;
+        ++n_left;
+      } else if (type == kStart && e.pos >= s) {
+        side[t] = kRightOnly;
+        ++n_right;
+      } else if (type == kPlanar) {
+        const bool to_left = e.pos < s || (e.pos == s && split.planar_left);
+        side[t] = to_left ? kLeftOnly : kRightOnly;
+        ++(to_left ? n_left : n_right);
+      }
     }
+    left_only = n_left;
+    right_only = n_right;
+  }
+
+  // The child's lists on one axis: the parent's events of its one-sided triangles (already
+  // in order) merged with the sorted `extra` events of the clipped straddling ones. A child
+  // with t one-sided triangles keeps at most 2t of them, so no counting pass is needed.
+  static void fill_children(const EventList& parent, const uint8_t* side, BufferPool& pool, size_t left_only,
+                            size_t right_only, const std::vector<Event>& extra_left,
+                            const std::vector<Event>& extra_right, EventList& left, EventList& right) {
+    const size_t ml = extra_left.size(), mr = extra_right.size();
+    // One slot more than can be kept: every event is stored to both sides, and only the
+    // side it belongs to moves on (no branch to mispredict on a random side).
+    left = pool.take(ml + std::min(parent.size(), 2 * left_only) + 1);
+    right = pool.take(mr + std::min(parent.size(), 2 * right_only) + 1);
+    // The kept events go behind room for the extra ones, so the merge can run front to back
+    // in place.
+    Event* l = left.data() + ml;
+    Event* r = right.data() + mr;
+    for (const Event& e : parent) {
+      const uint8_t sd = side[e.tri()];
+      *l = e;
+      *r = e;
+      l += sd == kLeftOnly;
+      r += sd == kRightOnly;
+    }
+    left.shrink(size_t(l - left.data()));
+    right.shrink(size_t(r - right.data()));
+    merge_front(left, extra_left);
+    merge_front(right, extra_right);
+  }
+
+  // list = [room for extra.size() events | sorted kept events]; merges extra into it. The
+  // write position never passes the read position of the kept events. No two events of a
+  // list compare equal (one per triangle and type), so the result is that of any merge.
+  static void merge_front(EventList& list, const std::vector<Event>& extra) {
+    const size_t m = extra.size(), n = list.size();
+    Event* out = list.data();
+    const Event* x = extra.data();
+    size_t i = m, j = 0, w = 0;
+    while (j < m) {
+      if (i < n && event_less(out[i], x[j])) out[w++] = out[i++];
+      else out[w++] = x[j++];
+    }
+  }
+
+  void split_events(Scratch& scratch, EventLists& events, const Split& split, const Box& left_voxel,
+                    const Box& right_voxel, EventLists& left, EventLists& right, size_t& left_count,
+                    size_t& right_count) const {
+    uint8_t* side = scratch.side.data();
+    const int k = split.axis;
+    size_t left_only = 0, right_only = 0;
+    classify(events[k], split, side, left_only, right_only);
     // Straddling triangles, once each (their axis-k start event).
-    // Scratch vectors are per thread and keep their capacity from node to node.
-    thread_local std::vector<uint32_t> both;
-    thread_local std::vector<Event> new_left[3], new_right[3];
+    std::vector<uint32_t>& both = scratch.both;
     both.clear();
     for (const Event& e : events[k])
       if (side[e.tri()] == kBoth && e.type() != kEnd) both.push_back(e.tri());
-    for (int a = 0; a < 3; ++a) {
-      left[a].reserve(events[a].size() / 2 + 2 * both.size());
-      right[a].reserve(events[a].size() / 2 + 2 * both.size());
-      for (const Event& e : events[a]) {
-        const uint8_t sd = side[e.tri()];
-        if (sd == kLeftOnly) left[a].push_back(e);
-        else if (sd == kRightOnly) right[a].push_back(e);
-      }
-      std::vector<Event>().swap(events[a]);
-    }
-    for (const Event& e : left[0])
-      if (e.type() != kEnd) ++left_count;
-    for (const Event& e : right[0])
-      if (e.type() != kEnd) ++right_count;
-    // New events of the shared triangles, clipped to each child, sorted and merged in.
+    // New events of the shared triangles, clipped to each child, sorted.
+    std::vector<Event>* new_left = scratch.new_left;
+    std::vector<Event>* new_right = scratch.new_right;
     for (int a = 0; a < 3; ++a) {
       new_left[a].clear();
       new_right[a].clear();
     }
     for (uint32_t t : both) {
-      add_events(new_left, t, child_bounds(t, left_voxel));
-      add_events(new_right, t, child_bounds(t, right_voxel));
+      Box lb, rb;
+      child_bounds(t, k, left_voxel, right_voxel, lb, rb);
+      add_events(new_left, t, lb);
+      add_events(new_right, t, rb);
     }
-    left_count += both.size();
-    right_count += both.size();
     for (int a = 0; a < 3; ++a) {
-      merge_into(left[a], new_left[a]);
-      merge_into(right[a], new_right[a]);
+      std::sort(new_left[a].begin(), new_left[a].end(), EventLess());
+      std::sort(new_right[a].begin(), new_right[a].end(), EventLess());
     }
-    // Reset the flags this node used (every triangle of it is in a child), for the next node.
-    for (const Event& e : left[0]) side[e.tri()] = kBoth;
-    for (const Event& e : right[0]) side[e.tri()] = kBoth;
-  }
-
-  static void merge_into(std::vector<Event>& list, std::vector<Event>& extra) {
-    if (extra.empty()) return;
-    std::sort(extra.begin(), extra.end(), event_less);
-    const size_t mid = list.size();
-    list.insert(list.end(), extra.begin(), extra.end());
-    std::inplace_merge(list.begin(), list.begin() + std::ptrdiff_t(mid), list.end(), event_less);
+    for (int a = 0; a < 3; ++a)
+      fill_children(events[a], side, scratch.pool, left_only, right_only, new_left[a], new_right[a], left[a], right[a]);
+    left_count = left_only + both.size();
+    right_count = right_only + both.size();
+    // Reset the flags this node used, for the next node.
+    for (const Event& e : events[k]) side[e.tri()] = kBoth;
+    for (EventList& list : events) scratch.pool.give(list);
   }
 
   static void append(Subtree& out, const Subtree& sub) {
@@ -376,14 +512,14 @@ void build_tree(Tree& tree, SlProgress* progress) {
   tree.leaf_prims.clear();
 
   if (!usable.empty()) {
-    EventLists events;
-    for (int k = 0; k < 3; ++k) events[k].reserve(2 * usable.size());
+    std::vector<Event> initial[3];
+    for (int k = 0; k < 3; ++k) initial[k].reserve(2 * usable.size());
     for (uint32_t t : usable) {
       Box b;
       b.extend(tree.vertex(int32_t(t), 0));
       b.extend(tree.vertex(int32_t(t), 1));
       b.extend(tree.vertex(int32_t(t), 2));
-      add_events(events, t, b);
+      add_events(initial, t, b);
     }
     unsigned hw = std::max(1u, std::thread::hardware_concurrency());
     int threads = opt.threads > 0 ? opt.threads : int(hw);
@@ -394,16 +530,22 @@ void build_tree(Tree& tree, SlProgress* progress) {
       bool started = false;
       if (threads > 1) {
         try {
-          sorters[k - 1] = std::thread([&events, k] { std::sort(events[k].begin(), events[k].end(), event_less); });
+          sorters[k - 1] = std::thread([&initial, k] { std::sort(initial[k].begin(), initial[k].end(), EventLess()); });
           started = true;
         } catch (...) {
         }
       }
-      if (!started) std::sort(events[k].begin(), events[k].end(), event_less);
+      if (!started) std::sort(initial[k].begin(), initial[k].end(), EventLess());
     }
-    std::sort(events[0].begin(), events[0].end(), event_less);
+    std::sort(initial[0].begin(), initial[0].end(), EventLess());
     for (auto& th : sorters)
       if (th.joinable()) th.join();
+    EventLists events;
+    for (int k = 0; k < 3; ++k) {
+      events[k].resize_discard(initial[k].size());
+      std::copy(initial[k].begin(), initial[k].end(), events[k].begin());
+      std::vector<Event>().swap(initial[k]);
+    }
     // Subtrees are handed to new threads down to one level below log2(threads), so an
     // uneven split near the root still leaves every core work.
     int spawn_depth = 0;
@@ -416,7 +558,8 @@ void build_tree(Tree& tree, SlProgress* progress) {
                                       : std::min(kHardDepthLimit, 8 + (13 * log2_n + 5) / 10);
     Subtree out;
     Builder builder(tree, opt, max_depth, spawn_depth, progress);
-    builder.build(out, events, bounds, 0, usable.size());
+    Scratch scratch(count);
+    builder.build(scratch, out, events, bounds, 0, usable.size());
     tree.nodes = std::move(out.nodes);
     tree.leaf_prims = std::move(out.prims);
   }

@@ -28,12 +28,21 @@ struct P3 {
 
 // Sutherland-Hodgman against one axis-aligned plane; keeps the side where
 // sign * (x[axis] - plane) <= 0. A triangle clipped by 6 planes has at most 9 vertices.
+// Returns -1, writing nothing, when every vertex is kept: the output would equal the input.
 int clip_polygon(const P3* in, int n, P3* out, int axis, double plane, double sign) {
+  double d[12];
+  bool all_in = true;
+  for (int i = 0; i < n; ++i) {
+    d[i] = sign * (in[i].c[axis] - plane);
+    all_in &= d[i] <= 0;
+  }
+  if (all_in) return -1;
   int m = 0;
   for (int i = 0; i < n; ++i) {
+    const int j = i + 1 < n ? i + 1 : 0;
     const P3& a = in[i];
-    const P3& b = in[(i + 1) % n];
-    double da = sign * (a.c[axis] - plane), db = sign * (b.c[axis] - plane);
+    const P3& b = in[j];
+    const double da = d[i], db = d[j];
     if (da <= 0) out[m++] = a;
     if ((da < 0 && db > 0) || (da > 0 && db < 0)) {
       double s = da / (da - db);
@@ -70,46 +79,112 @@ inline float round_up(double x) {
 
 }  // namespace
 
-Box clip_triangle_bounds(const float* p0, const float* p1, const float* p2, const Box& voxel) {
-  const Box fallback = overlap_bounds(p0, p1, p2, voxel);
+namespace {
+
+// A triangle prepared for clipping: its corners in double, its bounds, and its magnitude.
+struct Prepared {
+  P3 corner[3];
+  Box bounds;
+  double magnitude = 0.0;  // the largest |coordinate|
+  Prepared(const float* p0, const float* p1, const float* p2) {
+    const float* src[3] = {p0, p1, p2};
+    for (int i = 0; i < 3; ++i) {
+      bounds.extend(src[i]);
+      for (int k = 0; k < 3; ++k) {
+        corner[i].c[k] = src[i][k];
+        const double m = std::fabs(double(src[i][k]));  // finite: a plain max, not fmax's call
+        magnitude = m > magnitude ? m : magnitude;
+      }
+    }
+  }
+  Box overlap(const Box& voxel) const {
+    Box b = bounds;
+    for (int k = 0; k < 3; ++k) {
+      b.lo[k] = max_f(b.lo[k], voxel.lo[k]);
+      b.hi[k] = min_f(b.hi[k], voxel.hi[k]);
+    }
+    return b;
+  }
+};
+
+// A polygon being clipped plane by plane, between two buffers.
+struct Clipper {
   P3 buf_a[12], buf_b[12];
-  const float* src[3] = {p0, p1, p2};
-  for (int i = 0; i < 3; ++i)
-    for (int k = 0; k < 3; ++k) buf_a[i].c[k] = src[i][k];
-  int n = 3;
   P3* in = buf_a;
   P3* out = buf_b;
-  for (int k = 0; k < 3 && n > 0; ++k) {
-    n = clip_polygon(in, n, out, k, voxel.lo[k], -1.0);
-    std::swap(in, out);
-    if (n == 0) break;
-    n = clip_polygon(in, n, out, k, voxel.hi[k], 1.0);
-    std::swap(in, out);
+  int n = 0;
+
+  void start(const P3* poly, int count) {
+    n = count;
+    for (int i = 0; i < count; ++i) in[i] = poly[i];
   }
-  if (n == 0) return fallback;
-  double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
-  for (int i = 0; i < n; ++i)
-    for (int k = 0; k < 3; ++k) {
-      lo[k] = in[i].c[k] < lo[k] ? in[i].c[k] : lo[k];
-      hi[k] = in[i].c[k] > hi[k] ? in[i].c[k] : hi[k];
+  // Planes [first, last) of the voxel, in the order lo x, hi x, lo y, hi y, lo z, hi z. A plane
+  // that keeps every vertex leaves the polygon as it is.
+  void planes(const Box& voxel, int first, int last) {
+    for (int q = first; q < last && n > 0; ++q) {
+      const int k = q >> 1;
+      const int m = (q & 1) ? clip_polygon(in, n, out, k, voxel.hi[k], 1.0) : clip_polygon(in, n, out, k, voxel.lo[k], -1.0);
+      if (m < 0) continue;
+      n = m;
+      std::swap(in, out);
     }
-  // A clipped corner a + s (b - a) is off by about 2^-53 (|a| + |b|) in every coordinate, and
-  // a triangle with a far corner (1e38 next to features of 1e-5, found by the fuzzer) makes
-  // that far larger than the corner itself. Widen by the triangle's magnitude M as well (six
-  // clips at most: < 16 * 2^-53 M, so 1e-14 M leaves a margin) before rounding to float.
-  double magnitude = 0.0;
-  for (int i = 0; i < 3; ++i)
-    for (int k = 0; k < 3; ++k) magnitude = std::fmax(magnitude, std::fabs(double(src[i][k])));
-  const double slack = 1e-14 * magnitude;
-  Box b;
-  for (int k = 0; k < 3; ++k) {
-    lo[k] -= std::fabs(lo[k]) * 1e-12 + slack;
-    hi[k] += std::fabs(hi[k]) * 1e-12 + slack;
-    b.lo[k] = max_f(round_down(lo[k]), fallback.lo[k]);
-    b.hi[k] = min_f(round_up(hi[k]), fallback.hi[k]);
-    if (!(b.lo[k] <= b.hi[k])) return fallback;
   }
-  return b;
+  // Bounds of the clipped polygon, rounded outward and kept within the fallback.
+  Box bounds(const Prepared& tri, const Box& fallback) const {
+    if (n == 0) return fallback;
+    double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+    for (int i = 0; i < n; ++i)
+      for (int k = 0; k < 3; ++k) {
+        lo[k] = in[i].c[k] < lo[k] ? in[i].c[k] : lo[k];
+        hi[k] = in[i].c[k] > hi[k] ? in[i].c[k] : hi[k];
+      }
+    // A clipped corner a + s (b - a) is off by about 2^-53 (|a| + |b|) in every coordinate,
+    // and a triangle with a far corner (1e38 next to features of 1e-5, found by the fuzzer)
+    // makes that far larger than the corner itself. Widen by the triangle's magnitude M as
+    // well (six clips at most: < 16 * 2^-53 M, so 1e-14 M leaves a margin) before rounding.
+    const double slack = 1e-14 * tri.magnitude;
+    Box b;
+    for (int k = 0; k < 3; ++k) {
+      lo[k] -= std::fabs(lo[k]) * 1e-12 + slack;
+      hi[k] += std::fabs(hi[k]) * 1e-12 + slack;
+      b.lo[k] = max_f(round_down(lo[k]), fallback.lo[k]);
+      b.hi[k] = min_f(round_up(hi[k]), fallback.hi[k]);
+      if (!(b.lo[k] <= b.hi[k])) return fallback;
+    }
+    return b;
+  }
+};
+
+}  // namespace
+
+Box clip_triangle_bounds(const float* p0, const float* p1, const float* p2, const Box& voxel) {
+  const Prepared tri(p0, p1, p2);
+  Clipper c;
+  c.start(tri.corner, 3);
+  c.planes(voxel, 0, 6);
+  return c.bounds(tri, tri.overlap(voxel));
+}
+
+void clip_triangle_bounds_split(const float* p0, const float* p1, const float* p2, const Box& left_voxel,
+                                const Box& right_voxel, int axis, Box& left, Box& right) {
+  const Prepared tri(p0, p1, p2);
+  // Both voxels have the same planes before the split axis's: clip against those once.
+  Clipper l;
+  l.start(tri.corner, 3);
+  l.planes(left_voxel, 0, 2 * axis);
+  Clipper r;
+  r.start(l.in, l.n);
+  l.planes(left_voxel, 2 * axis, 6);
+  r.planes(right_voxel, 2 * axis, 6);
+  left = l.bounds(tri, tri.overlap(left_voxel));
+  right = r.bounds(tri, tri.overlap(right_voxel));
+}
+
+void overlap_bounds_split(const float* p0, const float* p1, const float* p2, const Box& left_voxel,
+                          const Box& right_voxel, Box& left, Box& right) {
+  const Prepared tri(p0, p1, p2);
+  left = tri.overlap(left_voxel);
+  right = tri.overlap(right_voxel);
 }
 
 }  // namespace sl

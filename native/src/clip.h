@@ -12,7 +12,16 @@ namespace sl {
 // or rounding), it falls back to triangle bounds intersected with the voxel.
 Box clip_triangle_bounds(const float* p0, const float* p1, const float* p2, const Box& voxel);
 
+// Both children's clip_triangle_bounds for a node split on `axis` (the voxels differ only
+// there), with the same results; the planes before the split axis's are clipped once.
+void clip_triangle_bounds_split(const float* p0, const float* p1, const float* p2, const Box& left_voxel,
+                                const Box& right_voxel, int axis, Box& left, Box& right);
+
 // Triangle bounds intersected with the voxel: the conservative answer without clipping.
 Box overlap_bounds(const float* p0, const float* p1, const float* p2, const Box& voxel);
+
+// overlap_bounds for both children of a split.
+void overlap_bounds_split(const float* p0, const float* p1, const float* p2, const Box& left_voxel,
+                          const Box& right_voxel, Box& left, Box& right);
 
 }  // namespace sl
