@@ -20,6 +20,7 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <cstring>
 #include <exception>
 #include <memory>
 #include <new>
@@ -147,6 +148,44 @@ void add_events(std::vector<Event>* lists, uint32_t tri, const Box& b) {
   }
 }
 
+// The order of event_less as one 64-bit integer: the position's bits made to order like
+// float `<` (with -0 and +0 alike, as `<` has them), then the key.
+inline uint64_t radix_key(const Event& e) {
+  uint32_t b;
+  std::memcpy(&b, &e.pos, 4);
+  if ((b & 0x7fffffffu) == 0) b = 0;
+  b = (b & 0x80000000u) ? ~b : (b | 0x80000000u);
+  return uint64_t(b) << 32 | e.key;
+}
+
+// Sorts `in` by event_less into `out` (of the same size), using `in` as scratch: an LSD radix
+// sort, a byte at a time, skipping bytes that all events share. No two events of a list
+// compare equal (one per triangle and type), so this is the order std::sort gives. Does not
+// allocate (the root's sorting threads must not throw).
+void radix_sort(std::vector<Event>& in, EventList& out) {
+  const size_t n = in.size();
+  size_t count[8][256] = {};
+  for (const Event& e : in) {
+    const uint64_t key = radix_key(e);
+    for (int d = 0; d < 8; ++d) ++count[d][(key >> (8 * d)) & 255];
+  }
+  Event* src = in.data();
+  Event* dst = out.data();
+  for (int d = 0; d < 8; ++d) {
+    size_t* c = count[d];
+    if (n == 0 || c[(radix_key(src[0]) >> (8 * d)) & 255] == n) continue;  // one value: order stays
+    size_t sum = 0;
+    for (int v = 0; v < 256; ++v) {
+      const size_t here = c[v];
+      c[v] = sum;
+      sum += here;
+    }
+    for (size_t i = 0; i < n; ++i) dst[c[(radix_key(src[i]) >> (8 * d)) & 255]++] = src[i];
+    std::swap(src, dst);
+  }
+  if (src != out.data()) std::copy(src, src + n, out.data());
+}
+
 enum : uint8_t { kBoth = 0, kLeftOnly = 1, kRightOnly = 2 };
 
 struct Subtree {
@@ -256,6 +295,19 @@ class Builder {
     }
   }
 
+  // Takes the plane if it is strictly cheaper (the first of equal costs wins); a split
+  // leaving one side empty gets the empty bonus.
+  static void consider(Split& best, int axis, float pos, bool planar_left, double cost, int64_t left_n,
+                       int64_t right_n, double bonus) {
+    if (left_n == 0 || right_n == 0) cost *= bonus;
+    if (cost < best.cost) {
+      best.cost = cost;
+      best.axis = axis;
+      best.pos = pos;
+      best.planar_left = planar_left;
+    }
+  }
+
   Split find_split(const EventLists& events, const Box& voxel, size_t count) const {
     Split best;
     const double area = voxel.surface_area();
@@ -270,35 +322,29 @@ class Builder {
       const double e1 = double(voxel.hi[k1]) - voxel.lo[k1], e2 = double(voxel.hi[k2]) - voxel.lo[k2];
       // Surface area of a child with extent L along k: cap + rim * L, as a fraction of the node's.
       const double cap = 2.0 * e1 * e2 * inv_area, rim = 2.0 * (e1 + e2) * inv_area;
-      size_t nl = 0, nr = count;
+      // Signed counts: int64 -> double is one instruction, size_t -> double is not.
+      int64_t nl = 0, nr = int64_t(count);
       const Event* ev = events[k].data();
       const size_t n = events[k].size();
       for (size_t i = 0; i < n;) {
         // Count the events at this position by type (end, planar, start), in one pass.
         const float p = ev[i].pos;
-        size_t by_type[3] = {0, 0, 0};
+        int64_t by_type[3] = {0, 0, 0};
         do {
           ++by_type[ev[i].type()];
           ++i;
         } while (i < n && ev[i].pos == p);
-        const size_t n_end = by_type[kEnd], n_planar = by_type[kPlanar], n_start = by_type[kStart];
+        const int64_t n_end = by_type[kEnd], n_planar = by_type[kPlanar], n_start = by_type[kStart];
         nr -= n_planar + n_end;
         const double dp = double(p);
         if (dp > lo && dp < hi) {
           const double pl = cap + rim * (dp - lo), pr = cap + rim * (hi - dp);
-          for (int planar_left = 1; planar_left >= 0; --planar_left) {
-            const size_t left_n = nl + (planar_left ? n_planar : 0);
-            const size_t right_n = nr + (planar_left ? 0 : n_planar);
-            double cost = ct + ci * (pl * double(left_n) + pr * double(right_n));
-            if (left_n == 0 || right_n == 0) cost *= bonus;
-            if (cost < best.cost) {
-              best.cost = cost;
-              best.axis = k;
-              best.pos = p;
-              best.planar_left = planar_left != 0;
-            }
-            if (n_planar == 0) break;
-          }
+          // Planar triangles to the left first, then (if any) to the right.
+          consider(best, k, p, true, ct + ci * (pl * double(nl + n_planar) + pr * double(nr)), nl + n_planar, nr,
+                   bonus);
+          if (n_planar > 0)
+            consider(best, k, p, false, ct + ci * (pl * double(nl) + pr * double(nr + n_planar)), nl,
+                     nr + n_planar, bonus);
         } else if (n_planar > 0) {
           // A plane on the node's boundary holding planar triangles (a floor, a wall) cuts
           // them off into a flat cell, so rays through the rest of the node skip them. The
@@ -358,7 +404,11 @@ class Builder {
   // The child's lists on one axis: the parent's events of its one-sided triangles (already
   // in order) merged with the sorted `extra` events of the clipped straddling ones. A child
   // with t one-sided triangles keeps at most 2t of them, so no counting pass is needed.
-  static void fill_children(const EventList& parent, const uint8_t* side, BufferPool& pool, size_t left_only,
+  // With kReset (for the split axis, filled last) it also sets every flag back to kBoth,
+  // at each triangle's last event on that axis (its end or planar event: a start lies
+  // strictly before its end), which spares a pass.
+  template <bool kReset>
+  static void fill_children(const EventList& parent, uint8_t* side, BufferPool& pool, size_t left_only,
                             size_t right_only, const std::vector<Event>& extra_left,
                             const std::vector<Event>& extra_right, EventList& left, EventList& right) {
     const size_t ml = extra_left.size(), mr = extra_right.size();
@@ -372,6 +422,7 @@ class Builder {
     Event* r = right.data() + mr;
     for (const Event& e : parent) {
       const uint8_t sd = side[e.tri()];
+      if (kReset) side[e.tri()] = e.type() == kStart ? sd : uint8_t(kBoth);
       *l = e;
       *r = e;
       l += sd == kLeftOnly;
@@ -427,11 +478,14 @@ class Builder {
       std::sort(new_right[a].begin(), new_right[a].end(), EventLess());
     }
     for (int a = 0; a < 3; ++a)
-      fill_children(events[a], side, scratch.pool, left_only, right_only, new_left[a], new_right[a], left[a], right[a]);
+      if (a != k)
+        fill_children<false>(events[a], side, scratch.pool, left_only, right_only, new_left[a], new_right[a], left[a],
+                             right[a]);
+    // The split axis last: it sets the flags back for the next node.
+    fill_children<true>(events[k], side, scratch.pool, left_only, right_only, new_left[k], new_right[k], left[k],
+                        right[k]);
     left_count = left_only + both.size();
     right_count = right_only + both.size();
-    // Reset the flags this node used, for the next node.
-    for (const Event& e : events[k]) side[e.tri()] = kBoth;
     for (EventList& list : events) scratch.pool.give(list);
   }
 
@@ -523,6 +577,8 @@ void build_tree(Tree& tree, SlProgress* progress) {
     }
     unsigned hw = std::max(1u, std::thread::hardware_concurrency());
     int threads = opt.threads > 0 ? opt.threads : int(hw);
+    EventLists events;
+    for (int k = 0; k < 3; ++k) events[k].resize_discard(initial[k].size());
     // Axes 1 and 2 sort on their own threads where one can be started (under a memory limit
     // it may not: that axis is then sorted here). Nothing below throws while one runs.
     std::thread sorters[2];
@@ -530,22 +586,17 @@ void build_tree(Tree& tree, SlProgress* progress) {
       bool started = false;
       if (threads > 1) {
         try {
-          sorters[k - 1] = std::thread([&initial, k] { std::sort(initial[k].begin(), initial[k].end(), EventLess()); });
+          sorters[k - 1] = std::thread([&initial, &events, k] { radix_sort(initial[k], events[k]); });
           started = true;
         } catch (...) {
         }
       }
-      if (!started) std::sort(initial[k].begin(), initial[k].end(), EventLess());
+      if (!started) radix_sort(initial[k], events[k]);
     }
-    std::sort(initial[0].begin(), initial[0].end(), EventLess());
+    radix_sort(initial[0], events[0]);
     for (auto& th : sorters)
       if (th.joinable()) th.join();
-    EventLists events;
-    for (int k = 0; k < 3; ++k) {
-      events[k].resize_discard(initial[k].size());
-      std::copy(initial[k].begin(), initial[k].end(), events[k].begin());
-      std::vector<Event>().swap(initial[k]);
-    }
+    for (auto& list : initial) std::vector<Event>().swap(list);
     // Subtrees are handed to new threads down to one level below log2(threads), so an
     // uneven split near the root still leaves every core work.
     int spawn_depth = 0;
