@@ -6,7 +6,8 @@
 //   build_probe PREFIX [RUNS] [key=value ...]
 // PREFIX.V holds float32 vertices (n x 3), PREFIX.T int32 triangles (m x 3). Keys:
 // ct, ci, bonus, leaf, depth, perfect, threads (the SlBuildOptions fields; threads=1 unless
-// given). Prints: triangles, median CPU seconds, CPU s per million triangles, hash, stats.
+// given). Prints: triangles, median CPU seconds, median and least CPU s per million
+// triangles, hashes, stats.
 #include <algorithm>
 #include <cstdio>
 #include <cstdlib>
@@ -136,8 +137,8 @@ int main(int argc, char** argv) {
   std::sort(seconds.begin(), seconds.end());
   const double median = seconds[seconds.size() / 2];
   const double mtris = double(T.size() / 3) * 1e-6;
-  std::printf("%zu tris  cpu %.4f s  %.3f s/Mtri  hash %016llx  hash0 %016llx  nodes %lld leaves %lld refs %lld depth %lld sah %.6f\n",
-              T.size() / 3, median, median / mtris, (unsigned long long)hash,
+  std::printf("%zu tris  cpu %.4f s  %.3f s/Mtri  min %.3f s/Mtri  hash %016llx  hash0 %016llx  nodes %lld leaves %lld refs %lld depth %lld sah %.6f\n",
+              T.size() / 3, median, median / mtris, seconds[0] / mtris, (unsigned long long)hash,
               (unsigned long long)empty_word_hash, (long long)stats.nodes,
               (long long)stats.leaves, (long long)stats.triangle_refs, (long long)stats.max_depth, stats.sah_cost);
   return 0;

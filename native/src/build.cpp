@@ -52,7 +52,17 @@ inline bool event_less(const Event& a, const Event& b) {
   return a.pos < b.pos || (a.pos == b.pos && a.key < b.key);
 }
 
-// The same order as event_less, inlined into std::sort (a function pointer is not).
+// The order of event_less as one 64-bit integer: the position's bits made to order like
+// float `<` (with -0 and +0 alike, as `<` has them), then the key.
+inline uint64_t radix_key(const Event& e) {
+  uint32_t b;
+  std::memcpy(&b, &e.pos, 4);
+  if ((b & 0x7fffffffu) == 0) b = 0;
+  b = (b & 0x80000000u) ? ~b : (b | 0x80000000u);
+  return uint64_t(b) << 32 | e.key;
+}
+
+// event_less, inlined into std::sort (a function pointer is not).
 struct EventLess {
   bool operator()(const Event& a, const Event& b) const { return event_less(a, b); }
 };
@@ -148,14 +158,16 @@ void add_events(std::vector<Event>* lists, uint32_t tri, const Box& b) {
   }
 }
 
-// The order of event_less as one 64-bit integer: the position's bits made to order like
-// float `<` (with -0 and +0 alike, as `<` has them), then the key.
-inline uint64_t radix_key(const Event& e) {
-  uint32_t b;
-  std::memcpy(&b, &e.pos, 4);
-  if ((b & 0x7fffffffu) == 0) b = 0;
-  b = (b & 0x80000000u) ? ~b : (b | 0x80000000u);
-  return uint64_t(b) << 32 | e.key;
+// The same, written at out[0], out[1], out[2], each moved past what it wrote.
+inline void put_events(Event** out, uint32_t tri, const Box& b) {
+  for (int k = 0; k < 3; ++k) {
+    if (b.lo[k] == b.hi[k]) {
+      *out[k]++ = {b.lo[k], (kPlanar << 30) | tri};
+    } else {
+      *out[k]++ = {b.lo[k], (kStart << 30) | tri};
+      *out[k]++ = {b.hi[k], (kEnd << 30) | tri};
+    }
+  }
 }
 
 // Sorts `in` by event_less into `out` (of the same size), using `in` as scratch: an LSD radix
@@ -205,7 +217,7 @@ struct Scratch {
   explicit Scratch(size_t triangles) : side(triangles, kBoth) {}
   std::vector<uint8_t> side;  // by triangle id; kBoth outside split_events
   std::vector<uint32_t> both, ids;
-  std::vector<Event> new_left[3], new_right[3];
+  EventList new_left[3], new_right[3];
   BufferPool pool;
 };
 
@@ -402,25 +414,33 @@ class Builder {
   }
 
   // The child's lists on one axis: the parent's events of its one-sided triangles (already
-  // in order) merged with the sorted `extra` events of the clipped straddling ones. A child
-  // with t one-sided triangles keeps at most 2t of them, so no counting pass is needed.
+  // in order) merged, in the same pass, with the sorted `extra` events of the clipped
+  // straddling ones (each followed by a sentinel that no event sorts after). A child with t
+  // one-sided triangles keeps at most 2t of them, so no counting pass is needed. No two
+  // events of a list compare equal (one per triangle and type): any merge gives this order.
   // With kReset (for the split axis, filled last) it also sets every flag back to kBoth,
   // at each triangle's last event on that axis (its end or planar event: a start lies
   // strictly before its end), which spares a pass.
   template <bool kReset>
   static void fill_children(const EventList& parent, uint8_t* side, BufferPool& pool, size_t left_only,
-                            size_t right_only, const std::vector<Event>& extra_left,
-                            const std::vector<Event>& extra_right, EventList& left, EventList& right) {
-    const size_t ml = extra_left.size(), mr = extra_right.size();
+                            size_t right_only, const EventList& extra_left, const EventList& extra_right,
+                            EventList& left, EventList& right) {
     // One slot more than can be kept: every event is stored to both sides, and only the
     // side it belongs to moves on (no branch to mispredict on a random side).
-    left = pool.take(ml + std::min(parent.size(), 2 * left_only) + 1);
-    right = pool.take(mr + std::min(parent.size(), 2 * right_only) + 1);
-    // The kept events go behind room for the extra ones, so the merge can run front to back
-    // in place.
-    Event* l = left.data() + ml;
-    Event* r = right.data() + mr;
+    left = pool.take(extra_left.size() + std::min(parent.size(), 2 * left_only) + 1);
+    right = pool.take(extra_right.size() + std::min(parent.size(), 2 * right_only) + 1);
+    Event* l = left.data();
+    Event* r = right.data();
+    const Event* xl = extra_left.data();
+    const Event* xr = extra_right.data();
+    // Below `limit` (the smaller of the next extra positions) no extra event can come first.
+    float limit = min_f(xl->pos, xr->pos);
     for (const Event& e : parent) {
+      if (!(e.pos < limit)) {
+        while (event_less(*xl, e)) *l++ = *xl++;
+        while (event_less(*xr, e)) *r++ = *xr++;
+        limit = min_f(xl->pos, xr->pos);
+      }
       const uint8_t sd = side[e.tri()];
       if (kReset) side[e.tri()] = e.type() == kStart ? sd : uint8_t(kBoth);
       *l = e;
@@ -428,24 +448,17 @@ class Builder {
       l += sd == kLeftOnly;
       r += sd == kRightOnly;
     }
+    l = std::copy(xl, extra_left.end(), l);
+    r = std::copy(xr, extra_right.end(), r);
     left.shrink(size_t(l - left.data()));
     right.shrink(size_t(r - right.data()));
-    merge_front(left, extra_left);
-    merge_front(right, extra_right);
   }
 
-  // list = [room for extra.size() events | sorted kept events]; merges extra into it. The
-  // write position never passes the read position of the kept events. No two events of a
-  // list compare equal (one per triangle and type), so the result is that of any merge.
-  static void merge_front(EventList& list, const std::vector<Event>& extra) {
-    const size_t m = extra.size(), n = list.size();
-    Event* out = list.data();
-    const Event* x = extra.data();
-    size_t i = m, j = 0, w = 0;
-    while (j < m) {
-      if (i < n && event_less(out[i], x[j])) out[w++] = out[i++];
-      else out[w++] = x[j++];
-    }
+  // Ends a list of new events at `end`, sorts it, and puts the sentinel behind it.
+  static void finish_extra(EventList& list, Event* end) {
+    list.shrink(size_t(end - list.data()));
+    std::sort(list.begin(), list.end(), EventLess());
+    *list.end() = Event{kInf, ~0u};
   }
 
   void split_events(Scratch& scratch, EventLists& events, const Split& split, const Box& left_voxel,
@@ -460,22 +473,27 @@ class Builder {
     both.clear();
     for (const Event& e : events[k])
       if (side[e.tri()] == kBoth && e.type() != kEnd) both.push_back(e.tri());
-    // New events of the shared triangles, clipped to each child, sorted.
-    std::vector<Event>* new_left = scratch.new_left;
-    std::vector<Event>* new_right = scratch.new_right;
+    // New events of the shared triangles, clipped to each child, sorted, each list with room
+    // for its sentinel.
+    EventList* new_left = scratch.new_left;
+    EventList* new_right = scratch.new_right;
+    Event* put_left[3];
+    Event* put_right[3];
     for (int a = 0; a < 3; ++a) {
-      new_left[a].clear();
-      new_right[a].clear();
+      new_left[a].resize_discard(2 * both.size() + 1);
+      new_right[a].resize_discard(2 * both.size() + 1);
+      put_left[a] = new_left[a].data();
+      put_right[a] = new_right[a].data();
     }
     for (uint32_t t : both) {
       Box lb, rb;
       child_bounds(t, k, left_voxel, right_voxel, lb, rb);
-      add_events(new_left, t, lb);
-      add_events(new_right, t, rb);
+      put_events(put_left, t, lb);
+      put_events(put_right, t, rb);
     }
     for (int a = 0; a < 3; ++a) {
-      std::sort(new_left[a].begin(), new_left[a].end(), EventLess());
-      std::sort(new_right[a].begin(), new_right[a].end(), EventLess());
+      finish_extra(new_left[a], put_left[a]);
+      finish_extra(new_right[a], put_right[a]);
     }
     for (int a = 0; a < 3; ++a)
       if (a != k)
