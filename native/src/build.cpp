@@ -388,22 +388,31 @@ class Builder {
   }
 
   // Marks every triangle of the node kLeftOnly or kRightOnly, or leaves it kBoth where it
-  // straddles the plane, from its events on the split axis; counts the one-sided ones.
+  // straddles the plane, from its events on the split axis; counts the one-sided ones and
+  // lists the straddling ones in `both`.
   static void classify(const EventList& axis_events, const Split& split, uint8_t* side, size_t& left_only,
-                       size_t& right_only) {
+                       size_t& right_only, std::vector<uint32_t>& both) {
     const float s = split.pos;
     size_t n_left = 0, n_right = 0;
     // A non-planar triangle is marked by at most one of its two events (both would need
     // min == max == s), a planar one by its only event, so these count triangles.
     for (const Event& e : axis_events) {
       const uint32_t t = e.tri(), type = e.type();
-      if (type == kEnd && e.pos <= s) {
-        side[t] = kLeftOnly;
-        ++n_left;
-      } else if (type == kStart && e.pos >= s) {
-        side[t] = kRightOnly;
-        ++n_right;
-      } else if (type == kPlanar) {
+      if (type == kEnd) {
+        if (e.pos <= s) {
+          side[t] = kLeftOnly;
+          ++n_left;
+        } else if (side[t] == kBoth) {
+          // Ends beyond the plane and its start (sorted before) did not mark it right: it
+          // starts before the plane.
+          both.push_back(t);
+        }
+      } else if (type == kStart) {
+        if (e.pos >= s) {
+          side[t] = kRightOnly;
+          ++n_right;
+        }
+      } else {
         const bool to_left = e.pos < s || (e.pos == s && split.planar_left);
         side[t] = to_left ? kLeftOnly : kRightOnly;
         ++(to_left ? n_left : n_right);
@@ -467,12 +476,11 @@ class Builder {
     uint8_t* side = scratch.side.data();
     const int k = split.axis;
     size_t left_only = 0, right_only = 0;
-    classify(events[k], split, side, left_only, right_only);
-    // Straddling triangles, once each (their axis-k start event).
+    // Straddling triangles, once each. Their order does not matter: their new events are
+    // sorted.
     std::vector<uint32_t>& both = scratch.both;
     both.clear();
-    for (const Event& e : events[k])
-      if (side[e.tri()] == kBoth && e.type() != kEnd) both.push_back(e.tri());
+    classify(events[k], split, side, left_only, right_only, both);
     // New events of the shared triangles, clipped to each child, sorted, each list with room
     // for its sentinel.
     EventList* new_left = scratch.new_left;
