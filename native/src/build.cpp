@@ -62,6 +62,16 @@ inline uint64_t radix_key(const Event& e) {
   return uint64_t(b) << 32 | e.key;
 }
 
+// The event with radix key `key`, where its position is not -0.
+inline Event from_radix_key(uint64_t key) {
+  uint32_t b = uint32_t(key >> 32);
+  b = (b & 0x80000000u) ? (b & 0x7fffffffu) : ~b;
+  Event e;
+  std::memcpy(&e.pos, &b, 4);
+  e.key = uint32_t(key);
+  return e;
+}
+
 // event_less, inlined into std::sort (a function pointer is not).
 struct EventLess {
   bool operator()(const Event& a, const Event& b) const { return event_less(a, b); }
@@ -218,6 +228,7 @@ struct Scratch {
   std::vector<uint8_t> side;  // by triangle id; kBoth outside split_events
   std::vector<uint32_t> both, ids;
   EventList new_left[3], new_right[3];
+  std::vector<uint64_t> keys;
   BufferPool pool;
 };
 
@@ -463,10 +474,24 @@ class Builder {
     right.shrink(size_t(r - right.data()));
   }
 
-  // Ends a list of new events at `end`, sorts it, and puts the sentinel behind it.
-  static void finish_extra(EventList& list, Event* end) {
+  // Ends a list of new events at `end`, sorts it, and puts the sentinel behind it. The
+  // events are sorted as radix keys (one integer comparison each) and rebuilt from them;
+  // a key loses the sign of -0, so a list holding one sorts as events.
+  static void finish_extra(EventList& list, Event* end, std::vector<uint64_t>& keys) {
     list.shrink(size_t(end - list.data()));
-    std::sort(list.begin(), list.end(), EventLess());
+    const size_t m = list.size();
+    if (keys.size() < m) keys.resize(m);
+    bool negative_zero = false;
+    for (size_t i = 0; i < m; ++i) {
+      negative_zero |= list.data()[i].pos == 0.0f && std::signbit(list.data()[i].pos);
+      keys[i] = radix_key(list.data()[i]);
+    }
+    if (negative_zero) {
+      std::sort(list.begin(), list.end(), EventLess());
+    } else {
+      std::sort(keys.data(), keys.data() + m);
+      for (size_t i = 0; i < m; ++i) list.data()[i] = from_radix_key(keys[i]);
+    }
     *list.end() = Event{kInf, ~0u};
   }
 
@@ -500,8 +525,8 @@ class Builder {
       put_events(put_right, t, rb);
     }
     for (int a = 0; a < 3; ++a) {
-      finish_extra(new_left[a], put_left[a]);
-      finish_extra(new_right[a], put_right[a]);
+      finish_extra(new_left[a], put_left[a], scratch.keys);
+      finish_extra(new_right[a], put_right[a], scratch.keys);
     }
     for (int a = 0; a < 3; ++a)
       if (a != k)
