@@ -45,11 +45,11 @@ int clip_polygon(const P3* in, int n, P3* out, int axis, double plane, double si
     const double da = d[i], db = d[j];
     if (da <= 0) out[m++] = a;
     if ((da < 0 && db > 0) || (da > 0 && db < 0)) {
-      double s = da / (da - db);
-      P3 p;
-      for (int k = 0; k < 3; ++k) p.c[k] = a.c[k] + s * (b.c[k] - a.c[k]);
-      p.c[axis] = plane;
-      out[m++] = p;
+      // Written in place, coordinate by coordinate: a point built on the stack and copied
+      // as a whole would be read back before its stores could be forwarded.
+      const double s = da / (da - db);
+      P3& p = out[m++];
+      for (int k = 0; k < 3; ++k) p.c[k] = k == axis ? plane : a.c[k] + s * (b.c[k] - a.c[k]);
     }
   }
   return m;
