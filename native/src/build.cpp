@@ -241,7 +241,7 @@ class Builder {
   void build(Scratch& scratch, Subtree& out, EventLists& events, const Box& voxel, int depth, size_t count) {
     if (progress_ && __atomic_load_n(&progress_->cancel, __ATOMIC_RELAXED)) throw BuildCancelled();
     Split split;
-    if (count > size_t(std::max(0, opt_.max_leaf_size)) && depth < max_depth_) split = find_split(events, voxel, count);
+    if (!leaf_without_sweep(count, depth)) split = find_split(events, voxel, count);
     if (split.axis < 0 || !(split.cost < double(opt_.intersection_cost) * double(count))) {
       make_leaf(scratch, out, events[0]);
       for (EventList& list : events) scratch.pool.give(list);
@@ -253,7 +253,7 @@ class Builder {
 
     EventLists left, right;
     size_t left_count = 0, right_count = 0;
-    split_events(scratch, events, split, left_voxel, right_voxel, left, right, left_count, right_count);
+    split_events(scratch, events, split, depth + 1, left_voxel, right_voxel, left, right, left_count, right_count);
 
     const uint32_t index = uint32_t(out.nodes.size());
     out.nodes.push_back(KdNode::inner(split.axis, split.pos));
@@ -302,6 +302,11 @@ class Builder {
   int max_depth_;
   int spawn_depth_;
   SlProgress* progress_;
+
+  // Whether a node becomes a leaf without looking for a split.
+  bool leaf_without_sweep(size_t count, int depth) const {
+    return !(count > size_t(std::max(0, opt_.max_leaf_size)) && depth < max_depth_);
+  }
 
   static void make_leaf(Scratch& scratch, Subtree& out, const EventList& axis0) {
     std::vector<uint32_t>& ids = scratch.ids;
@@ -388,6 +393,13 @@ class Builder {
     return best;
   }
 
+
+  // The bounds of triangle `tri` in one child: the same as child_bounds gives it.
+  Box one_child_bounds(uint32_t tri, const Box& voxel) const {
+    const float *p0 = tree_.vertex(int32_t(tri), 0), *p1 = tree_.vertex(int32_t(tri), 1),
+                *p2 = tree_.vertex(int32_t(tri), 2);
+    return opt_.perfect_splits ? clip_triangle_bounds(p0, p1, p2, voxel) : overlap_bounds(p0, p1, p2, voxel);
+  }
 
   // The bounds of triangle `tri` in each child.
   void child_bounds(uint32_t tri, int axis, const Box& left_voxel, const Box& right_voxel, Box& left,
@@ -495,9 +507,13 @@ class Builder {
     *list.end() = Event{kInf, ~0u};
   }
 
-  void split_events(Scratch& scratch, EventLists& events, const Split& split, const Box& left_voxel,
-                    const Box& right_voxel, EventLists& left, EventLists& right, size_t& left_count,
-                    size_t& right_count) const {
+  // A child that becomes a leaf without a sweep reads only the triangle ids of its axis-0
+  // list (make_leaf). Its straddling triangles then need no clipping: each gets one stand-in
+  // start event there (at -inf, so they merge in first), and when both children are such
+  // leaves, axes 1 and 2 are not split at all.
+  void split_events(Scratch& scratch, EventLists& events, const Split& split, int child_depth,
+                    const Box& left_voxel, const Box& right_voxel, EventLists& left, EventLists& right,
+                    size_t& left_count, size_t& right_count) const {
     uint8_t* side = scratch.side.data();
     const int k = split.axis;
     size_t left_only = 0, right_only = 0;
@@ -506,6 +522,10 @@ class Builder {
     std::vector<uint32_t>& both = scratch.both;
     both.clear();
     classify(events[k], split, side, left_only, right_only, both);
+    left_count = left_only + both.size();
+    right_count = right_only + both.size();
+    const bool left_leaf = leaf_without_sweep(left_count, child_depth);
+    const bool right_leaf = leaf_without_sweep(right_count, child_depth);
     // New events of the shared triangles, clipped to each child, sorted, each list with room
     // for its sentinel.
     EventList* new_left = scratch.new_left;
@@ -519,24 +539,34 @@ class Builder {
       put_right[a] = new_right[a].data();
     }
     for (uint32_t t : both) {
-      Box lb, rb;
-      child_bounds(t, k, left_voxel, right_voxel, lb, rb);
-      put_events(put_left, t, lb);
-      put_events(put_right, t, rb);
+      if (!left_leaf && !right_leaf) {
+        Box lb, rb;
+        child_bounds(t, k, left_voxel, right_voxel, lb, rb);
+        put_events(put_left, t, lb);
+        put_events(put_right, t, rb);
+        continue;
+      }
+      if (left_leaf) *put_left[0]++ = {-kInf, (kStart << 30) | t};
+      else put_events(put_left, t, one_child_bounds(t, left_voxel));
+      if (right_leaf) *put_right[0]++ = {-kInf, (kStart << 30) | t};
+      else put_events(put_right, t, one_child_bounds(t, right_voxel));
     }
     for (int a = 0; a < 3; ++a) {
       finish_extra(new_left[a], put_left[a], scratch.keys);
       finish_extra(new_right[a], put_right[a], scratch.keys);
     }
+    const bool only_axis0 = left_leaf && right_leaf;
     for (int a = 0; a < 3; ++a)
-      if (a != k)
+      if (a != k && !(only_axis0 && a != 0))
         fill_children<false>(events[a], side, scratch.pool, left_only, right_only, new_left[a], new_right[a], left[a],
                              right[a]);
     // The split axis last: it sets the flags back for the next node.
-    fill_children<true>(events[k], side, scratch.pool, left_only, right_only, new_left[k], new_right[k], left[k],
-                        right[k]);
-    left_count = left_only + both.size();
-    right_count = right_only + both.size();
+    if (!only_axis0 || k == 0) {
+      fill_children<true>(events[k], side, scratch.pool, left_only, right_only, new_left[k], new_right[k], left[k],
+                          right[k]);
+    } else {
+      for (const Event& e : events[k]) side[e.tri()] = kBoth;
+    }
     for (EventList& list : events) scratch.pool.give(list);
   }
 
