@@ -180,29 +180,40 @@ inline void put_events(Event** out, uint32_t tri, const Box& b) {
   }
 }
 
+// radix_key packed for `tri_bits`-bit triangle ids: position, type, triangle in 34 +
+// tri_bits bits, in the same order.
+inline uint64_t packed_key(const Event& e, int tri_bits) {
+  const uint64_t key = radix_key(e);
+  return (key >> 32) << (tri_bits + 2) | uint64_t(e.type()) << tri_bits | e.tri();
+}
+
 // Sorts `in` by event_less into `out` (of the same size), using `in` as scratch: an LSD radix
-// sort, a byte at a time, skipping bytes that all events share. No two events of a list
-// compare equal (one per triangle and type), so this is the order std::sort gives. Does not
-// allocate (the root's sorting threads must not throw).
-void radix_sort(std::vector<Event>& in, EventList& out) {
+// sort on packed keys, 11 bits at a time, skipping digits that all events share. No two
+// events of a list compare equal (one per triangle and type), so this is the order std::sort
+// gives. Does not allocate (the root's sorting threads must not throw).
+void radix_sort(std::vector<Event>& in, EventList& out, int tri_bits) {
+  constexpr int kDigit = 11, kBuckets = 1 << kDigit;
+  const int passes = (34 + tri_bits + kDigit - 1) / kDigit;  // at most 6
   const size_t n = in.size();
-  size_t count[8][256] = {};
+  static_assert(sizeof(uint32_t) * 6 * kBuckets <= 64 * 1024, "the counts stay on the stack");
+  uint32_t count[6][kBuckets] = {};  // n < 2^31
   for (const Event& e : in) {
-    const uint64_t key = radix_key(e);
-    for (int d = 0; d < 8; ++d) ++count[d][(key >> (8 * d)) & 255];
+    const uint64_t key = packed_key(e, tri_bits);
+    for (int d = 0; d < passes; ++d) ++count[d][(key >> (kDigit * d)) & (kBuckets - 1)];
   }
   Event* src = in.data();
   Event* dst = out.data();
-  for (int d = 0; d < 8; ++d) {
-    size_t* c = count[d];
-    if (n == 0 || c[(radix_key(src[0]) >> (8 * d)) & 255] == n) continue;  // one value: order stays
-    size_t sum = 0;
-    for (int v = 0; v < 256; ++v) {
-      const size_t here = c[v];
+  for (int d = 0; d < passes; ++d) {
+    uint32_t* c = count[d];
+    const int shift = kDigit * d;
+    if (n == 0 || c[(packed_key(src[0], tri_bits) >> shift) & (kBuckets - 1)] == n) continue;  // order stays
+    uint32_t sum = 0;
+    for (int v = 0; v < kBuckets; ++v) {
+      const uint32_t here = c[v];
       c[v] = sum;
       sum += here;
     }
-    for (size_t i = 0; i < n; ++i) dst[c[(radix_key(src[i]) >> (8 * d)) & 255]++] = src[i];
+    for (size_t i = 0; i < n; ++i) dst[c[(packed_key(src[i], tri_bits) >> shift) & (kBuckets - 1)]++] = src[i];
     std::swap(src, dst);
   }
   if (src != out.data()) std::copy(src, src + n, out.data());
@@ -660,6 +671,8 @@ void build_tree(Tree& tree, SlProgress* progress) {
     int threads = opt.threads > 0 ? opt.threads : int(hw);
     EventLists events;
     for (int k = 0; k < 3; ++k) events[k].resize_discard(initial[k].size());
+    int tri_bits = 1;  // enough for every triangle id
+    while ((size_t(1) << tri_bits) < count) ++tri_bits;
     // Axes 1 and 2 sort on their own threads where one can be started (under a memory limit
     // it may not: that axis is then sorted here). Nothing below throws while one runs.
     std::thread sorters[2];
@@ -667,14 +680,14 @@ void build_tree(Tree& tree, SlProgress* progress) {
       bool started = false;
       if (threads > 1) {
         try {
-          sorters[k - 1] = std::thread([&initial, &events, k] { radix_sort(initial[k], events[k]); });
+          sorters[k - 1] = std::thread([&initial, &events, k, tri_bits] { radix_sort(initial[k], events[k], tri_bits); });
           started = true;
         } catch (...) {
         }
       }
-      if (!started) radix_sort(initial[k], events[k]);
+      if (!started) radix_sort(initial[k], events[k], tri_bits);
     }
-    radix_sort(initial[0], events[0]);
+    radix_sort(initial[0], events[0], tri_bits);
     for (auto& th : sorters)
       if (th.joinable()) th.join();
     for (auto& list : initial) std::vector<Event>().swap(list);
