@@ -36,6 +36,10 @@ struct Box {
   }
 };
 
+// Four floats as one SSE register (GCC/Clang vector extension: plain IEEE operations lane by
+// lane, the same roundings as scalar code; lane 3 is unused padding).
+typedef float Float4 __attribute__((vector_size(16)));
+
 inline float min_f(float a, float b) { return b < a ? b : a; }
 inline float max_f(float a, float b) { return b > a ? b : a; }
 

@@ -64,14 +64,12 @@ inline bool clip_to_box(const Ray& r, const Box& b, float& t0, float& t1) {
 // side, without the builder listing such triangles on both sides. Away from planes the
 // decision is Havran's two comparisons.
 struct TabPoint {
-  float lo[3], hi[3];  // the computed position widened by its rounding bound, per axis
+  Float4 lo, hi;  // the computed position widened by its rounding bound, per axis (x, y, z, -)
   float t;
   uint32_t node;       // the node to visit from here on; kNoNode ends the ray
   int32_t prev;
 };
 
-// The two other axes of k without a division: (1 << k) & 3 maps 0, 1, 2 to 1, 2, 0.
-inline int next_axis(int k) { return (1 << k) & 3; }
 constexpr uint32_t kNoNode = 0xffffffffu;
 
 // o + t d carries at most ~5 float roundings relative to |o| + |t d| (t itself is computed
@@ -79,13 +77,13 @@ constexpr uint32_t kNoNode = 0xffffffffu;
 constexpr float kPointError = 1.0f / (1 << 21);
 // Along an axis with d[k] = +-0 the position is o[k] exactly, so its box has no width there:
 // a ray parallel to a plane is then on one side of it, or in it, at both ends alike.
+// All three axes at once: four-wide, but the same float operations as one axis at a time.
 inline void set_point(TabPoint& p, const Ray& r, float t) {
   const float err = kPointError * (r.max_abs_o + std::fabs(t) * r.max_abs_d);
-  for (int k = 0; k < 3; ++k) {
-    const float pos = r.o[k] + t * r.d[k];
-    p.lo[k] = pos - err * r.moving[k];
-    p.hi[k] = pos + err * r.moving[k];
-  }
+  const Float4 pos = r.o4 + t * r.d4;
+  const Float4 width = err * r.moving4;
+  p.lo = pos - width;
+  p.hi = pos + width;
 }
 
 // Stack use is bounded: the live points of a walk are its entry and the exit chain, at most
@@ -154,14 +152,8 @@ inline bool ta_b_walk(const Tree& tree, const Ray& r, Query& q, uint32_t start, 
       p.prev = prev_exit;
       p.t = t;
       p.node = far_child;
-      const float err = kPointError * (r.max_abs_o + std::fabs(t) * r.max_abs_d);
-      const int k1 = next_axis(k), k2 = next_axis(k1);
-      const float p1 = r.o[k1] + t * r.d[k1], p2 = r.o[k2] + t * r.d[k2];
+      set_point(p, r, t);
       p.lo[k] = p.hi[k] = s;  // exact: the crossing lies in the plane
-      p.lo[k1] = p1 - err * r.moving[k1];
-      p.hi[k1] = p1 + err * r.moving[k1];
-      p.lo[k2] = p2 - err * r.moving[k2];
-      p.hi[k2] = p2 + err * r.moving[k2];
       node = nodes + near_child;
     }
     if (q.leaf(tree, r, *node, stack[ex].t)) return true;

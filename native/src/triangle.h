@@ -8,6 +8,8 @@
 #pragma once
 #include <cmath>
 #include <cstdint>
+#include <cstring>
+#include <limits>
 
 #include "common.h"
 
@@ -20,6 +22,7 @@ struct Ray {
   float tmin, tmax;
   float max_abs_o, max_abs_d;  // scale of o and d, for TA_B's rounding bounds
   float moving[3];             // 1 where d[k] != 0, else 0 (o[k] + t d[k] is then exact)
+  Float4 o4, d4, moving4;      // o, d and moving in one register each, for TA_B's points
   double t_unscale;            // d is scaled by it, tmin, tmax divided; a found t is multiplied by it
   double tmin_user, tmax_user; // the caller's bounds, which a hit must meet exactly
   // Watertight shear: kz is the dominant axis of d; kx, ky follow it (swapped when d[kz] < 0
@@ -27,6 +30,28 @@ struct Ray {
   int kx, ky, kz;
   float sx, sy, sz;
 };
+
+// std::frexp's exponent of a finite x > 0 (x = f 2^e with f in [0.5, 1)), read from the bits
+// for normal numbers: frexp and ldexp are library calls, and this runs once per ray.
+inline int frexp_exponent(float x) {
+  uint32_t bits;
+  std::memcpy(&bits, &x, sizeof bits);
+  const int biased = int((bits >> 23) & 0xffu);
+  if (biased == 0) {  // denormal
+    int e = 0;
+    std::frexp(x, &e);
+    return e;
+  }
+  return biased - 126;
+}
+
+// 2^e as a double, for e within the normal range.
+inline double pow2(int e) {
+  const uint64_t bits = uint64_t(1023 + e) << 52;
+  double x;
+  std::memcpy(&x, &bits, sizeof x);
+  return x;
+}
 
 // False for a ray that can hit nothing: NaN or infinite origin, zero or NaN direction,
 // NaN bounds or tmin > tmax.
@@ -43,11 +68,9 @@ inline bool setup_ray(Ray& r, const float* o, const float* d_in, float tmin, flo
   r.t_unscale = 1.0;
   if (!finite3(o) || !(tmin <= tmax)) return false;
   if (!finite3(d_in)) return false;
-  const float m = std::fmax(std::fabs(d_in[0]), std::fmax(std::fabs(d_in[1]), std::fabs(d_in[2])));
+  const float m = max_f(std::fabs(d_in[0]), max_f(std::fabs(d_in[1]), std::fabs(d_in[2])));
   if (m == 0.0f) return false;
-  int e = 0;
-  std::frexp(m, &e);
-  const double scale = std::ldexp(1.0, 64 - e);  // d is multiplied, every t divided, by it
+  const double scale = pow2(64 - frexp_exponent(m));  // d is multiplied, every t divided, by it
   float d[3];
   for (int k = 0; k < 3; ++k) d[k] = float(double(d_in[k]) * scale);
   r.t_unscale = scale;
@@ -57,6 +80,9 @@ inline bool setup_ray(Ray& r, const float* o, const float* d_in, float tmin, flo
     r.inv_d[k] = 1.0f / d[k];
     r.moving[k] = d[k] != 0.0f ? 1.0f : 0.0f;
   }
+  r.o4 = Float4{r.o[0], r.o[1], r.o[2], 0.0f};
+  r.d4 = Float4{r.d[0], r.d[1], r.d[2], 0.0f};
+  r.moving4 = Float4{r.moving[0], r.moving[1], r.moving[2], 0.0f};
   // The scaled bounds are rounded outward (they only prune); a hit is accepted against the
   // caller's own bounds, in double, so a tmin that underflows when scaled still holds.
   r.tmin_user = tmin;
@@ -66,8 +92,8 @@ inline bool setup_ray(Ray& r, const float* o, const float* d_in, float tmin, flo
   if (double(r.tmin) > lo) r.tmin = std::nextafter(r.tmin, -kInf);
   r.tmax = float(hi);
   if (double(r.tmax) < hi) r.tmax = std::nextafter(r.tmax, kInf);
-  r.max_abs_o = std::fmax(std::fabs(o[0]), std::fmax(std::fabs(o[1]), std::fabs(o[2])));
-  r.max_abs_d = std::fmax(std::fabs(d[0]), std::fmax(std::fabs(d[1]), std::fabs(d[2])));
+  r.max_abs_o = max_f(std::fabs(o[0]), max_f(std::fabs(o[1]), std::fabs(o[2])));
+  r.max_abs_d = max_f(std::fabs(d[0]), max_f(std::fabs(d[1]), std::fabs(d[2])));
   float ax = std::fabs(d[0]), ay = std::fabs(d[1]), az = std::fabs(d[2]);
   int kz = (ax > ay) ? (ax > az ? 0 : 2) : (ay > az ? 1 : 2);
   int kx = (kz + 1) % 3, ky = (kx + 1) % 3;
@@ -83,6 +109,36 @@ inline bool setup_ray(Ray& r, const float* o, const float* d_in, float tmin, flo
   r.sy = d[ky] / d[kz];
   r.sz = 1.0f / d[kz];
   return true;
+}
+
+// t where the ray meets the plane of triangle p0 p1 p2, in double, or NaN when the ray is
+// parallel to it in double. The plane's normal comes from the two shorter edges (they meet at
+// the corner opposite the longest), so a sliver with one far corner keeps its small side:
+// with the normal taken at the far corner the fuzzer found t = 0 for a true 0.998.
+// Written out per case rather than with indexed edge arrays: this runs for every ray that
+// passes a triangle's inside test, and the indexed form cost twice the instructions.
+inline double plane_t(const Ray& r, const float* p0, const float* p1, const float* p2) {
+  struct D3 { double x, y, z; };
+  auto sub = [](const float* b, const float* a) { return D3{double(b[0]) - a[0], double(b[1]) - a[1], double(b[2]) - a[2]}; };
+  auto len2 = [](const D3& e) { return e.x * e.x + e.y * e.y + e.z * e.z; };
+  const D3 e0 = sub(p1, p0), e1 = sub(p2, p1), e2 = sub(p0, p2);  // e[i] = q[i+1] - q[i]
+  const double l0 = len2(e0), l1 = len2(e1), l2 = len2(e2);
+  // Longest edge i; the other two, i1 = i + 1 and i2 = i + 2, meet at corner q[i2]:
+  // a = e[i1] (q[i1] -> q[i2]), c = e[i2] (q[i2] -> q[i]).
+  D3 a, c;
+  const float* base;
+  if (l0 >= l1 ? l0 >= l2 : false) {          // longest e0
+    a = e1, c = e2, base = p2;
+  } else if (l0 >= l1 || l1 < l2) {           // longest e2
+    a = e0, c = e1, base = p1;
+  } else {                                    // longest e1
+    a = e2, c = e0, base = p0;
+  }
+  const double nx = a.y * c.z - a.z * c.y, ny = a.z * c.x - a.x * c.z, nz = a.x * c.y - a.y * c.x;
+  const double den = nx * r.d[0] + ny * r.d[1] + nz * r.d[2];
+  const double num = nx * (double(base[0]) - r.o[0]) + ny * (double(base[1]) - r.o[1]) + nz * (double(base[2]) - r.o[2]);
+  if (den == 0.0) return std::numeric_limits<double>::quiet_NaN();
+  return num / den;
 }
 
 struct TriangleHit {
@@ -118,33 +174,10 @@ inline bool intersect_triangle(const Ray& r, const float* p0, const float* p1, c
   // double. The paper's t = (U Az + V Bz + W Cz) / det cancels badly for rays that graze the
   // plane or start near it (errors up to 0.15 relative were measured); this runs only for
   // rays that passed the inside test.
-  double t;
-  {
-    // The plane's normal from the two shorter edges (they meet at the corner opposite the
-    // longest), so a sliver with one far corner keeps its small side: with e1 x e2 taken
-    // from the far corner the fuzzer found t = 0 for a true 0.998.
-    const float* q[3] = {p0, p1, p2};
-    double e[3][3], len[3];
-    for (int i = 0; i < 3; ++i) {  // e[i] = q[i+1] - q[i]
-      const float* a = q[i];
-      const float* b = q[(i + 1) % 3];
-      for (int k = 0; k < 3; ++k) e[i][k] = double(b[k]) - double(a[k]);
-      len[i] = e[i][0] * e[i][0] + e[i][1] * e[i][1] + e[i][2] * e[i][2];
-    }
-    const int longest = (len[0] >= len[1]) ? (len[0] >= len[2] ? 0 : 2) : (len[1] >= len[2] ? 1 : 2);
-    const int i1 = (longest + 1) % 3, i2 = (longest + 2) % 3;  // the other two, meeting at q[i2]
-    const double* a = e[i1];  // q[i1] -> q[i2]
-    const double* c = e[i2];  // q[i2] -> q[i1 + 2 = longest]
-    const double nx = a[1] * c[2] - a[2] * c[1], ny = a[2] * c[0] - a[0] * c[2], nz = a[0] * c[1] - a[1] * c[0];
-    const float* base = q[i2];
-    const double den = nx * r.d[0] + ny * r.d[1] + nz * r.d[2];
-    const double num = nx * (double(base[0]) - r.o[0]) + ny * (double(base[1]) - r.o[1]) + nz * (double(base[2]) - r.o[2]);
-    if (den != 0.0 && std::isfinite(num / den)) {
-      t = num / den;
-    } else {  // parallel in double although the edge test says it crosses: keep the paper's t
-      const float Az = r.sz * az0, Bz = r.sz * az1, Cz = r.sz * az2;
-      t = double(U * Az + V * Bz + W * Cz) / double(det);
-    }
+  double t = plane_t(r, p0, p1, p2);
+  if (!std::isfinite(t)) {  // parallel in double although the edge test says it crosses: keep the paper's t
+    const float Az = r.sz * az0, Bz = r.sz * az1, Cz = r.sz * az2;
+    t = double(U * Az + V * Bz + W * Cz) / double(det);
   }
   if (!(t >= double(tmin) && t <= double(tmax))) return false;  // also rejects NaN
   const double t_user = t * r.t_unscale;
