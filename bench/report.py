@@ -201,6 +201,15 @@ def markdown(rows, offset_rows, info, png, bake=None):
                               only=("balls", "gears", "mount", "rings", "teapot", "tetra", "tree"))
         L += [f"## TA_B / TA_A per SPD scene (1 thread; the seed reports {SEED_TAB_TAA}; target >= 1.5)", "",
               _table(["scene", *RAYSETS, "geomean", "seed (Havran)"], [r + [SEED_TAB_TAA] for r in tab_taa]), ""]
+        single_taa = ratio_table(rows, "sightline TABSINGLE", 1, "sightline TAA", 1,
+                                 only=("balls", "gears", "mount", "rings", "teapot", "tetra", "tree"))
+        L += ["## TA_B one ray at a time / TA_A per SPD scene (1 thread; both single rays, as in the seed)", "",
+              _table(["scene", *RAYSETS, "geomean", "seed (Havran)"], [r + [SEED_TAB_TAA] for r in single_taa]), ""]
+        L += ["## Packets: TA_B / TA_B one ray at a time (1 thread; the same answers bit for bit)", "",
+              "Groups of four consecutive rays walk the tree as one packet when their directions share signs "
+              "and dominant axis and their origins lie within 1/8 of the scene's extent (camera rays); "
+              "the others go one at a time (these shadow rays start at random surface points; random rays).", "",
+              _table(["scene", *RAYSETS, "geomean"], ratio_table(rows, "sightline TAB", 1, "sightline TABSINGLE", 1)), ""]
         if cores > 1:
             L += [f"## Threads: TA_B {cores} threads / 1 thread (target >= 1.8)", "",
                   _table(["scene", *RAYSETS, "geomean"], ratio_table(rows, "sightline TAB", cores, "sightline TAB", 1)), ""]

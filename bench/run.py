@@ -108,6 +108,8 @@ class Bench:
                 eng.append(engines.Sightline(alg, threads=1))
                 if self.cores > 1:
                     eng.append(engines.Sightline(alg, threads=self.cores))
+            # TA_B without packets: what packets give, and TA_B against TA_A ray for ray
+            eng.append(engines.Sightline("ta_b_single", threads=1))
         eng.append(engines.Embreex())
         return eng
 

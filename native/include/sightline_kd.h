@@ -27,7 +27,7 @@
 extern "C" {
 #endif
 
-#define SL_ABI_VERSION 1
+#define SL_ABI_VERSION 2
 
 typedef enum SlStatus {
   SL_OK = 0,
@@ -38,8 +38,11 @@ typedef enum SlStatus {
 } SlStatus;
 
 typedef enum SlAlgorithm {
-  SL_ALGORITHM_TA_B = 0, /* Havran's TA_B: exact on split planes (the default) */
-  SL_ALGORITHM_TA_A = 1  /* Jansen / Sung-Shirley / pbrt: the baseline */
+  SL_ALGORITHM_TA_B = 0,        /* Havran's TA_B: exact on split planes (the default); groups
+                                   of four coherent rays walk the tree as one packet */
+  SL_ALGORITHM_TA_A = 1,        /* Jansen / Sung-Shirley / pbrt: the baseline */
+  SL_ALGORITHM_TA_B_SINGLE = 2  /* TA_B one ray at a time: the same answers bit for bit as
+                                   SL_ALGORITHM_TA_B, for measuring what packets give */
 } SlAlgorithm;
 
 typedef struct SlBuildOptions {

@@ -7,6 +7,7 @@
 #include <thread>
 #include <vector>
 
+#include "packet.h"
 #include "traverse.h"
 
 namespace sl {
@@ -50,36 +51,77 @@ bool parallel_chunks(int64_t count, int threads, SlProgress* progress, Body body
 
 inline float bound(const float* values, int64_t stride, int64_t i) { return values[stride * i]; }
 
+// Origins of a packet lie within this distance of each other on every axis: 1/8 of the
+// scene's largest extent keeps neighbouring receivers of a bake together (they share most
+// leaves), and leaves scattered shadow rays one by one (they would share almost none).
+// Callgrind on random-order shadow rays: 1/8 costs 0.1 % more instructions than 1/64, no
+// limit at all 2 to 3 % more.
+float packet_spread(const Tree& tree) {
+  float extent = 0.0f;
+  for (int k = 0; k < 3; ++k) extent = max_f(extent, tree.bounds.hi[k] - tree.bounds.lo[k]);
+  return extent / 8.0f;
+}
+
+// Sets up rays first .. first + count of the batch; bit i of the result says ray first + i is
+// valid (setup_ray: it can hit something).
+unsigned setup_rays(const RayBatch& batch, int64_t first, int count, Ray* rays) {
+  unsigned valid = 0;
+  for (int j = 0; j < count; ++j) {
+    const int64_t i = first + j;
+    if (setup_ray(rays[j], batch.origins + 3 * i, batch.directions + 3 * i, bound(batch.tmin, batch.tmin_stride, i),
+                  bound(batch.tmax, batch.tmax_stride, i)))
+      valid |= 1u << j;
+  }
+  return valid;
+}
+
+// Runs the rays [begin, end) with a fresh Query each and calls write(i, query) for every ray:
+// groups of four that make a packet walk together (TA_B), the others one at a time.
+template <class Query, class Write>
+void run_rays(const Tree& tree, const RayBatch& batch, int64_t begin, int64_t end, float spread, Write write) {
+  const bool packets = batch.algorithm == SL_ALGORITHM_TA_B;
+  const int single_algorithm = batch.algorithm == SL_ALGORITHM_TA_A ? SL_ALGORITHM_TA_A : SL_ALGORITHM_TA_B;
+  RayPacket p;
+  for (int64_t i = begin; i < end;) {
+    const int count = int(std::min<int64_t>(4, end - i));
+    const unsigned valid = setup_rays(batch, i, count, p.ray);
+    if (packets && count == 4 && valid == 15u && make_packet(p, spread)) {
+      PacketQuery<Query> q;
+      for (int j = 0; j < 4; ++j) q.lane[j].set_limit(p.ray[j].tmax);
+      traverse_ta_b_packet(tree, p, q);
+      for (int j = 0; j < 4; ++j) write(i + j, q.lane[j]);
+    } else {
+      for (int j = 0; j < count; ++j) {
+        Query q;
+        if (valid & (1u << j)) {
+          q.set_limit(p.ray[j].tmax);
+          traverse(tree, p.ray[j], q, single_algorithm);
+        }
+        write(i + j, q);
+      }
+    }
+    i += count;
+  }
+}
+
 }  // namespace
 
 bool run_intersect(const Tree& tree, const RayBatch& batch, const HitOutputs& out, int threads, SlProgress* progress) {
+  const float spread = packet_spread(tree);
   return parallel_chunks(batch.count, threads, progress, [&](int64_t begin, int64_t end) {
-    for (int64_t i = begin; i < end; ++i) {
-      Ray r;
-      ClosestHit q(kInf);
-      if (setup_ray(r, batch.origins + 3 * i, batch.directions + 3 * i, bound(batch.tmin, batch.tmin_stride, i),
-                    bound(batch.tmax, batch.tmax_stride, i))) {
-        q.limit = r.tmax;  // in the ray's scaled units, as every t inside the traversal
-        traverse(tree, r, q, batch.algorithm);
-      }
+    run_rays<ClosestHit>(tree, batch, begin, end, spread, [&](int64_t i, const ClosestHit& q) {
       out.t[i] = q.prim >= 0 ? q.t_user : kInf;
       out.prim[i] = q.prim;
       if (out.u) out.u[i] = q.prim >= 0 ? q.u : 0.0f;
       if (out.v) out.v[i] = q.prim >= 0 ? q.v : 0.0f;
-    }
+    });
   });
 }
 
 bool run_occluded(const Tree& tree, const RayBatch& batch, uint8_t* out, int threads, SlProgress* progress) {
+  const float spread = packet_spread(tree);
   return parallel_chunks(batch.count, threads, progress, [&](int64_t begin, int64_t end) {
-    for (int64_t i = begin; i < end; ++i) {
-      Ray r;
-      AnyHit q;
-      if (setup_ray(r, batch.origins + 3 * i, batch.directions + 3 * i, bound(batch.tmin, batch.tmin_stride, i),
-                    bound(batch.tmax, batch.tmax_stride, i)))
-        traverse(tree, r, q, batch.algorithm);
-      out[i] = q.hit ? 1 : 0;
-    }
+    run_rays<AnyHit>(tree, batch, begin, end, spread, [&](int64_t i, const AnyHit& q) { out[i] = q.hit ? 1 : 0; });
   });
 }
 

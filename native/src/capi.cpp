@@ -77,8 +77,9 @@ SlStatus check_rays(const SlTree* tree, int64_t ray_count, const float* origins,
     return fail(SL_ERROR_INVALID_ARGUMENT, "origins, directions, tmin and tmax must not be NULL");
   if ((tmin_stride != 0 && tmin_stride != 1) || (tmax_stride != 0 && tmax_stride != 1))
     return fail(SL_ERROR_INVALID_ARGUMENT, "tmin_stride and tmax_stride must be 0 (shared) or 1 (per ray)");
-  if (algorithm != SL_ALGORITHM_TA_B && algorithm != SL_ALGORITHM_TA_A)
-    return fail(SL_ERROR_INVALID_ARGUMENT, "algorithm must be SL_ALGORITHM_TA_B (0) or SL_ALGORITHM_TA_A (1)");
+  if (algorithm != SL_ALGORITHM_TA_B && algorithm != SL_ALGORITHM_TA_A && algorithm != SL_ALGORITHM_TA_B_SINGLE)
+    return fail(SL_ERROR_INVALID_ARGUMENT,
+                "algorithm must be SL_ALGORITHM_TA_B (0), SL_ALGORITHM_TA_A (1) or SL_ALGORITHM_TA_B_SINGLE (2)");
   if (threads < 0) return fail(SL_ERROR_INVALID_ARGUMENT, "threads must be >= 0 (0 = all cores)");
   return SL_OK;
 }

@@ -4,6 +4,9 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#if defined(__SSE__)
+#include <xmmintrin.h>
+#endif
 
 namespace sl {
 
@@ -39,6 +42,25 @@ struct Box {
 // Four floats as one SSE register (GCC/Clang vector extension: plain IEEE operations lane by
 // lane, the same roundings as scalar code; lane 3 is unused padding).
 typedef float Float4 __attribute__((vector_size(16)));
+typedef int32_t Int4 __attribute__((vector_size(16)));  // a lane comparison: -1 true, 0 false
+
+inline Float4 select4(Int4 mask, Float4 if_true, Float4 if_false) {
+  return Float4((Int4(if_true) & mask) | (Int4(if_false) & ~mask));
+}
+// Lane by lane min_f / max_f below (b < a ? b : a), with the same answer for NaN.
+inline Float4 min4(Float4 a, Float4 b) { return select4(b < a, b, a); }
+inline Float4 max4(Float4 a, Float4 b) { return select4(b > a, b, a); }
+inline unsigned lane_mask(Int4 m) {  // bit i set where lane i is true
+#if defined(__SSE__)
+  return unsigned(_mm_movemask_ps(__m128(m)));  // one instruction: the lanes' sign bits
+#else
+  return (unsigned(m[0]) & 1u) | (unsigned(m[1]) & 2u) | (unsigned(m[2]) & 4u) | (unsigned(m[3]) & 8u);
+#endif
+}
+// The lanes of a 4-bit mask as a comparison result.
+inline Int4 lanes_of(unsigned mask) {
+  return Int4{-int32_t(mask & 1u), -int32_t((mask >> 1) & 1u), -int32_t((mask >> 2) & 1u), -int32_t((mask >> 3) & 1u)};
+}
 
 inline float min_f(float a, float b) { return b < a ? b : a; }
 inline float max_f(float a, float b) { return b > a ? b : a; }

@@ -241,46 +241,56 @@ struct ClosestHit {
   float t_user = kInf;  // the same hit in the caller's units, for the answer
   int32_t prim = -1;
   float u = 0.0f, v = 0.0f;
-  float limit;  // tmax, shrinking to the best hit
+  float limit = kInf;  // tmax, shrinking to the best hit
 
+  ClosestHit() = default;
   explicit ClosestHit(float tmax) : limit(tmax) {}
+  void set_limit(float tmax) { limit = tmax; }  // in the ray's scaled units, as every t inside
 
   bool leaf(const Tree& tree, const Ray& r, const KdNode& node, float t_exit) {
     LeafList list = tree.leaf_list(node);
     for (uint32_t i = 0; i < list.count; ++i) {
       const int32_t id = int32_t(list.ids[i]);
-      TriangleHit h;
-      if (intersect_triangle(r, tree.vertex(id, 0), tree.vertex(id, 1), tree.vertex(id, 2), r.tmin, limit, h)) {
-        // Ties at equal t go to the lower id so the answer does not depend on leaf order.
-        if (h.t < t || (h.t == t && id < prim)) {
-          t = h.t;
-          t_user = h.t_user;
-          prim = id;
-          u = h.u;
-          v = h.v;
-          limit = h.t;
-        }
+      test(tree, r, id);
+    }
+    return finished(t_exit);
+  }
+  // One triangle; the packet traversal (packet.h) calls it lane by lane. False: a closer hit
+  // may still come.
+  bool test(const Tree& tree, const Ray& r, int32_t id) {
+    TriangleHit h;
+    if (intersect_triangle(r, tree.vertex(id, 0), tree.vertex(id, 1), tree.vertex(id, 2), r.tmin, limit, h)) {
+      // Ties at equal t go to the lower id so the answer does not depend on leaf order.
+      if (h.t < t || (h.t == t && id < prim)) {
+        t = h.t;
+        t_user = h.t_user;
+        prim = id;
+        u = h.u;
+        v = h.v;
+        limit = h.t;
       }
     }
-    return prim >= 0 && t <= t_exit;
+    return false;
   }
+  bool finished(float t_exit) const { return prim >= 0 && t <= t_exit; }
   bool done() const { return false; }  // a closer hit may still lie in another subtree
 };
 
 struct AnyHit {
   bool hit = false;
+  void set_limit(float) {}  // the ray's own tmax bounds the test
   bool leaf(const Tree& tree, const Ray& r, const KdNode& node, float) {
     LeafList list = tree.leaf_list(node);
-    for (uint32_t i = 0; i < list.count; ++i) {
-      const int32_t id = int32_t(list.ids[i]);
-      TriangleHit h;
-      if (intersect_triangle(r, tree.vertex(id, 0), tree.vertex(id, 1), tree.vertex(id, 2), r.tmin, r.tmax, h)) {
-        hit = true;
-        return true;
-      }
-    }
+    for (uint32_t i = 0; i < list.count; ++i)
+      if (test(tree, r, int32_t(list.ids[i]))) return true;
     return false;
   }
+  bool test(const Tree& tree, const Ray& r, int32_t id) {
+    TriangleHit h;
+    hit = intersect_triangle(r, tree.vertex(id, 0), tree.vertex(id, 1), tree.vertex(id, 2), r.tmin, r.tmax, h);
+    return hit;
+  }
+  bool finished(float) const { return hit; }
   bool done() const { return hit; }
 };
 

@@ -9,7 +9,7 @@ import os
 import platform
 import sys
 
-ABI_VERSION = 1
+ABI_VERSION = 2
 
 SL_OK = 0
 SL_ERROR_INVALID_ARGUMENT = 1
@@ -17,7 +17,7 @@ SL_ERROR_OUT_OF_MEMORY = 2
 SL_ERROR_CANCELLED = 3
 SL_ERROR_INTERNAL = 4
 
-ALGORITHMS = {"ta_b": 0, "ta_a": 1}
+ALGORITHMS = {"ta_b": 0, "ta_a": 1, "ta_b_single": 2}
 
 
 class BuildOptionsC(ctypes.Structure):
