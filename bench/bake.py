@@ -79,8 +79,8 @@ def library_bake(grid, light):
         Vs.append(v)
         Ts.append(t.reshape(-1, 3) + base)
         base += len(v)
-    tree = sk.KDTree(np.concatenate(Vs), np.concatenate(Ts))
     mesh = grid.data
+    tree = sk.KDTree(np.concatenate(Vs), np.concatenate(Ts), expected_rays=len(mesh.vertices))  # as the operator
     P = np.empty(len(mesh.vertices) * 3, np.float32)
     mesh.attributes["position"].data.foreach_get("vector", P)
     P = P.reshape(-1, 3) @ np.array(grid.matrix_world)[:3, :3].T + np.array(grid.matrix_world)[:3, 3]

@@ -22,7 +22,7 @@ class BakeJob(Job):
         self.values = None
 
     def compute(self):
-        tree = engine.build_tree(self.geometry) or engine.EmptyTree()
+        tree = engine.build_tree(self.geometry, expected_rays=self.tracker.total) or engine.EmptyTree()
         self.values = self._compute_fn(tree, self)
 
     def apply(self, context, operator):

@@ -61,7 +61,7 @@ class CastJob(Job):
         self.geometry, self.params, self.matrix, self.query = geometry, params, matrix, query
 
     def compute(self):
-        tree = engine.build_tree(self.geometry) or engine.EmptyTree()
+        tree = engine.build_tree(self.geometry, expected_rays=self.tracker.total) or engine.EmptyTree()
         self.depth, self.obj, _ = visibility.cast_camera(tree, self.params, self.matrix,
                                                          self.geometry.triangle_object, tracker=self.tracker,
                                                          **self.query)

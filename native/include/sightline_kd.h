@@ -53,6 +53,9 @@ typedef struct SlBuildOptions {
   int32_t max_depth;       /* safety limit; 0 picks 8 + 1.3 log2(triangles) as pbrt does */
   int32_t perfect_splits;  /* 1: clip straddling triangles to the child voxel */
   int32_t threads;         /* build threads; 0 = all cores */
+  double expected_rays;    /* rays the tree is built for; 0 = any number (the full SAH tree).
+                              Given, a split must also save more ray work than it costs to
+                              build, so a tree for few rays (a bake) stops earlier */
 } SlBuildOptions;
 
 typedef struct SlTreeStats {

@@ -87,6 +87,7 @@ class Builder {
     if (progress_ && __atomic_load_n(&progress_->cancel, __ATOMIC_RELAXED)) throw BuildCancelled();
     Split split;
     if (count > size_t(std::max(0, opt_.max_leaf_size)) && depth < max_depth_) split = find_split(events, voxel, count);
+    if (split.axis >= 0 && !pays_for_its_build(split, voxel, count)) split.axis = -1;
     if (split.axis < 0 || !(split.cost < double(opt_.intersection_cost) * double(count))) {
       make_leaf(out, events[0]);
       return;
@@ -139,9 +140,33 @@ class Builder {
     build(out, right, right_voxel, depth + 1, right_count);
   }
 
+  // With a known number of rays to trace, a split must also repay building it: see
+  // pays_for_its_build. root_area is the scene box's surface area.
+  void plan_for_rays(double expected_rays, double root_area) {
+    rays_per_area_ = expected_rays > 0.0 && root_area > 0.0 ? expected_rays / root_area : 0.0;
+  }
+
  private:
+  // Building one level over a node's triangle references costs about as much as this many
+  // traversal steps per reference (callgrind and thread-CPU time on the bench scenes: ~40 ns
+  // per reference and level against ~6 ns per traversal step).
+  static constexpr double kBuildStepsPerReference = 6.0;
+
+  // "Stop subdividing where it stops paying": the SAH says how much a split saves per ray
+  // through the node (in traversal steps); the rays expected through it are the caller's count
+  // times the node's share of the scene's surface area (the SAH's own ray model). A split that
+  // saves less in total than the work of splitting the node's references is not made, so a
+  // tree for 100k bake rays stops where fewer than some tens of rays would reach a node.
+  bool pays_for_its_build(const Split& split, const Box& voxel, size_t count) const {
+    if (rays_per_area_ <= 0.0) return true;  // no ray count given: the full SAH tree
+    const double rays = rays_per_area_ * voxel.surface_area();
+    const double saving = double(opt_.intersection_cost) * double(count) - split.cost;
+    return rays * saving > kBuildStepsPerReference * double(count);
+  }
+
   const Tree& tree_;
   SlBuildOptions opt_;
+  double rays_per_area_ = 0.0;
   int max_depth_;
   int spawn_depth_;
   SlProgress* progress_;
@@ -416,6 +441,7 @@ void build_tree(Tree& tree, SlProgress* progress) {
                                       : std::min(kHardDepthLimit, 8 + (13 * log2_n + 5) / 10);
     Subtree out;
     Builder builder(tree, opt, max_depth, spawn_depth, progress);
+    builder.plan_for_rays(opt.expected_rays, bounds.surface_area());
     builder.build(out, events, bounds, 0, usable.size());
     tree.nodes = std::move(out.nodes);
     tree.leaf_prims = std::move(out.prims);

@@ -65,6 +65,8 @@ SlStatus check_options(const SlBuildOptions& o) {
   if (o.perfect_splits != 0 && o.perfect_splits != 1)
     return fail(SL_ERROR_INVALID_ARGUMENT, "perfect_splits must be 0 or 1");
   if (o.threads < 0) return fail(SL_ERROR_INVALID_ARGUMENT, "threads must be >= 0 (0 = all cores)");
+  if (!(std::isfinite(o.expected_rays) && o.expected_rays >= 0))
+    return fail(SL_ERROR_INVALID_ARGUMENT, "expected_rays must be a finite number >= 0 (0 = any number)");
   return SL_OK;
 }
 
@@ -107,6 +109,7 @@ void sl_build_options_default(SlBuildOptions* o) {
   o->max_depth = 0;
   o->perfect_splits = 1;
   o->threads = 0;
+  o->expected_rays = 0.0;
 }
 
 SlStatus sl_tree_build(const float* vertices, int64_t vertex_count, const int32_t* triangles, int64_t triangle_count,

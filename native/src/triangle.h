@@ -70,7 +70,8 @@ inline bool setup_ray(Ray& r, const float* o, const float* d_in, float tmin, flo
   if (!finite3(d_in)) return false;
   const float m = max_f(std::fabs(d_in[0]), max_f(std::fabs(d_in[1]), std::fabs(d_in[2])));
   if (m == 0.0f) return false;
-  const double scale = pow2(64 - frexp_exponent(m));  // d is multiplied, every t divided, by it
+  const int e = 64 - frexp_exponent(m);
+  const double scale = pow2(e), unscale = pow2(-e);  // d is multiplied, every t divided, by scale
   float d[3];
   for (int k = 0; k < 3; ++k) d[k] = float(double(d_in[k]) * scale);
   r.t_unscale = scale;
@@ -87,7 +88,7 @@ inline bool setup_ray(Ray& r, const float* o, const float* d_in, float tmin, flo
   // caller's own bounds, in double, so a tmin that underflows when scaled still holds.
   r.tmin_user = tmin;
   r.tmax_user = tmax;
-  const double lo = double(tmin) / scale, hi = double(tmax) / scale;
+  const double lo = double(tmin) * unscale, hi = double(tmax) * unscale;  // exact as a division
   r.tmin = float(lo);
   if (double(r.tmin) > lo) r.tmin = std::nextafter(r.tmin, -kInf);
   r.tmax = float(hi);

@@ -29,6 +29,7 @@ class BuildOptionsC(ctypes.Structure):
         ("max_depth", ctypes.c_int32),
         ("perfect_splits", ctypes.c_int32),
         ("threads", ctypes.c_int32),
+        ("expected_rays", ctypes.c_double),
     ]
 
 

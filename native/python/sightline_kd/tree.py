@@ -85,6 +85,7 @@ BUILD_OPTION_TYPES = {
     "max_depth": int,
     "perfect_splits": bool,
     "threads": int,
+    "expected_rays": float,
 }
 
 
@@ -128,8 +129,9 @@ class KDTree:
 
     KDTree(vertices (n,3), triangles (m,3), **build_options). Build options:
     traversal_cost, intersection_cost, empty_bonus, max_leaf_size, max_depth,
-    perfect_splits, threads (None or 0 = all cores). The tree is immutable and safe to
-    query from many threads at once.
+    perfect_splits, threads (None or 0 = all cores), expected_rays (0 = any number; given,
+    the tree stops subdividing where a split would cost more to build than it saves those
+    rays). The tree is immutable and safe to query from many threads at once.
     """
 
     def __init__(self, vertices, triangles, progress=None, **build_options):
