@@ -376,6 +376,15 @@ void check_case(const Case& c) {
                     (shared_bounds ? " (shared tmin/tmax)" : " (per-ray tmin/tmax)"));
     }
   }
+  // TA_B's packets (groups of four coherent rays) answer bit for bit as single rays.
+  {
+    const Batch& a = reference[SL_ALGORITHM_TA_B];
+    Batch b = run(c, tree, c.origins, 0, rays, SL_ALGORITHM_TA_B_SINGLE, 1, shared);
+    if (std::memcmp(a.t.data(), b.t.data(), rays * 4) || std::memcmp(a.prim.data(), b.prim.data(), rays * 4) ||
+        std::memcmp(a.u.data(), b.u.data(), rays * 4) || std::memcmp(a.v.data(), b.v.data(), rays * 4) ||
+        a.occluded != b.occluded)
+      fail(c, "ta_b: packets answer differently from single rays");
+  }
   if (c.probe_invalid) probe_invalid_arguments(c, tree);
   if (c.probe_cancel) probe_cancel(c, tree);
   sl_tree_release(tree);

@@ -71,7 +71,7 @@ void probe_queries(const Case& c, const SlTree* tree) {
   expect_refused(c, isect(tree, -1, o, 1, 0, 1, t.data()), "sl_intersect (ray_count -1)");
   expect_refused(c, isect(tree, n, nullptr, 1, 0, 1, t.data()), "sl_intersect (origins NULL)");
   expect_refused(c, isect(tree, n, o, 1, 0, 1, nullptr), "sl_intersect (out_t NULL)");
-  expect_refused(c, isect(tree, n, o, 1, 2, 1, t.data()), "sl_intersect (algorithm 2)");
+  expect_refused(c, isect(tree, n, o, 1, 3, 1, t.data()), "sl_intersect (algorithm 3)");
   expect_refused(c, isect(tree, n, o, 1, -1, 1, t.data()), "sl_intersect (algorithm -1)");
   expect_refused(c, isect(tree, n, o, 2, 0, 1, t.data()), "sl_intersect (tmin_stride 2)");
   expect_refused(c, isect(tree, n, o, -1, 0, 1, t.data()), "sl_intersect (tmin_stride -1)");

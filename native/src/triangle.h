@@ -115,7 +115,7 @@ inline bool setup_ray(Ray& r, const float* o, const float* d_in, float tmin, flo
 // t where the ray meets the plane of triangle p0 p1 p2, in double, or NaN when the ray is
 // parallel to it in double. The plane's normal comes from the two shorter edges (they meet at
 // the corner opposite the longest), so a sliver with one far corner keeps its small side:
-// with the normal taken at the far corner the fuzzer found t = 0 for a true 0.998.
+// with the normal taken from the far corner's edges the fuzzer found t = 0 for a true 0.998.
 // Written out per case rather than with indexed edge arrays: this runs for every ray that
 // passes a triangle's inside test, and the indexed form cost twice the instructions.
 inline double plane_t(const Ray& r, const float* p0, const float* p1, const float* p2) {
@@ -127,17 +127,27 @@ inline double plane_t(const Ray& r, const float* p0, const float* p1, const floa
   // Longest edge i; the other two, i1 = i + 1 and i2 = i + 2, meet at corner q[i2]:
   // a = e[i1] (q[i1] -> q[i2]), c = e[i2] (q[i2] -> q[i]).
   D3 a, c;
-  const float* base;
   if (l0 >= l1 ? l0 >= l2 : false) {          // longest e0
-    a = e1, c = e2, base = p2;
+    a = e1, c = e2;
   } else if (l0 >= l1 || l1 < l2) {           // longest e2
-    a = e0, c = e1, base = p1;
+    a = e0, c = e1;
   } else {                                    // longest e1
-    a = e2, c = e0, base = p0;
+    a = e2, c = e0;
   }
   const double nx = a.y * c.z - a.z * c.y, ny = a.z * c.x - a.x * c.z, nz = a.x * c.y - a.y * c.x;
   const double den = nx * r.d[0] + ny * r.d[1] + nz * r.d[2];
-  const double num = nx * (double(base[0]) - r.o[0]) + ny * (double(base[1]) - r.o[1]) + nz * (double(base[2]) - r.o[2]);
+  // The plane through the corner nearest the origin: both the rounding of base - o and the
+  // rounding error in n's direction grow with |base - o|. (A fuzzer finding: a ray aimed at a
+  // vertex, running within 5e-29 of the plane, lost that offset against a far corner's 6e-7
+  // and got t = 0 for a true 1.)
+  const D3 o0 = sub(p0, r.o), o1 = sub(p1, r.o), o2 = sub(p2, r.o);
+  auto size = [](const D3& e) {
+    const double x = std::fabs(e.x), y = std::fabs(e.y), z = std::fabs(e.z);
+    return x > y ? (x > z ? x : z) : (y > z ? y : z);
+  };
+  const double s0 = size(o0), s1 = size(o1), s2 = size(o2);
+  const D3& to_base = s0 <= s1 ? (s0 <= s2 ? o0 : o2) : (s1 <= s2 ? o1 : o2);
+  const double num = nx * to_base.x + ny * to_base.y + nz * to_base.z;
   if (den == 0.0) return std::numeric_limits<double>::quiet_NaN();
   return num / den;
 }

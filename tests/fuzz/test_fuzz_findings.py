@@ -107,3 +107,31 @@ def test_ray_from_a_split_plane_with_a_tiny_drift_hits_the_face_beside_it():
         hits = tree.intersect(origin, direction, algorithm="ta_b")
         assert hits.prim[0] == 5 and abs(hits.t[0] - 11.8885679) < 1e-5, (options, hits.t, hits.prim)
         assert tree.occluded(origin, direction, algorithm="ta_b")[0], options
+
+
+def test_t_from_the_plane_through_the_corner_nearest_the_origin():
+    # A box of 4e-6 and a fan of triangles on vertices 8 to 11 (four copies of one point); the
+    # ray is aimed exactly at vertex 3 (t = 1) and runs within 5e-29 of triangle 44's plane.
+    # t came from that plane in double through corner 8, 6e-7 from the origin: base - origin
+    # lost the 5e-29 offset, and t came out 0, a hit at the origin. The plane now goes through
+    # the corner nearest the origin (vertex 3, where base - origin is exact). Found by
+    # make fuzz-ci (corpus unit regress-t-plane-through-nearest-corner); fixed with this test.
+    b, h = 3.99999999e-06, 9.24103648e-38
+    top, bottom, fan = 1.24999997e-06, -1.35e-05, 6.24999984e-07
+    vertices = np.array([[b, -b, top], [0, -b, top], [b, h, top], [0, h, top],
+                         [b, -b, bottom], [0, -b, bottom], [b, h, bottom], [0, h, bottom]]
+                        + [[fan, fan, fan]] * 4, np.float32)
+    triangles = np.array([
+        [0, 2, 3], [0, 3, 1], [4, 5, 7], [4, 7, 6], [0, 1, 4], [1, 5, 4], [2, 6, 3], [6, 7, 3], [0, 4, 2],
+        [4, 6, 2], [1, 3, 5], [3, 7, 5], [9, 11, 8], [8, 8, 8], [8, 8, 8], [7, 2, 8], [8, 8, 11], [0, 11, 11],
+        [11, 4, 0], [11, 0, 0], [8, 4, 6], [0, 0, 6], [3, 3, 8], [0, 1, 0], [6, 6, 8], [0, 0, 6], [7, 7, 8],
+        [3, 9, 9], [9, 9, 9], [9, 9, 9], [11, 8, 8], [8, 8, 8], [8, 8, 7], [2, 8, 8], [8, 11, 0], [11, 11, 11],
+        [4, 0, 11], [0, 0, 8], [4, 6, 0], [0, 6, 3], [3, 8, 0], [1, 0, 6], [6, 8, 0], [0, 6, 7], [7, 8, 3],
+        [3, 8, 4], [4, 3, 3], [3, 3, 3], [3, 3, 3]], np.int32)
+    origin = np.array([[-4.73324217e-29, 0, 9.99999997e-07]], np.float32)
+    direction = np.array([[4.73324217e-29, 9.24103648e-38, 2.49999971e-07]], np.float32)
+    options = dict(threads=1, intersection_cost=15.0, empty_bonus=0.9, max_depth=100)
+    tree = sk.KDTree(vertices, triangles, **options)
+    for algorithm in ("ta_b", "ta_b_single", "ta_a"):
+        hits = tree.intersect(origin, direction, algorithm=algorithm)
+        assert hits.hit[0] and abs(hits.t[0] - 1.0) < 1e-4, (algorithm, hits.t, hits.prim)
