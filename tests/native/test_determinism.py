@@ -76,6 +76,7 @@ OPTION_SETS = [
     {"empty_bonus": 0.0},
     {"max_depth": 6},
     {"max_depth": 1},
+    {"expected_rays": 1000.0},
 ]
 
 
@@ -98,7 +99,8 @@ def test_build_options_change_the_tree_not_the_answers(name, algorithm):
     for options in OPTION_SETS:
         tree = sk.KDTree(V, T, **options)
         st = tree.stats
-        if options.get("max_leaf_size") or options.get("max_depth") or options.get("intersection_cost") == 80.0:
+        if (options.get("max_leaf_size") or options.get("max_depth") or options.get("intersection_cost") == 80.0
+                or options.get("expected_rays")):
             # these must change the tree; the others may coincide with the default on some scenes
             assert (st["nodes"], st["triangle_refs"]) != (base["nodes"], base["triangle_refs"]), options
         assert st["max_depth"] <= options.get("max_depth", 100)
@@ -117,4 +119,5 @@ def test_stats_report_is_consistent(scene_by_name):
     assert st["build_seconds"] >= 0 and st["sah_cost"] > 0
     assert np.allclose(st["bounds_min"], s.V.min(0)) and np.allclose(st["bounds_max"], s.V.max(0))
     assert set(sk.default_build_options()) == {"traversal_cost", "intersection_cost", "empty_bonus",
-                                               "max_leaf_size", "max_depth", "perfect_splits", "threads"}
+                                               "max_leaf_size", "max_depth", "perfect_splits", "threads",
+                                               "expected_rays"}
