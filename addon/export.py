@@ -59,17 +59,23 @@ def _renders(obj, collections):
     return None
 
 
-def mesh_arrays(mesh):
-    """(positions (n,3) float32, triangles (m,3) int32) of a mesh, with foreach_get."""
+def mesh_positions(mesh):
+    """Vertex positions (n,3) float32 of a mesh, with foreach_get."""
     n = len(mesh.vertices)
     pos = np.empty(n * 3, np.float32)
     if n:
         mesh.attributes["position"].data.foreach_get("vector", pos)
+    return pos.reshape(n, 3)
+
+
+def mesh_arrays(mesh):
+    """(positions (n,3) float32, triangles (m,3) int32) of a mesh, with foreach_get."""
+    pos = mesh_positions(mesh)
     tris = mesh.loop_triangles
     tri = np.empty(len(tris) * 3, np.int32)
     if len(tris):
         tris.foreach_get("vertices", tri)
-    return pos.reshape(n, 3), tri.reshape(-1, 3)
+    return pos, tri.reshape(-1, 3)
 
 
 def vertex_normals(mesh):
@@ -198,7 +204,7 @@ def receiver_arrays(obj, depsgraph):
     if len(mesh.vertices) != len(obj.data.vertices):
         raise ValueError(f"{obj.name}: modifiers change the vertex count "
                          f"({len(obj.data.vertices)} -> {len(mesh.vertices)}); apply them or disable them first")
-    pos, _ = mesh_arrays(mesh)
+    pos = mesh_positions(mesh)  # a receiver's triangles are not needed (the export has them)
     nrm = vertex_normals(mesh).astype(np.float64)
     m = np.array(ev.matrix_world, dtype=np.float64)
     world = pos.astype(np.float64) @ m[:3, :3].T + m[:3, 3]

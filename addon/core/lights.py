@@ -69,6 +69,14 @@ def light_rays(light, points, samples, seed=0):
         d = local[..., :1] * t1 + local[..., 1:2] * t2 + local[..., 2:3] * to_light
         return d, np.full((v, samples), np.inf), weight
 
+    if light.type in ("POINT", "SPOT") and light.radius == 0.0:
+        # A point without size: every sample aims at the centre (what the disk below gives
+        # with radius 0, without building a basis per receiver).
+        d = np.broadcast_to(center - p[:, None, :], (v, samples, 3)).copy()
+        if light.type == "SPOT":
+            weight = weight * _spot_weight(light, m, -d)[...]
+        return d, np.ones((v, samples)), weight
+
     if light.type in ("POINT", "SPOT"):
         to_center = center - p
         dist = np.linalg.norm(to_center, axis=1, keepdims=True)
