@@ -35,13 +35,13 @@ def _bounds(rays):
 
 
 class Sightline:
-    def __init__(self, algorithm="ta_b", threads=1, **build_options):
-        self.algorithm, self.threads, self.options = algorithm, threads, build_options
+    def __init__(self, algorithm="ta_b", threads=1, label=None, **build_options):
+        self.algorithm, self.threads, self.options, self.label = algorithm, threads, build_options, label
         self.tree = None
 
     @property
     def name(self):
-        return f"sightline {self.algorithm.upper().replace('_', '')}"
+        return self.label or f"sightline {self.algorithm.upper().replace('_', '')}"
 
     def build(self, V, T, share_with=None):
         import sightline_kd as sk

@@ -96,6 +96,33 @@ def speed_table(rows, engine, threads, key="mrays"):
     return out
 
 
+LEAN = "sightline TAB, tree for its rays"  # built with expected_rays = the rays per set
+
+
+def lean_table(rows):
+    """The tree built for the rays it traces against the full tree and embreex: build, bytes,
+    speed, and build plus all four ray sets end to end (wall clock)."""
+    idx = _index(rows)
+    out = []
+    for s in _scenes(rows):
+        full = [idx.get((s, rs, "sightline TAB", 1)) for rs in RAYSETS]
+        lean = [idx.get((s, rs, LEAN, 1)) for rs in RAYSETS]
+        emb = [idx.get((s, rs, "embreex", 1)) for rs in RAYSETS]
+        if not all(full) or not all(lean):
+            continue
+        ratios = [b["mrays_cpu"] / a["mrays_cpu"] if a.get("mrays_cpu") and b.get("mrays_cpu") else None
+                  for a, b in zip(full, lean)]
+
+        def total(rs_rows):
+            if not all(rs_rows) or any(r.get("build_s") is None for r in rs_rows):
+                return None
+            return rs_rows[0]["build_s"] + sum(r["n_rays"] / (r["mrays"] * 1e6) for r in rs_rows)
+        f0, l0 = full[0], lean[0]
+        out.append([s, f0["build_s"], l0["build_s"], f0["bytes_per_tri"], l0["bytes_per_tri"], _geomean(ratios),
+                    total(full), total(lean), total(emb) if all(emb) else None])
+    return out
+
+
 def build_table(rows):
     out, done = [], set()
     for r in _main_rows(rows):
@@ -224,6 +251,17 @@ def markdown(rows, offset_rows, info, png, bake=None):
               "process's threads during the build, which the machine's load does not change.", "",
               _table(["scene", "triangles", "build s", "s per M triangles", "CPU s per M triangles", "bytes per triangle"],
                      build_table(rows)), ""]
+        lean = lean_table(rows)
+        if lean:
+            n = next(r["n_rays"] for r in rows if r["engine"] == LEAN)
+            L += [f"## A tree for the rays it traces (`expected_rays={n}`, TA_B, 1 thread for rays)", "",
+                  "The build stops where a split would cost more to build than it saves the rays the set "
+                  "traces. `rays lean/full`: speed of the lean tree over the full one (thread-CPU, geomean "
+                  "over the four sets). End to end: build plus the four sets of rays, wall clock "
+                  "(embreex: its scene commit plus the same rays).", "",
+                  _table(["scene", "build s full", "build s lean", "bytes/tri full", "bytes/tri lean",
+                          "rays lean/full", "end to end s full", "end to end s lean", "end to end s embreex"],
+                         lean), ""]
         L += ["## TA_B Mrays/s, 1 thread (thread-CPU time)", "",
               _table(["scene", *RAYSETS], speed_table(rows, "sightline TAB", 1, "mrays_cpu")), ""]
     L += ["## embreex Mrays/s, 1 thread (thread-CPU time)", "",

@@ -19,6 +19,7 @@ import numpy as np
 
 from . import engines, machine, oracle, rays, report, scenes
 
+LEAN = report.LEAN
 RESULTS = os.path.join(os.path.dirname(os.path.abspath(__file__)), "results")
 
 QUICK = dict(sizes={name: [10_000] for name in scenes.NAMES}, rays=20_000, runs=5, oracle_sample=20_000,
@@ -110,6 +111,8 @@ class Bench:
                     eng.append(engines.Sightline(alg, threads=self.cores))
             # TA_B without packets: what packets give, and TA_B against TA_A ray for ray
             eng.append(engines.Sightline("ta_b_single", threads=1))
+            # A tree built for the number of rays each set has (expected_rays)
+            eng.append(engines.Sightline("ta_b", threads=1, label=LEAN, expected_rays=float(self.cfg["rays"])))
         eng.append(engines.Embreex())
         return eng
 
