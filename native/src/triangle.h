@@ -112,13 +112,13 @@ inline bool setup_ray(Ray& r, const float* o, const float* d_in, float tmin, flo
   return true;
 }
 
-// t where the ray meets the plane of triangle p0 p1 p2, in double, or NaN when the ray is
-// parallel to it in double. The plane's normal comes from the two shorter edges (they meet at
+// t where the ray meets the plane of triangle p0 p1 p2 through its corner `base`, in double,
+// or NaN when the ray is parallel to it in double. The plane's normal comes from the two shorter edges (they meet at
 // the corner opposite the longest), so a sliver with one far corner keeps its small side:
 // with the normal taken from the far corner's edges the fuzzer found t = 0 for a true 0.998.
 // Written out per case rather than with indexed edge arrays: this runs for every ray that
 // passes a triangle's inside test, and the indexed form cost twice the instructions.
-inline double plane_t(const Ray& r, const float* p0, const float* p1, const float* p2) {
+inline double plane_t(const Ray& r, const float* p0, const float* p1, const float* p2, const float* base) {
   struct D3 { double x, y, z; };
   auto sub = [](const float* b, const float* a) { return D3{double(b[0]) - a[0], double(b[1]) - a[1], double(b[2]) - a[2]}; };
   auto len2 = [](const D3& e) { return e.x * e.x + e.y * e.y + e.z * e.z; };
@@ -136,17 +136,7 @@ inline double plane_t(const Ray& r, const float* p0, const float* p1, const floa
   }
   const double nx = a.y * c.z - a.z * c.y, ny = a.z * c.x - a.x * c.z, nz = a.x * c.y - a.y * c.x;
   const double den = nx * r.d[0] + ny * r.d[1] + nz * r.d[2];
-  // The plane through the corner nearest the origin: both the rounding of base - o and the
-  // rounding error in n's direction grow with |base - o|. (A fuzzer finding: a ray aimed at a
-  // vertex, running within 5e-29 of the plane, lost that offset against a far corner's 6e-7
-  // and got t = 0 for a true 1.)
-  const D3 o0 = sub(p0, r.o), o1 = sub(p1, r.o), o2 = sub(p2, r.o);
-  auto size = [](const D3& e) {
-    const double x = std::fabs(e.x), y = std::fabs(e.y), z = std::fabs(e.z);
-    return x > y ? (x > z ? x : z) : (y > z ? y : z);
-  };
-  const double s0 = size(o0), s1 = size(o1), s2 = size(o2);
-  const D3& to_base = s0 <= s1 ? (s0 <= s2 ? o0 : o2) : (s1 <= s2 ? o1 : o2);
+  const D3 to_base = sub(base, r.o);
   const double num = nx * to_base.x + ny * to_base.y + nz * to_base.z;
   if (den == 0.0) return std::numeric_limits<double>::quiet_NaN();
   return num / den;
@@ -185,7 +175,14 @@ inline bool intersect_triangle(const Ray& r, const float* p0, const float* p1, c
   // double. The paper's t = (U Az + V Bz + W Cz) / det cancels badly for rays that graze the
   // plane or start near it (errors up to 0.15 relative were measured); this runs only for
   // rays that passed the inside test.
-  double t = plane_t(r, p0, p1, p2);
+  // The plane through the corner nearest the origin (largest offset component, from the
+  // float offsets above): both the rounding of base - o and the error of the normal's direction
+  // grow with |base - o|. (A fuzzer finding: a ray aimed at a vertex, running within 5e-29 of
+  // the plane, lost that offset against a corner 6e-7 away and got t = 0 for a true 1.)
+  auto size = [](float x, float y, float z) { return max_f(std::fabs(x), max_f(std::fabs(y), std::fabs(z))); };
+  const float s0 = size(ax0, ay0, az0), s1 = size(ax1, ay1, az1), s2 = size(ax2, ay2, az2);
+  const float* base = s0 <= s1 ? (s0 <= s2 ? p0 : p2) : (s1 <= s2 ? p1 : p2);
+  double t = plane_t(r, p0, p1, p2, base);
   if (!std::isfinite(t)) {  // parallel in double although the edge test says it crosses: keep the paper's t
     const float Az = r.sz * az0, Bz = r.sz * az1, Cz = r.sz * az2;
     t = double(U * Az + V * Bz + W * Cz) / double(det);
