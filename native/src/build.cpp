@@ -20,7 +20,9 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <cstring>
 #include <exception>
+#include <memory>
 #include <new>
 #include <stdexcept>
 #include <system_error>
@@ -50,7 +52,109 @@ inline bool event_less(const Event& a, const Event& b) {
   return a.pos < b.pos || (a.pos == b.pos && a.key < b.key);
 }
 
-using EventLists = std::vector<Event>[3];
+// The order of event_less as one 64-bit integer: the position's bits made to order like
+// float `<` (with -0 and +0 alike, as `<` has them), then the key.
+inline uint64_t radix_key(const Event& e) {
+  uint32_t b;
+  std::memcpy(&b, &e.pos, 4);
+  if ((b & 0x7fffffffu) == 0) b = 0;
+  b = (b & 0x80000000u) ? ~b : (b | 0x80000000u);
+  return uint64_t(b) << 32 | e.key;
+}
+
+// The event with radix key `key`, where its position is not -0.
+inline Event from_radix_key(uint64_t key) {
+  uint32_t b = uint32_t(key >> 32);
+  b = (b & 0x80000000u) ? (b & 0x7fffffffu) : ~b;
+  Event e;
+  std::memcpy(&e.pos, &b, 4);
+  e.key = uint32_t(key);
+  return e;
+}
+
+// event_less, inlined into std::sort (a function pointer is not).
+struct EventLess {
+  bool operator()(const Event& a, const Event& b) const { return event_less(a, b); }
+};
+
+// One node's events on one axis, in memory taken from and handed back to a BufferPool. The
+// contents are not initialised: every slot is written before it is read.
+class EventList {
+ public:
+  Event* begin() { return mem_.get(); }
+  Event* end() { return mem_.get() + size_; }
+  const Event* begin() const { return mem_.get(); }
+  const Event* end() const { return mem_.get() + size_; }
+  Event* data() { return mem_.get(); }
+  const Event* data() const { return mem_.get(); }
+  size_t size() const { return size_; }
+  size_t capacity() const { return capacity_; }
+  // Sets the size to n, reallocating (contents lost) when the capacity is short.
+  void resize_discard(size_t n) {
+    if (n > capacity_) {
+      mem_.reset(new Event[n]);
+      capacity_ = n;
+    }
+    size_ = n;
+  }
+  void shrink(size_t n) { size_ = n; }  // n <= size()
+
+ private:
+  std::unique_ptr<Event[]> mem_;
+  size_t size_ = 0, capacity_ = 0;
+};
+
+using EventLists = EventList[3];
+
+// Event memory of one build thread. Every node takes six lists and gives back three, so
+// reusing them spares the allocator (and, for the large lists near the root, the kernel's
+// fresh zeroed pages). Free lists wait in size classes a quarter octave apart (at most 19%
+// unused); the pool lives for one build only, so nothing stays allocated afterwards.
+class BufferPool {
+ public:
+  EventList take(size_t n) {
+    EventList list;
+    if (n == 0) return list;
+    const int c = class_holding(n);
+    std::vector<EventList>& bucket = free_[c];
+    if (!bucket.empty()) {
+      list = std::move(bucket.back());
+      bucket.pop_back();
+    }
+    list.resize_discard(class_capacity(c));  // allocates only when the bucket was empty
+    list.resize_discard(n);
+    return list;
+  }
+  // A list too small for any class (only a root list can be) is freed.
+  void give(EventList& list) {
+    const size_t cap = list.capacity();
+    if (cap >= class_capacity(0)) free_[class_within(cap)].push_back(std::move(list));
+    list = EventList();
+  }
+
+ private:
+  static constexpr int kSteps = 4;  // classes per octave
+  // 16, 20, 24, 28, 32, 40, 48, 56, 64, 80, ...: strictly increasing.
+  static size_t class_capacity(int c) { return size_t(kSteps + c % kSteps) << (c / kSteps + 2); }
+  static int octave_start(size_t n) {  // the first class of n's octave (n >= 16)
+    const int log2_n = 63 - __builtin_clzll((unsigned long long)n);
+    return kSteps * (log2_n - 4);
+  }
+  // The smallest class whose capacity is at least n (n >= 1).
+  static int class_holding(size_t n) {
+    if (n <= class_capacity(0)) return 0;
+    int c = octave_start(n);
+    while (class_capacity(c) < n) ++c;
+    return c;
+  }
+  // The largest class whose capacity is at most cap (cap >= 16).
+  static int class_within(size_t cap) {
+    int c = octave_start(cap) + kSteps - 1;
+    while (class_capacity(c) > cap) --c;
+    return c;
+  }
+  std::vector<EventList> free_[64 * kSteps];
+};
 
 // The events of triangle `tri` with bounds `b` (in a node), appended to the three lists.
 void add_events(std::vector<Event>* lists, uint32_t tri, const Box& b) {
@@ -62,6 +166,46 @@ void add_events(std::vector<Event>* lists, uint32_t tri, const Box& b) {
       lists[k].push_back({b.hi[k], (kEnd << 30) | tri});
     }
   }
+}
+
+// The same, written at out[0], out[1], out[2], each moved past what it wrote.
+inline void put_events(Event** out, uint32_t tri, const Box& b) {
+  for (int k = 0; k < 3; ++k) {
+    if (b.lo[k] == b.hi[k]) {
+      *out[k]++ = {b.lo[k], (kPlanar << 30) | tri};
+    } else {
+      *out[k]++ = {b.lo[k], (kStart << 30) | tri};
+      *out[k]++ = {b.hi[k], (kEnd << 30) | tri};
+    }
+  }
+}
+
+// Sorts `in` by event_less into `out` (of the same size), using `in` as scratch: an LSD radix
+// sort, a byte at a time, skipping bytes that all events share. No two events of a list
+// compare equal (one per triangle and type), so this is the order std::sort gives. Does not
+// allocate (the root's sorting threads must not throw).
+void radix_sort(std::vector<Event>& in, EventList& out) {
+  const size_t n = in.size();
+  size_t count[8][256] = {};
+  for (const Event& e : in) {
+    const uint64_t key = radix_key(e);
+    for (int d = 0; d < 8; ++d) ++count[d][(key >> (8 * d)) & 255];
+  }
+  Event* src = in.data();
+  Event* dst = out.data();
+  for (int d = 0; d < 8; ++d) {
+    size_t* c = count[d];
+    if (n == 0 || c[(radix_key(src[0]) >> (8 * d)) & 255] == n) continue;  // one value: order stays
+    size_t sum = 0;
+    for (int v = 0; v < 256; ++v) {
+      const size_t here = c[v];
+      c[v] = sum;
+      sum += here;
+    }
+    for (size_t i = 0; i < n; ++i) dst[c[(radix_key(src[i]) >> (8 * d)) & 255]++] = src[i];
+    std::swap(src, dst);
+  }
+  if (src != out.data()) std::copy(src, src + n, out.data());
 }
 
 enum : uint8_t { kBoth = 0, kLeftOnly = 1, kRightOnly = 2 };
@@ -78,18 +222,30 @@ struct Split {
   double cost = INFINITY;
 };
 
+// Working memory of one build thread, kept from node to node.
+struct Scratch {
+  explicit Scratch(size_t triangles) : side(triangles, kBoth) {}
+  std::vector<uint8_t> side;  // by triangle id; kBoth outside split_events
+  std::vector<uint32_t> both, ids;
+  EventList new_left[3], new_right[3];
+  std::vector<uint64_t> keys;
+  BufferPool pool;
+};
+
 class Builder {
  public:
   Builder(const Tree& tree, const SlBuildOptions& opt, int max_depth, int spawn_depth, SlProgress* progress)
       : tree_(tree), opt_(opt), max_depth_(max_depth), spawn_depth_(spawn_depth), progress_(progress) {}
 
-  void build(Subtree& out, EventLists& events, const Box& voxel, int depth, size_t count) {
+  // Builds the subtree over `events` (which it consumes) into `out`.
+  void build(Scratch& scratch, Subtree& out, EventLists& events, const Box& voxel, int depth, size_t count) {
     if (progress_ && __atomic_load_n(&progress_->cancel, __ATOMIC_RELAXED)) throw BuildCancelled();
     Split split;
     if (count > size_t(std::max(0, opt_.max_leaf_size)) && depth < max_depth_) split = find_split(events, voxel, count);
     if (split.axis >= 0 && !pays_for_its_build(split, voxel, count)) split.axis = -1;
     if (split.axis < 0 || !(split.cost < double(opt_.intersection_cost) * double(count))) {
-      make_leaf(out, events[0]);
+      make_leaf(scratch, out, events[0]);
+      for (EventList& list : events) scratch.pool.give(list);
       return;
     }
     Box left_voxel = voxel, right_voxel = voxel;
@@ -98,7 +254,7 @@ class Builder {
 
     EventLists left, right;
     size_t left_count = 0, right_count = 0;
-    split_events(events, split, left_voxel, right_voxel, left, right, left_count, right_count);
+    split_events(scratch, events, split, left_voxel, right_voxel, left, right, left_count, right_count);
 
     const uint32_t index = uint32_t(out.nodes.size());
     out.nodes.push_back(KdNode::inner(split.axis, split.pos));
@@ -110,7 +266,8 @@ class Builder {
       try {
         worker = std::thread([&] {
           try {
-            build(right_tree, right, right_voxel, depth + 1, right_count);
+            Scratch own(tree_.triangle_count());
+            build(own, right_tree, right, right_voxel, depth + 1, right_count);
           } catch (...) {
             failure = std::current_exception();
           }
@@ -123,7 +280,7 @@ class Builder {
       if (spawned) {
         std::exception_ptr own;
         try {
-          build(out, left, left_voxel, depth + 1, left_count);
+          build(scratch, out, left, left_voxel, depth + 1, left_count);
         } catch (...) {
           own = std::current_exception();
         }
@@ -135,9 +292,9 @@ class Builder {
         return;
       }
     }
-    build(out, left, left_voxel, depth + 1, left_count);
+    build(scratch, out, left, left_voxel, depth + 1, left_count);
     out.nodes[index].set_above_child(uint32_t(out.nodes.size()));
-    build(out, right, right_voxel, depth + 1, right_count);
+    build(scratch, out, right, right_voxel, depth + 1, right_count);
   }
 
   // With a known number of rays to trace, a split must also repay building it: see
@@ -171,15 +328,8 @@ class Builder {
   int spawn_depth_;
   SlProgress* progress_;
 
-  // Per-thread side flags indexed by triangle id (each build thread has its own).
-  static std::vector<uint8_t>& side_flags(size_t n) {
-    thread_local std::vector<uint8_t> flags;
-    if (flags.size() < n) flags.assign(n, kBoth);
-    return flags;
-  }
-
-  void make_leaf(Subtree& out, const std::vector<Event>& axis0) {
-    thread_local std::vector<uint32_t> ids;
+  static void make_leaf(Scratch& scratch, Subtree& out, const EventList& axis0) {
+    std::vector<uint32_t>& ids = scratch.ids;
     ids.clear();
     for (const Event& e : axis0)
       if (e.type() != kEnd) ids.push_back(e.tri());
@@ -190,6 +340,19 @@ class Builder {
     } else {
       out.nodes.push_back(KdNode::leaf(uint32_t(ids.size()), uint32_t(out.prims.size())));
       out.prims.insert(out.prims.end(), ids.begin(), ids.end());
+    }
+  }
+
+  // Takes the plane if it is strictly cheaper (the first of equal costs wins); a split
+  // leaving one side empty gets the empty bonus.
+  static void consider(Split& best, int axis, float pos, bool planar_left, double cost, int64_t left_n,
+                       int64_t right_n, double bonus) {
+    if (left_n == 0 || right_n == 0) cost *= bonus;
+    if (cost < best.cost) {
+      best.cost = cost;
+      best.axis = axis;
+      best.pos = pos;
+      best.planar_left = planar_left;
     }
   }
 
@@ -207,35 +370,29 @@ class Builder {
       const double e1 = double(voxel.hi[k1]) - voxel.lo[k1], e2 = double(voxel.hi[k2]) - voxel.lo[k2];
       // Surface area of a child with extent L along k: cap + rim * L, as a fraction of the node's.
       const double cap = 2.0 * e1 * e2 * inv_area, rim = 2.0 * (e1 + e2) * inv_area;
-      size_t nl = 0, nr = count;
+      // Signed counts: int64 -> double is one instruction, size_t -> double is not.
+      int64_t nl = 0, nr = int64_t(count);
       const Event* ev = events[k].data();
       const size_t n = events[k].size();
       for (size_t i = 0; i < n;) {
         // Count the events at this position by type (end, planar, start), in one pass.
         const float p = ev[i].pos;
-        size_t by_type[3] = {0, 0, 0};
+        int64_t by_type[3] = {0, 0, 0};
         do {
           ++by_type[ev[i].type()];
           ++i;
         } while (i < n && ev[i].pos == p);
-        const size_t n_end = by_type[kEnd], n_planar = by_type[kPlanar], n_start = by_type[kStart];
+        const int64_t n_end = by_type[kEnd], n_planar = by_type[kPlanar], n_start = by_type[kStart];
         nr -= n_planar + n_end;
         const double dp = double(p);
         if (dp > lo && dp < hi) {
           const double pl = cap + rim * (dp - lo), pr = cap + rim * (hi - dp);
-          for (int planar_left = 1; planar_left >= 0; --planar_left) {
-            const size_t left_n = nl + (planar_left ? n_planar : 0);
-            const size_t right_n = nr + (planar_left ? 0 : n_planar);
-            double cost = ct + ci * (pl * double(left_n) + pr * double(right_n));
-            if (left_n == 0 || right_n == 0) cost *= bonus;
-            if (cost < best.cost) {
-              best.cost = cost;
-              best.axis = k;
-              best.pos = p;
-              best.planar_left = planar_left != 0;
-            }
-            if (n_planar == 0) break;
-          }
+          // Planar triangles to the left first, then (if any) to the right.
+          consider(best, k, p, true, ct + ci * (pl * double(nl + n_planar) + pr * double(nr)), nl + n_planar, nr,
+                   bonus);
+          if (n_planar > 0)
+            consider(best, k, p, false, ct + ci * (pl * double(nl) + pr * double(nr + n_planar)), nl,
+                     nr + n_planar, bonus);
         } else if (n_planar > 0) {
           // A plane on the node's boundary holding planar triangles (a floor, a wall) cuts
           // them off into a flat cell, so rays through the rest of the node skip them. The
@@ -257,71 +414,155 @@ class Builder {
   }
 
 
-  Box child_bounds(uint32_t tri, const Box& voxel) const {
+  // The bounds of triangle `tri` in each child.
+  void child_bounds(uint32_t tri, int axis, const Box& left_voxel, const Box& right_voxel, Box& left,
+                    Box& right) const {
     const float *p0 = tree_.vertex(int32_t(tri), 0), *p1 = tree_.vertex(int32_t(tri), 1),
                 *p2 = tree_.vertex(int32_t(tri), 2);
-    return opt_.perfect_splits ? clip_triangle_bounds(p0, p1, p2, voxel) : overlap_bounds(p0, p1, p2, voxel);
+    if (opt_.perfect_splits) clip_triangle_bounds_split(p0, p1, p2, left_voxel, right_voxel, axis, left, right);
+    else overlap_bounds_split(p0, p1, p2, left_voxel, right_voxel, left, right);
   }
 
-  void split_events(EventLists& events, const Split& split, const Box& left_voxel, const Box& right_voxel,
-                    EventLists& left, EventLists& right, size_t& left_count, size_t& right_count) const {
-    std::vector<uint8_t>& side = side_flags(tree_.triangle_count());
-    const int k = split.axis;
+  // Marks every triangle of the node kLeftOnly or kRightOnly, or leaves it kBoth where it
+  // straddles the plane, from its events on the split axis; counts the one-sided ones and
+  // lists the straddling ones in `both`.
+  static void classify(const EventList& axis_events, const Split& split, uint8_t* side, size_t& left_only,
+                       size_t& right_only, std::vector<uint32_t>& both) {
     const float s = split.pos;
-    // Classify every triangle of the node (all start as kBoth).
-    for (const Event& e : events[k]) {
+    size_t n_left = 0, n_right = 0;
+    // A non-planar triangle is marked by at most one of its two events (both would need
+    // min == max == s), a planar one by its only event, so these count triangles.
+    for (const Event& e : axis_events) {
       const uint32_t t = e.tri(), type = e.type();
-      if (type == kEnd && e.pos <= s) side[t] = kLeftOnly;
-      else if (type == kStart && e.pos >= s) side[t] = kRightOnly;
-      else if (type == kPlanar) side[t] = (e.pos < s || (e.pos == s && split.planar_left)) ? kLeftOnly : kRightOnly;
-    }
-    // Straddling triangles, once each (their axis-k start event).
-    // Scratch vectors are per thread and keep their capacity from node to node.
-    thread_local std::vector<uint32_t> both;
-    thread_local std::vector<Event> new_left[3], new_right[3];
-    both.clear();
-    for (const Event& e : events[k])
-      if (side[e.tri()] == kBoth && e.type() != kEnd) both.push_back(e.tri());
-    for (int a = 0; a < 3; ++a) {
-      left[a].reserve(events[a].size() / 2 + 2 * both.size());
-      right[a].reserve(events[a].size() / 2 + 2 * both.size());
-      for (const Event& e : events[a]) {
-        const uint8_t sd = side[e.tri()];
-        if (sd == kLeftOnly) left[a].push_back(e);
-        else if (sd == kRightOnly) right[a].push_back(e);
+      if (type == kEnd) {
+        if (e.pos <= s) {
+          side[t] = kLeftOnly;
+          ++n_left;
+        } else if (side[t] == kBoth) {
+          // Ends beyond the plane and its start (sorted before) did not mark it right: it
+          // starts before the plane.
+          both.push_back(t);
+        }
+      } else if (type == kStart) {
+        if (e.pos >= s) {
+          side[t] = kRightOnly;
+          ++n_right;
+        }
+      } else {
+        const bool to_left = e.pos < s || (e.pos == s && split.planar_left);
+        side[t] = to_left ? kLeftOnly : kRightOnly;
+        ++(to_left ? n_left : n_right);
       }
-      std::vector<Event>().swap(events[a]);
     }
-    for (const Event& e : left[0])
-      if (e.type() != kEnd) ++left_count;
-    for (const Event& e : right[0])
-      if (e.type() != kEnd) ++right_count;
-    // New events of the shared triangles, clipped to each child, sorted and merged in.
+    left_only = n_left;
+    right_only = n_right;
+  }
+
+  // The child's lists on one axis: the parent's events of its one-sided triangles (already
+  // in order) merged, in the same pass, with the sorted `extra` events of the clipped
+  // straddling ones (each followed by a sentinel that no event sorts after). A child with t
+  // one-sided triangles keeps at most 2t of them, so no counting pass is needed. No two
+  // events of a list compare equal (one per triangle and type): any merge gives this order.
+  // With kReset (for the split axis, filled last) it also sets every flag back to kBoth,
+  // at each triangle's last event on that axis (its end or planar event: a start lies
+  // strictly before its end), which spares a pass.
+  template <bool kReset>
+  static void fill_children(const EventList& parent, uint8_t* side, BufferPool& pool, size_t left_only,
+                            size_t right_only, const EventList& extra_left, const EventList& extra_right,
+                            EventList& left, EventList& right) {
+    // One slot more than can be kept: every event is stored to both sides, and only the
+    // side it belongs to moves on (no branch to mispredict on a random side).
+    left = pool.take(extra_left.size() + std::min(parent.size(), 2 * left_only) + 1);
+    right = pool.take(extra_right.size() + std::min(parent.size(), 2 * right_only) + 1);
+    Event* l = left.data();
+    Event* r = right.data();
+    const Event* xl = extra_left.data();
+    const Event* xr = extra_right.data();
+    // Below `limit` (the smaller of the next extra positions) no extra event can come first.
+    float limit = min_f(xl->pos, xr->pos);
+    for (const Event& e : parent) {
+      if (!(e.pos < limit)) {
+        while (event_less(*xl, e)) *l++ = *xl++;
+        while (event_less(*xr, e)) *r++ = *xr++;
+        limit = min_f(xl->pos, xr->pos);
+      }
+      const uint8_t sd = side[e.tri()];
+      if (kReset) side[e.tri()] = e.type() == kStart ? sd : uint8_t(kBoth);
+      *l = e;
+      *r = e;
+      l += sd == kLeftOnly;
+      r += sd == kRightOnly;
+    }
+    l = std::copy(xl, extra_left.end(), l);
+    r = std::copy(xr, extra_right.end(), r);
+    left.shrink(size_t(l - left.data()));
+    right.shrink(size_t(r - right.data()));
+  }
+
+  // Ends a list of new events at `end`, sorts it, and puts the sentinel behind it. The
+  // events are sorted as radix keys (one integer comparison each) and rebuilt from them;
+  // a key loses the sign of -0, so a list holding one sorts as events.
+  static void finish_extra(EventList& list, Event* end, std::vector<uint64_t>& keys) {
+    list.shrink(size_t(end - list.data()));
+    const size_t m = list.size();
+    if (keys.size() < m) keys.resize(m);
+    bool negative_zero = false;
+    for (size_t i = 0; i < m; ++i) {
+      negative_zero |= list.data()[i].pos == 0.0f && std::signbit(list.data()[i].pos);
+      keys[i] = radix_key(list.data()[i]);
+    }
+    if (negative_zero) {
+      std::sort(list.begin(), list.end(), EventLess());
+    } else {
+      std::sort(keys.data(), keys.data() + m);
+      for (size_t i = 0; i < m; ++i) list.data()[i] = from_radix_key(keys[i]);
+    }
+    *list.end() = Event{kInf, ~0u};
+  }
+
+  void split_events(Scratch& scratch, EventLists& events, const Split& split, const Box& left_voxel,
+                    const Box& right_voxel, EventLists& left, EventLists& right, size_t& left_count,
+                    size_t& right_count) const {
+    uint8_t* side = scratch.side.data();
+    const int k = split.axis;
+    size_t left_only = 0, right_only = 0;
+    // Straddling triangles, once each. Their order does not matter: their new events are
+    // sorted.
+    std::vector<uint32_t>& both = scratch.both;
+    both.clear();
+    classify(events[k], split, side, left_only, right_only, both);
+    // New events of the shared triangles, clipped to each child, sorted, each list with room
+    // for its sentinel.
+    EventList* new_left = scratch.new_left;
+    EventList* new_right = scratch.new_right;
+    Event* put_left[3];
+    Event* put_right[3];
     for (int a = 0; a < 3; ++a) {
-      new_left[a].clear();
-      new_right[a].clear();
+      new_left[a].resize_discard(2 * both.size() + 1);
+      new_right[a].resize_discard(2 * both.size() + 1);
+      put_left[a] = new_left[a].data();
+      put_right[a] = new_right[a].data();
     }
     for (uint32_t t : both) {
-      add_events(new_left, t, child_bounds(t, left_voxel));
-      add_events(new_right, t, child_bounds(t, right_voxel));
+      Box lb, rb;
+      child_bounds(t, k, left_voxel, right_voxel, lb, rb);
+      put_events(put_left, t, lb);
+      put_events(put_right, t, rb);
     }
-    left_count += both.size();
-    right_count += both.size();
     for (int a = 0; a < 3; ++a) {
-      merge_into(left[a], new_left[a]);
-      merge_into(right[a], new_right[a]);
+      finish_extra(new_left[a], put_left[a], scratch.keys);
+      finish_extra(new_right[a], put_right[a], scratch.keys);
     }
-    // Reset the flags this node used (every triangle of it is in a child), for the next node.
-    for (const Event& e : left[0]) side[e.tri()] = kBoth;
-    for (const Event& e : right[0]) side[e.tri()] = kBoth;
-  }
-
-  static void merge_into(std::vector<Event>& list, std::vector<Event>& extra) {
-    if (extra.empty()) return;
-    std::sort(extra.begin(), extra.end(), event_less);
-    const size_t mid = list.size();
-    list.insert(list.end(), extra.begin(), extra.end());
-    std::inplace_merge(list.begin(), list.begin() + std::ptrdiff_t(mid), list.end(), event_less);
+    for (int a = 0; a < 3; ++a)
+      if (a != k)
+        fill_children<false>(events[a], side, scratch.pool, left_only, right_only, new_left[a], new_right[a], left[a],
+                             right[a]);
+    // The split axis last: it sets the flags back for the next node.
+    fill_children<true>(events[k], side, scratch.pool, left_only, right_only, new_left[k], new_right[k], left[k],
+                        right[k]);
+    left_count = left_only + both.size();
+    right_count = right_only + both.size();
+    for (EventList& list : events) scratch.pool.give(list);
   }
 
   static void append(Subtree& out, const Subtree& sub) {
@@ -401,17 +642,19 @@ void build_tree(Tree& tree, SlProgress* progress) {
   tree.leaf_prims.clear();
 
   if (!usable.empty()) {
-    EventLists events;
-    for (int k = 0; k < 3; ++k) events[k].reserve(2 * usable.size());
+    std::vector<Event> initial[3];
+    for (int k = 0; k < 3; ++k) initial[k].reserve(2 * usable.size());
     for (uint32_t t : usable) {
       Box b;
       b.extend(tree.vertex(int32_t(t), 0));
       b.extend(tree.vertex(int32_t(t), 1));
       b.extend(tree.vertex(int32_t(t), 2));
-      add_events(events, t, b);
+      add_events(initial, t, b);
     }
     unsigned hw = std::max(1u, std::thread::hardware_concurrency());
     int threads = opt.threads > 0 ? opt.threads : int(hw);
+    EventLists events;
+    for (int k = 0; k < 3; ++k) events[k].resize_discard(initial[k].size());
     // Axes 1 and 2 sort on their own threads where one can be started (under a memory limit
     // it may not: that axis is then sorted here). Nothing below throws while one runs.
     std::thread sorters[2];
@@ -419,16 +662,17 @@ void build_tree(Tree& tree, SlProgress* progress) {
       bool started = false;
       if (threads > 1) {
         try {
-          sorters[k - 1] = std::thread([&events, k] { std::sort(events[k].begin(), events[k].end(), event_less); });
+          sorters[k - 1] = std::thread([&initial, &events, k] { radix_sort(initial[k], events[k]); });
           started = true;
         } catch (...) {
         }
       }
-      if (!started) std::sort(events[k].begin(), events[k].end(), event_less);
+      if (!started) radix_sort(initial[k], events[k]);
     }
-    std::sort(events[0].begin(), events[0].end(), event_less);
+    radix_sort(initial[0], events[0]);
     for (auto& th : sorters)
       if (th.joinable()) th.join();
+    for (auto& list : initial) std::vector<Event>().swap(list);
     // Subtrees are handed to new threads down to one level below log2(threads), so an
     // uneven split near the root still leaves every core work.
     int spawn_depth = 0;
@@ -442,7 +686,8 @@ void build_tree(Tree& tree, SlProgress* progress) {
     Subtree out;
     Builder builder(tree, opt, max_depth, spawn_depth, progress);
     builder.plan_for_rays(opt.expected_rays, bounds.surface_area());
-    builder.build(out, events, bounds, 0, usable.size());
+    Scratch scratch(count);
+    builder.build(scratch, out, events, bounds, 0, usable.size());
     tree.nodes = std::move(out.nodes);
     tree.leaf_prims = std::move(out.prims);
   }
