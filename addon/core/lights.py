@@ -36,6 +36,16 @@ class LightParams:
             raise ValueError(f"light {self.name!r}: matrix_world must be 4x4")
 
 
+def distinct_samples(light, samples):
+    """How many of a light's `samples` differ: a point or spot without size and a sun without
+    angle send every sample along the same ray, so one is enough (the same visibility)."""
+    if light.type in ("POINT", "SPOT") and light.radius == 0.0:
+        return 1
+    if light.type == "SUN" and light.angle == 0.0:
+        return 1
+    return samples
+
+
 def _basis_around(axis):
     """Two unit vectors orthogonal to each row of `axis` (unit, (V,3)) and to each other."""
     helper = np.where(np.abs(axis[:, :1]) < 0.9, np.array([[1.0, 0, 0]]), np.array([[0, 1.0, 0]]))

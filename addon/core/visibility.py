@@ -5,7 +5,7 @@ import time
 import numpy as np
 
 from . import camera as cam
-from .lights import light_rays
+from .lights import distinct_samples, light_rays
 from .offset import occluded_from_surface
 
 MAX_RAYS_PER_BATCH = 1 << 20  # bounds memory: ~200 MB of float64 temporaries per batch
@@ -66,19 +66,21 @@ def light_visibility(tree, points, normals, lights, samples, seed=0, method="nor
     total = np.zeros(v)
     step = max(1, MAX_RAYS_PER_BATCH // samples)
     for index, light in enumerate(lights):
+        traced = distinct_samples(light, samples)  # identical samples are traced once
         for start in range(0, v, step):
             sl = slice(start, min(v, start + step))
             n = sl.stop - sl.start
-            d, tmax, w = light_rays(light, p[sl], samples, seed=seed + 7919 * index)
+            tracker.base += n * (samples - traced)  # they count as done for progress
+            d, tmax, w = light_rays(light, p[sl], traced, seed=seed + 7919 * index)
             segment = light.type != "SUN"
-            rp = np.repeat(p[sl], samples, axis=0)
-            rn = np.repeat(nrm[sl], samples, axis=0)
+            rp = np.repeat(p[sl], traced, axis=0)
+            rn = np.repeat(nrm[sl], traced, axis=0)
             flat_d = d.reshape(-1, 3)
             goal = rp + flat_d if segment else flat_d
-            rid = None if ids is None else np.repeat(ids[sl], samples)
+            rid = None if ids is None else np.repeat(ids[sl], traced)
             # Rays of weight 0 cannot add light; skip their traversal entirely.
             live = w.reshape(-1) > 0
-            free = np.zeros(n * samples, bool)
+            free = np.zeros(n * traced, bool)
             if live.any():
                 blocked = occluded_from_surface(
                     tree, rp[live], rn[live], goal[live], segment, tmax.reshape(-1)[live], method,
@@ -86,7 +88,7 @@ def light_visibility(tree, points, normals, lights, samples, seed=0, method="nor
                     run=tracker.run, **query)
                 free[live] = ~np.asarray(blocked, bool)
             tracker.base += int(np.count_nonzero(~live))  # weight-0 rays count as done for progress
-            total[sl] += (w.reshape(-1) * free).reshape(n, samples).sum(axis=1) / samples
+            total[sl] += (w.reshape(-1) * free).reshape(n, traced).sum(axis=1) / traced
     return total / len(lights)
 
 

@@ -64,10 +64,28 @@ def test_light_visibility_matches_oracle(oracle_scene, offset):
     assert np.all(rgba[:, 3] == 1.0)
     s = bpy.context.scene.sightline
     assert s.last_attribute == "LightVisibility"
+    # A point light without size sends its 4 samples along one ray: it is traced once.
     if offset == "SKIP":  # re-casts past the origin's own faces count too
-        assert s.last_rays > len(rgba) * 4
+        assert s.last_rays > len(rgba)
     else:
-        assert s.last_rays == len(rgba) * 4
+        assert s.last_rays == len(rgba)
+
+
+def test_identical_samples_are_traced_once_and_give_the_same_values(oracle_scene):
+    """16 samples of a sizeless point light give exactly the 1-sample values from 1/16 of the
+    rays; once the light has a radius, every sample is traced."""
+    g, _, _ = oracle_scene
+    s = bpy.context.scene.sightline
+    assert bpy.ops.sightline.bake_light_visibility(samples=1, attribute="One") == {"FINISHED"}
+    assert bpy.ops.sightline.bake_light_visibility(samples=16, attribute="Sixteen") == {"FINISHED"}
+    n = len(g.data.vertices)
+    assert s.last_rays == n
+    np.testing.assert_array_equal(scenes.color_values(g, "One"), scenes.color_values(g, "Sixteen"))
+    bpy.data.lights[0].shadow_soft_size = 0.3
+    assert bpy.ops.sightline.bake_light_visibility(samples=16, attribute="Soft") == {"FINISHED"}
+    assert s.last_rays == n * 16
+    soft = scenes.color_values(g, "Soft")[:, 0]
+    assert np.any((soft > 0) & (soft < 1))  # a penumbra now
 
 
 @pytest.mark.parametrize("kind", ["PERSP", "ORTHO"])

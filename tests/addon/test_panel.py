@@ -22,7 +22,7 @@ def kinds(rows, kind):
 
 def test_panel_buttons_progress_and_summary(empty_scene):
     g = scenes.grid(n=5)
-    scenes.point_light()
+    scenes.point_light(radius=0.1)  # a light with size: every sample is a ray of its own
     scenes.select_only(g)
     rows = panel_image.record(bpy.context)
     labels = [label for label, _ in kinds(rows, "operator")]

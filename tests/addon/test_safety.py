@@ -94,7 +94,8 @@ def test_cancelled_job_changes_nothing(lit_grid):
     job2 = light_job(samples=4)
     job2.run_compute()
     assert job2.error is None and job2.values is not None and job2.values.min() == 0.0
-    assert job2.tracker.fraction() == 1.0 and job2.tracker.rays == len(job2.receivers) * 4  # the panel's bar
+    # the panel's bar is full; the sizeless point light's 4 samples are one ray, traced once
+    assert job2.tracker.fraction() == 1.0 and job2.tracker.rays == len(job2.receivers)
 
 
 def test_successful_bake_replaces_the_old_attribute(lit_grid):
