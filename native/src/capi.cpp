@@ -65,6 +65,8 @@ SlStatus check_options(const SlBuildOptions& o) {
   if (o.perfect_splits != 0 && o.perfect_splits != 1)
     return fail(SL_ERROR_INVALID_ARGUMENT, "perfect_splits must be 0 or 1");
   if (o.threads < 0) return fail(SL_ERROR_INVALID_ARGUMENT, "threads must be >= 0 (0 = all cores)");
+  if (!(std::isfinite(o.expected_rays) && o.expected_rays >= 0))
+    return fail(SL_ERROR_INVALID_ARGUMENT, "expected_rays must be a finite number >= 0 (0 = any number)");
   return SL_OK;
 }
 
@@ -77,8 +79,9 @@ SlStatus check_rays(const SlTree* tree, int64_t ray_count, const float* origins,
     return fail(SL_ERROR_INVALID_ARGUMENT, "origins, directions, tmin and tmax must not be NULL");
   if ((tmin_stride != 0 && tmin_stride != 1) || (tmax_stride != 0 && tmax_stride != 1))
     return fail(SL_ERROR_INVALID_ARGUMENT, "tmin_stride and tmax_stride must be 0 (shared) or 1 (per ray)");
-  if (algorithm != SL_ALGORITHM_TA_B && algorithm != SL_ALGORITHM_TA_A)
-    return fail(SL_ERROR_INVALID_ARGUMENT, "algorithm must be SL_ALGORITHM_TA_B (0) or SL_ALGORITHM_TA_A (1)");
+  if (algorithm != SL_ALGORITHM_TA_B && algorithm != SL_ALGORITHM_TA_A && algorithm != SL_ALGORITHM_TA_B_SINGLE)
+    return fail(SL_ERROR_INVALID_ARGUMENT,
+                "algorithm must be SL_ALGORITHM_TA_B (0), SL_ALGORITHM_TA_A (1) or SL_ALGORITHM_TA_B_SINGLE (2)");
   if (threads < 0) return fail(SL_ERROR_INVALID_ARGUMENT, "threads must be >= 0 (0 = all cores)");
   return SL_OK;
 }
@@ -106,6 +109,7 @@ void sl_build_options_default(SlBuildOptions* o) {
   o->max_depth = 0;
   o->perfect_splits = 1;
   o->threads = 0;
+  o->expected_rays = 0.0;
 }
 
 SlStatus sl_tree_build(const float* vertices, int64_t vertex_count, const int32_t* triangles, int64_t triangle_count,

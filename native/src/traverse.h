@@ -64,14 +64,12 @@ inline bool clip_to_box(const Ray& r, const Box& b, float& t0, float& t1) {
 // side, without the builder listing such triangles on both sides. Away from planes the
 // decision is Havran's two comparisons.
 struct TabPoint {
-  float lo[3], hi[3];  // the computed position widened by its rounding bound, per axis
+  Float4 lo, hi;  // the computed position widened by its rounding bound, per axis (x, y, z, -)
   float t;
   uint32_t node;       // the node to visit from here on; kNoNode ends the ray
   int32_t prev;
 };
 
-// The two other axes of k without a division: (1 << k) & 3 maps 0, 1, 2 to 1, 2, 0.
-inline int next_axis(int k) { return (1 << k) & 3; }
 constexpr uint32_t kNoNode = 0xffffffffu;
 
 // o + t d carries at most ~5 float roundings relative to |o| + |t d| (t itself is computed
@@ -79,13 +77,13 @@ constexpr uint32_t kNoNode = 0xffffffffu;
 constexpr float kPointError = 1.0f / (1 << 21);
 // Along an axis with d[k] = +-0 the position is o[k] exactly, so its box has no width there:
 // a ray parallel to a plane is then on one side of it, or in it, at both ends alike.
+// All three axes at once: four-wide, but the same float operations as one axis at a time.
 inline void set_point(TabPoint& p, const Ray& r, float t) {
   const float err = kPointError * (r.max_abs_o + std::fabs(t) * r.max_abs_d);
-  for (int k = 0; k < 3; ++k) {
-    const float pos = r.o[k] + t * r.d[k];
-    p.lo[k] = pos - err * r.moving[k];
-    p.hi[k] = pos + err * r.moving[k];
-  }
+  const Float4 pos = r.o4 + t * r.d4;
+  const Float4 width = err * r.moving4;
+  p.lo = pos - width;
+  p.hi = pos + width;
 }
 
 // Stack use is bounded: the live points of a walk are its entry and the exit chain, at most
@@ -154,14 +152,8 @@ inline bool ta_b_walk(const Tree& tree, const Ray& r, Query& q, uint32_t start, 
       p.prev = prev_exit;
       p.t = t;
       p.node = far_child;
-      const float err = kPointError * (r.max_abs_o + std::fabs(t) * r.max_abs_d);
-      const int k1 = next_axis(k), k2 = next_axis(k1);
-      const float p1 = r.o[k1] + t * r.d[k1], p2 = r.o[k2] + t * r.d[k2];
+      set_point(p, r, t);
       p.lo[k] = p.hi[k] = s;  // exact: the crossing lies in the plane
-      p.lo[k1] = p1 - err * r.moving[k1];
-      p.hi[k1] = p1 + err * r.moving[k1];
-      p.lo[k2] = p2 - err * r.moving[k2];
-      p.hi[k2] = p2 + err * r.moving[k2];
       node = nodes + near_child;
     }
     if (q.leaf(tree, r, *node, stack[ex].t)) return true;
@@ -249,46 +241,56 @@ struct ClosestHit {
   float t_user = kInf;  // the same hit in the caller's units, for the answer
   int32_t prim = -1;
   float u = 0.0f, v = 0.0f;
-  float limit;  // tmax, shrinking to the best hit
+  float limit = kInf;  // tmax, shrinking to the best hit
 
+  ClosestHit() = default;
   explicit ClosestHit(float tmax) : limit(tmax) {}
+  void set_limit(float tmax) { limit = tmax; }  // in the ray's scaled units, as every t inside
 
   bool leaf(const Tree& tree, const Ray& r, const KdNode& node, float t_exit) {
     LeafList list = tree.leaf_list(node);
     for (uint32_t i = 0; i < list.count; ++i) {
       const int32_t id = int32_t(list.ids[i]);
-      TriangleHit h;
-      if (intersect_triangle(r, tree.vertex(id, 0), tree.vertex(id, 1), tree.vertex(id, 2), r.tmin, limit, h)) {
-        // Ties at equal t go to the lower id so the answer does not depend on leaf order.
-        if (h.t < t || (h.t == t && id < prim)) {
-          t = h.t;
-          t_user = h.t_user;
-          prim = id;
-          u = h.u;
-          v = h.v;
-          limit = h.t;
-        }
+      test(tree, r, id);
+    }
+    return finished(t_exit);
+  }
+  // One triangle; the packet traversal (packet.h) calls it lane by lane. False: a closer hit
+  // may still come.
+  bool test(const Tree& tree, const Ray& r, int32_t id) {
+    TriangleHit h;
+    if (intersect_triangle(r, tree.vertex(id, 0), tree.vertex(id, 1), tree.vertex(id, 2), r.tmin, limit, h)) {
+      // Ties at equal t go to the lower id so the answer does not depend on leaf order.
+      if (h.t < t || (h.t == t && id < prim)) {
+        t = h.t;
+        t_user = h.t_user;
+        prim = id;
+        u = h.u;
+        v = h.v;
+        limit = h.t;
       }
     }
-    return prim >= 0 && t <= t_exit;
+    return false;
   }
+  bool finished(float t_exit) const { return prim >= 0 && t <= t_exit; }
   bool done() const { return false; }  // a closer hit may still lie in another subtree
 };
 
 struct AnyHit {
   bool hit = false;
+  void set_limit(float) {}  // the ray's own tmax bounds the test
   bool leaf(const Tree& tree, const Ray& r, const KdNode& node, float) {
     LeafList list = tree.leaf_list(node);
-    for (uint32_t i = 0; i < list.count; ++i) {
-      const int32_t id = int32_t(list.ids[i]);
-      TriangleHit h;
-      if (intersect_triangle(r, tree.vertex(id, 0), tree.vertex(id, 1), tree.vertex(id, 2), r.tmin, r.tmax, h)) {
-        hit = true;
-        return true;
-      }
-    }
+    for (uint32_t i = 0; i < list.count; ++i)
+      if (test(tree, r, int32_t(list.ids[i]))) return true;
     return false;
   }
+  bool test(const Tree& tree, const Ray& r, int32_t id) {
+    TriangleHit h;
+    hit = intersect_triangle(r, tree.vertex(id, 0), tree.vertex(id, 1), tree.vertex(id, 2), r.tmin, r.tmax, h);
+    return hit;
+  }
+  bool finished(float) const { return hit; }
   bool done() const { return hit; }
 };
 
