@@ -107,9 +107,10 @@ class EventList {
 using EventLists = EventList[3];
 
 // Event memory of one build thread. Every node takes six lists and gives back three, so
-// reusing them spares the allocator (and, for the large lists near the root, the kernel's
-// fresh zeroed pages). Free lists wait in size classes a quarter octave apart (at most 19%
-// unused); the pool lives for one build only, so nothing stays allocated afterwards.
+// reusing them spares the allocator. Free lists wait in size classes a quarter octave apart
+// (at most 19% unused); the pool lives for one build only, so nothing stays allocated
+// afterwards. Large lists (the few nodes near the root) go back to the allocator at once:
+// kept, they would sit in classes no later node asks for, and double the build's memory.
 class BufferPool {
  public:
   EventList take(size_t n) {
@@ -125,15 +126,16 @@ class BufferPool {
     list.resize_discard(n);
     return list;
   }
-  // A list too small for any class (only a root list can be) is freed.
+  // A list too small for any class (only a root list can be) or too large to keep is freed.
   void give(EventList& list) {
     const size_t cap = list.capacity();
-    if (cap >= class_capacity(0)) free_[class_within(cap)].push_back(std::move(list));
+    if (cap >= class_capacity(0) && cap <= kKeepEvents) free_[class_within(cap)].push_back(std::move(list));
     list = EventList();
   }
 
  private:
   static constexpr int kSteps = 4;  // classes per octave
+  static constexpr size_t kKeepEvents = size_t(1) << 16;  // 512 KB
   // 16, 20, 24, 28, 32, 40, 48, 56, 64, 80, ...: strictly increasing.
   static size_t class_capacity(int c) { return size_t(kSteps + c % kSteps) << (c / kSteps + 2); }
   static int octave_start(size_t n) {  // the first class of n's octave (n >= 16)
