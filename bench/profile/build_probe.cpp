@@ -5,9 +5,9 @@
 //
 //   build_probe PREFIX [RUNS] [key=value ...]
 // PREFIX.V holds float32 vertices (n x 3), PREFIX.T int32 triangles (m x 3). Keys:
-// ct, ci, bonus, leaf, depth, perfect, threads (the SlBuildOptions fields; threads=1 unless
-// given). Prints: triangles, median CPU seconds, median and least CPU s per million
-// triangles, hashes, stats.
+// ct, ci, bonus, leaf, depth, perfect, threads, rays (the SlBuildOptions fields, rays for
+// expected_rays; threads=1 unless given). Prints: triangles, median CPU seconds, median and
+// least CPU s per million triangles, hashes, stats.
 #include <algorithm>
 #include <cstdio>
 #include <cstdlib>
@@ -85,6 +85,7 @@ bool set_option(SlBuildOptions& o, const char* arg) {
   else if (key == "depth") o.max_depth = int32_t(v);
   else if (key == "perfect") o.perfect_splits = int32_t(v);
   else if (key == "threads") o.threads = int32_t(v);
+  else if (key == "rays") o.expected_rays = v;
   else return false;
   return true;
 }

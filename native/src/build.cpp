@@ -107,9 +107,10 @@ class EventList {
 using EventLists = EventList[3];
 
 // Event memory of one build thread. Every node takes six lists and gives back three, so
-// reusing them spares the allocator (and, for the large lists near the root, the kernel's
-// fresh zeroed pages). Free lists wait in size classes a quarter octave apart (at most 19%
-// unused); the pool lives for one build only, so nothing stays allocated afterwards.
+// reusing them spares the allocator. Free lists wait in size classes a quarter octave apart
+// (at most 19% unused); the pool lives for one build only, so nothing stays allocated
+// afterwards. Large lists (the few nodes near the root) go back to the allocator at once:
+// kept, they would sit in classes no later node asks for, and double the build's memory.
 class BufferPool {
  public:
   EventList take(size_t n) {
@@ -125,15 +126,16 @@ class BufferPool {
     list.resize_discard(n);
     return list;
   }
-  // A list too small for any class (only a root list can be) is freed.
+  // A list too small for any class (only a root list can be) or too large to keep is freed.
   void give(EventList& list) {
     const size_t cap = list.capacity();
-    if (cap >= class_capacity(0)) free_[class_within(cap)].push_back(std::move(list));
+    if (cap >= class_capacity(0) && cap <= kKeepEvents) free_[class_within(cap)].push_back(std::move(list));
     list = EventList();
   }
 
  private:
   static constexpr int kSteps = 4;  // classes per octave
+  static constexpr size_t kKeepEvents = size_t(1) << 16;  // 512 KB
   // 16, 20, 24, 28, 32, 40, 48, 56, 64, 80, ...: strictly increasing.
   static size_t class_capacity(int c) { return size_t(kSteps + c % kSteps) << (c / kSteps + 2); }
   static int octave_start(size_t n) {  // the first class of n's octave (n >= 16)
@@ -180,29 +182,40 @@ inline void put_events(Event** out, uint32_t tri, const Box& b) {
   }
 }
 
+// radix_key packed for `tri_bits`-bit triangle ids: position, type, triangle in 34 +
+// tri_bits bits, in the same order.
+inline uint64_t packed_key(const Event& e, int tri_bits) {
+  const uint64_t key = radix_key(e);
+  return (key >> 32) << (tri_bits + 2) | uint64_t(e.type()) << tri_bits | e.tri();
+}
+
 // Sorts `in` by event_less into `out` (of the same size), using `in` as scratch: an LSD radix
-// sort, a byte at a time, skipping bytes that all events share. No two events of a list
-// compare equal (one per triangle and type), so this is the order std::sort gives. Does not
-// allocate (the root's sorting threads must not throw).
-void radix_sort(std::vector<Event>& in, EventList& out) {
+// sort on packed keys, 11 bits at a time, skipping digits that all events share. No two
+// events of a list compare equal (one per triangle and type), so this is the order std::sort
+// gives. Does not allocate (the root's sorting threads must not throw).
+void radix_sort(std::vector<Event>& in, EventList& out, int tri_bits) {
+  constexpr int kDigit = 11, kBuckets = 1 << kDigit;
+  const int passes = (34 + tri_bits + kDigit - 1) / kDigit;  // at most 6
   const size_t n = in.size();
-  size_t count[8][256] = {};
+  static_assert(sizeof(uint32_t) * 6 * kBuckets <= 64 * 1024, "the counts stay on the stack");
+  uint32_t count[6][kBuckets] = {};  // n < 2^31
   for (const Event& e : in) {
-    const uint64_t key = radix_key(e);
-    for (int d = 0; d < 8; ++d) ++count[d][(key >> (8 * d)) & 255];
+    const uint64_t key = packed_key(e, tri_bits);
+    for (int d = 0; d < passes; ++d) ++count[d][(key >> (kDigit * d)) & (kBuckets - 1)];
   }
   Event* src = in.data();
   Event* dst = out.data();
-  for (int d = 0; d < 8; ++d) {
-    size_t* c = count[d];
-    if (n == 0 || c[(radix_key(src[0]) >> (8 * d)) & 255] == n) continue;  // one value: order stays
-    size_t sum = 0;
-    for (int v = 0; v < 256; ++v) {
-      const size_t here = c[v];
+  for (int d = 0; d < passes; ++d) {
+    uint32_t* c = count[d];
+    const int shift = kDigit * d;
+    if (n == 0 || c[(packed_key(src[0], tri_bits) >> shift) & (kBuckets - 1)] == n) continue;  // order stays
+    uint32_t sum = 0;
+    for (int v = 0; v < kBuckets; ++v) {
+      const uint32_t here = c[v];
       c[v] = sum;
       sum += here;
     }
-    for (size_t i = 0; i < n; ++i) dst[c[(radix_key(src[i]) >> (8 * d)) & 255]++] = src[i];
+    for (size_t i = 0; i < n; ++i) dst[c[(packed_key(src[i], tri_bits) >> shift) & (kBuckets - 1)]++] = src[i];
     std::swap(src, dst);
   }
   if (src != out.data()) std::copy(src, src + n, out.data());
@@ -241,7 +254,7 @@ class Builder {
   void build(Scratch& scratch, Subtree& out, EventLists& events, const Box& voxel, int depth, size_t count) {
     if (progress_ && __atomic_load_n(&progress_->cancel, __ATOMIC_RELAXED)) throw BuildCancelled();
     Split split;
-    if (count > size_t(std::max(0, opt_.max_leaf_size)) && depth < max_depth_) split = find_split(events, voxel, count);
+    if (!leaf_without_sweep(count, depth)) split = find_split(events, voxel, count);
     if (split.axis >= 0 && !pays_for_its_build(split, voxel, count)) split.axis = -1;
     if (split.axis < 0 || !(split.cost < double(opt_.intersection_cost) * double(count))) {
       make_leaf(scratch, out, events[0]);
@@ -254,7 +267,7 @@ class Builder {
 
     EventLists left, right;
     size_t left_count = 0, right_count = 0;
-    split_events(scratch, events, split, left_voxel, right_voxel, left, right, left_count, right_count);
+    split_events(scratch, events, split, depth + 1, left_voxel, right_voxel, left, right, left_count, right_count);
 
     const uint32_t index = uint32_t(out.nodes.size());
     out.nodes.push_back(KdNode::inner(split.axis, split.pos));
@@ -327,6 +340,11 @@ class Builder {
   int max_depth_;
   int spawn_depth_;
   SlProgress* progress_;
+
+  // Whether a node becomes a leaf without looking for a split.
+  bool leaf_without_sweep(size_t count, int depth) const {
+    return !(count > size_t(std::max(0, opt_.max_leaf_size)) && depth < max_depth_);
+  }
 
   static void make_leaf(Scratch& scratch, Subtree& out, const EventList& axis0) {
     std::vector<uint32_t>& ids = scratch.ids;
@@ -413,6 +431,13 @@ class Builder {
     return best;
   }
 
+
+  // The bounds of triangle `tri` in one child: the same as child_bounds gives it.
+  Box one_child_bounds(uint32_t tri, const Box& voxel) const {
+    const float *p0 = tree_.vertex(int32_t(tri), 0), *p1 = tree_.vertex(int32_t(tri), 1),
+                *p2 = tree_.vertex(int32_t(tri), 2);
+    return opt_.perfect_splits ? clip_triangle_bounds(p0, p1, p2, voxel) : overlap_bounds(p0, p1, p2, voxel);
+  }
 
   // The bounds of triangle `tri` in each child.
   void child_bounds(uint32_t tri, int axis, const Box& left_voxel, const Box& right_voxel, Box& left,
@@ -520,9 +545,13 @@ class Builder {
     *list.end() = Event{kInf, ~0u};
   }
 
-  void split_events(Scratch& scratch, EventLists& events, const Split& split, const Box& left_voxel,
-                    const Box& right_voxel, EventLists& left, EventLists& right, size_t& left_count,
-                    size_t& right_count) const {
+  // A child that becomes a leaf without a sweep reads only the triangle ids of its axis-0
+  // list (make_leaf). Its straddling triangles then need no clipping: each gets one stand-in
+  // start event there (at -inf, so they merge in first), and when both children are such
+  // leaves, axes 1 and 2 are not split at all.
+  void split_events(Scratch& scratch, EventLists& events, const Split& split, int child_depth,
+                    const Box& left_voxel, const Box& right_voxel, EventLists& left, EventLists& right,
+                    size_t& left_count, size_t& right_count) const {
     uint8_t* side = scratch.side.data();
     const int k = split.axis;
     size_t left_only = 0, right_only = 0;
@@ -531,6 +560,10 @@ class Builder {
     std::vector<uint32_t>& both = scratch.both;
     both.clear();
     classify(events[k], split, side, left_only, right_only, both);
+    left_count = left_only + both.size();
+    right_count = right_only + both.size();
+    const bool left_leaf = leaf_without_sweep(left_count, child_depth);
+    const bool right_leaf = leaf_without_sweep(right_count, child_depth);
     // New events of the shared triangles, clipped to each child, sorted, each list with room
     // for its sentinel.
     EventList* new_left = scratch.new_left;
@@ -544,24 +577,34 @@ class Builder {
       put_right[a] = new_right[a].data();
     }
     for (uint32_t t : both) {
-      Box lb, rb;
-      child_bounds(t, k, left_voxel, right_voxel, lb, rb);
-      put_events(put_left, t, lb);
-      put_events(put_right, t, rb);
+      if (!left_leaf && !right_leaf) {
+        Box lb, rb;
+        child_bounds(t, k, left_voxel, right_voxel, lb, rb);
+        put_events(put_left, t, lb);
+        put_events(put_right, t, rb);
+        continue;
+      }
+      if (left_leaf) *put_left[0]++ = {-kInf, (kStart << 30) | t};
+      else put_events(put_left, t, one_child_bounds(t, left_voxel));
+      if (right_leaf) *put_right[0]++ = {-kInf, (kStart << 30) | t};
+      else put_events(put_right, t, one_child_bounds(t, right_voxel));
     }
     for (int a = 0; a < 3; ++a) {
       finish_extra(new_left[a], put_left[a], scratch.keys);
       finish_extra(new_right[a], put_right[a], scratch.keys);
     }
+    const bool only_axis0 = left_leaf && right_leaf;
     for (int a = 0; a < 3; ++a)
-      if (a != k)
+      if (a != k && !(only_axis0 && a != 0))
         fill_children<false>(events[a], side, scratch.pool, left_only, right_only, new_left[a], new_right[a], left[a],
                              right[a]);
     // The split axis last: it sets the flags back for the next node.
-    fill_children<true>(events[k], side, scratch.pool, left_only, right_only, new_left[k], new_right[k], left[k],
-                        right[k]);
-    left_count = left_only + both.size();
-    right_count = right_only + both.size();
+    if (!only_axis0 || k == 0) {
+      fill_children<true>(events[k], side, scratch.pool, left_only, right_only, new_left[k], new_right[k], left[k],
+                          right[k]);
+    } else {
+      for (const Event& e : events[k]) side[e.tri()] = kBoth;
+    }
     for (EventList& list : events) scratch.pool.give(list);
   }
 
@@ -655,6 +698,8 @@ void build_tree(Tree& tree, SlProgress* progress) {
     int threads = opt.threads > 0 ? opt.threads : int(hw);
     EventLists events;
     for (int k = 0; k < 3; ++k) events[k].resize_discard(initial[k].size());
+    int tri_bits = 1;  // enough for every triangle id
+    while ((size_t(1) << tri_bits) < count) ++tri_bits;
     // Axes 1 and 2 sort on their own threads where one can be started (under a memory limit
     // it may not: that axis is then sorted here). Nothing below throws while one runs.
     std::thread sorters[2];
@@ -662,14 +707,14 @@ void build_tree(Tree& tree, SlProgress* progress) {
       bool started = false;
       if (threads > 1) {
         try {
-          sorters[k - 1] = std::thread([&initial, &events, k] { radix_sort(initial[k], events[k]); });
+          sorters[k - 1] = std::thread([&initial, &events, k, tri_bits] { radix_sort(initial[k], events[k], tri_bits); });
           started = true;
         } catch (...) {
         }
       }
-      if (!started) radix_sort(initial[k], events[k]);
+      if (!started) radix_sort(initial[k], events[k], tri_bits);
     }
-    radix_sort(initial[0], events[0]);
+    radix_sort(initial[0], events[0], tri_bits);
     for (auto& th : sorters)
       if (th.joinable()) th.join();
     for (auto& list : initial) std::vector<Event>().swap(list);
