@@ -613,7 +613,9 @@ class Builder {
     const uint32_t prim_base = uint32_t(out.prims.size());
     for (KdNode n : sub.nodes) {
       if (!n.is_leaf()) n.set_above_child(n.above_child() + node_base);
-      else if (n.prim_count() > 1) n.word += prim_base;
+      // Every leaf but a one-triangle one holds an offset into the list, empty ones included
+      // (never read): shifted alike, a tree built on threads equals the serial one bit for bit.
+      else if (n.prim_count() != 1) n.word += prim_base;
       out.nodes.push_back(n);
     }
     out.prims.insert(out.prims.end(), sub.prims.begin(), sub.prims.end());
