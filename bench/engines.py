@@ -54,6 +54,11 @@ class Sightline:
         st = self.tree.stats
         # build_cpu_s: CPU seconds of all threads (independent of the machine's load)
         self.build_info = dict(build_s=st["build_seconds"], build_wall_s=wall, build_cpu_s=cpu, bytes=st["bytes"], stats=st)
+        if self.options.get("threads") is None:
+            # the same tree on one core: its thread-CPU time is the build target's measure
+            c0 = time.thread_time()
+            sk.KDTree(V, T, **{**self.options, "threads": 1}).close()
+            self.build_info["build_1core_s"] = time.thread_time() - c0
         return self.build_info
 
     def run(self, rays):

@@ -101,7 +101,8 @@ LEAN = "sightline TAB, tree for its rays"  # built with expected_rays = the rays
 
 def lean_table(rows):
     """The tree built for the rays it traces against the full tree and embreex: build, bytes,
-    speed, and build plus all four ray sets end to end (wall clock)."""
+    speed, and end to end: the build plus one set of rays (the count the tree was built for),
+    averaged over the four sets (wall clock)."""
     idx = _index(rows)
     out = []
     for s in _scenes(rows):
@@ -116,7 +117,7 @@ def lean_table(rows):
         def total(rs_rows):
             if not all(rs_rows) or any(r.get("build_s") is None for r in rs_rows):
                 return None
-            return rs_rows[0]["build_s"] + sum(r["n_rays"] / (r["mrays"] * 1e6) for r in rs_rows)
+            return rs_rows[0]["build_s"] + sum(r["n_rays"] / (r["mrays"] * 1e6) for r in rs_rows) / len(rs_rows)
         f0, l0 = full[0], lean[0]
         out.append([s, f0["build_s"], l0["build_s"], f0["bytes_per_tri"], l0["bytes_per_tri"], _geomean(ratios),
                     total(full), total(lean), total(emb) if all(emb) else None])
@@ -128,9 +129,10 @@ def build_table(rows):
     for r in _main_rows(rows):
         if r["engine"].startswith("sightline") and r["threads"] == 1 and r["scene"] not in done and r["bytes"]:
             done.add(r["scene"])
-            cpu = r.get("build_cpu_s")
+            cpu, one = r.get("build_cpu_s"), r.get("build_1core_s")
             out.append([r["scene"], r["triangles"], r["build_s"], r["build_s"] / r["triangles"] * 1e6,
-                        cpu / r["triangles"] * 1e6 if cpu else None, r["bytes_per_tri"]])
+                        cpu / r["triangles"] * 1e6 if cpu else None,
+                        one / r["triangles"] * 1e6 if one else None, r["bytes_per_tri"]])
     return out
 
 
@@ -246,19 +248,22 @@ def markdown(rows, offset_rows, info, png, bake=None):
                   _table(["scene", *RAYSETS, "geomean"], work_efficiency(rows, "sightline TAB", cores)), ""]
             L += [f"## Threads: Embree C API {cores} threads / 1 thread (for scale)", "",
                   _table(["scene", *RAYSETS, "geomean"], ratio_table(rows, "Embree C API", cores, "Embree C API", 1)), ""]
-        L += ["## Build (sightline, default settings; targets: <= 2 s per million triangles, <= 40 bytes per triangle)", "",
-              "`build s` is the tree's own wall-clock figure; `CPU s per M` counts the CPU time of all the "
-              "process's threads during the build, which the machine's load does not change.", "",
-              _table(["scene", "triangles", "build s", "s per M triangles", "CPU s per M triangles", "bytes per triangle"],
-                     build_table(rows)), ""]
+        L += ["## Build (sightline, default settings; targets: <= 2 s per million triangles on one core, "
+              "<= 40 bytes per triangle)", "",
+              "`build s` is the tree's own wall-clock figure on all cores; `CPU s per M` counts the CPU time "
+              "of all the process's threads during that build, which the machine's load does not change; "
+              "`1 core s per M` is the same tree built with `threads=1`, in that thread's CPU time.", "",
+              _table(["scene", "triangles", "build s", "s per M triangles", "CPU s per M triangles",
+                      "1 core s per M triangles", "bytes per triangle"], build_table(rows)), ""]
         lean = lean_table(rows)
         if lean:
             n = next(r["n_rays"] for r in rows if r["engine"] == LEAN)
             L += [f"## A tree for the rays it traces (`expected_rays={n}`, TA_B, 1 thread for rays)", "",
                   "The build stops where a split would cost more to build than it saves the rays the set "
                   "traces. `rays lean/full`: speed of the lean tree over the full one (thread-CPU, geomean "
-                  "over the four sets). End to end: build plus the four sets of rays, wall clock "
-                  "(embreex: its scene commit plus the same rays).", "",
+                  "over the four sets). End to end: the build plus one set of rays, the number the lean tree "
+                  "was built for, averaged over the four sets, wall clock (embreex: its scene commit plus "
+                  "the same rays).", "",
                   _table(["scene", "build s full", "build s lean", "bytes/tri full", "bytes/tri lean",
                           "rays lean/full", "end to end s full", "end to end s lean", "end to end s embreex"],
                          lean), ""]

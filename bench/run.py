@@ -97,6 +97,7 @@ class Bench:
         r = dict(scene=scene.label, family=scene.name, triangles=len(scene.T), rays=rs.name, n_rays=len(rs),
                  engine=engine_name, threads=threads, settings=settings, mrays=mrays,
                  build_s=build.get("build_s"), build_cpu_s=build.get("build_cpu_s"), bytes=build.get("bytes"),
+                 build_1core_s=build.get("build_1core_s"),
                  note=note, **err)
         r["bytes_per_tri"] = r["bytes"] / max(1, len(scene.T)) if r["bytes"] else None
         self.rows.append(r)
