@@ -56,11 +56,17 @@ typedef struct SlBuildOptions {
   double expected_rays;    /* rays the tree is built for; 0 = any number (the full SAH tree).
                               Given, a split must also save more ray work than it costs to
                               build, so a tree for few rays (a bake) stops earlier */
+  /* A box holding every ray segment the tree will trace, or min > max (the default) for any
+   * ray. Given, triangles that cannot meet the box (their bounds miss it, or their plane
+   * passes by it) are left out of the tree. */
+  float ray_box_min[3];
+  float ray_box_max[3];
 } SlBuildOptions;
 
 typedef struct SlTreeStats {
   int64_t triangles;            /* triangles given */
   int64_t degenerate_triangles; /* never hit: zero area, NaN or Inf */
+  int64_t culled_triangles;     /* outside the reach of ray_box, left out */
   int64_t nodes;                /* inner + leaf */
   int64_t leaves;
   int64_t empty_leaves;

@@ -658,6 +658,40 @@ void collect_stats(const Tree& tree, uint32_t index, const Box& voxel, int depth
 
 }  // namespace
 
+namespace {
+
+// Whether triangle a b c can meet the box [lo, hi], which holds every ray segment to be traced:
+// a segment lies in the box, so a triangle whose bounds miss the box, or whose plane leaves the
+// whole box on one side, meets none (a ground plane under a bake's receivers, lit from above).
+// In double, and kept unless the box clears it by a margin 1e7 times double's rounding of these
+// quantities, so no triangle a ray could meet is left out.
+bool may_meet_box(const float* a, const float* b, const float* c, const float* lo, const float* hi) {
+  constexpr double kMargin = 1e-9;
+  double size = 0.0;
+  for (int k = 0; k < 3; ++k) size = std::max(size, std::max(std::fabs(double(lo[k])), std::fabs(double(hi[k]))));
+  for (int k = 0; k < 3; ++k) {
+    const double tlo = std::min(double(a[k]), std::min(double(b[k]), double(c[k])));
+    const double thi = std::max(double(a[k]), std::max(double(b[k]), double(c[k])));
+    const double slack = kMargin * std::max(size, std::max(std::fabs(tlo), std::fabs(thi)));
+    if (tlo > hi[k] + slack || thi < lo[k] - slack) return false;
+  }
+  double e1[3], e2[3], to_center[3], half[3];
+  for (int k = 0; k < 3; ++k) {
+    e1[k] = double(b[k]) - a[k];
+    e2[k] = double(c[k]) - a[k];
+    to_center[k] = 0.5 * (double(lo[k]) + hi[k]) - a[k];
+    half[k] = 0.5 * (double(hi[k]) - lo[k]);
+  }
+  const double n[3] = {e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2], e1[0] * e2[1] - e1[1] * e2[0]};
+  const double s = n[0] * to_center[0] + n[1] * to_center[1] + n[2] * to_center[2];    // the centre's side
+  const double r = std::fabs(n[0]) * half[0] + std::fabs(n[1]) * half[1] + std::fabs(n[2]) * half[2];  // reach
+  auto norm = [](const double* v) { return std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]); };
+  const double margin = kMargin * norm(e1) * norm(e2) * (norm(to_center) + norm(half));
+  return s - r <= margin && s + r >= -margin;
+}
+
+}  // namespace
+
 void build_tree(Tree& tree, SlProgress* progress) {
   const auto start = std::chrono::steady_clock::now();
   const SlBuildOptions& opt = tree.options;
@@ -668,6 +702,7 @@ void build_tree(Tree& tree, SlProgress* progress) {
   stats.triangles = int64_t(count);
 
   // Bounds of every usable triangle, and the root's events.
+  const bool with_ray_box = ray_box_given(opt);
   std::vector<uint32_t> usable;
   usable.reserve(count);
   Box bounds;
@@ -675,6 +710,10 @@ void build_tree(Tree& tree, SlProgress* progress) {
     const float *a = tree.vertex(int32_t(t), 0), *b = tree.vertex(int32_t(t), 1), *c = tree.vertex(int32_t(t), 2);
     if (degenerate(a, b, c)) {
       ++stats.degenerate_triangles;
+      continue;
+    }
+    if (with_ray_box && !may_meet_box(a, b, c, opt.ray_box_min, opt.ray_box_max)) {
+      ++stats.culled_triangles;
       continue;
     }
     usable.push_back(uint32_t(t));

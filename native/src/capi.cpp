@@ -67,6 +67,15 @@ SlStatus check_options(const SlBuildOptions& o) {
   if (o.threads < 0) return fail(SL_ERROR_INVALID_ARGUMENT, "threads must be >= 0 (0 = all cores)");
   if (!(std::isfinite(o.expected_rays) && o.expected_rays >= 0))
     return fail(SL_ERROR_INVALID_ARGUMENT, "expected_rays must be a finite number >= 0 (0 = any number)");
+  if (sl::ray_box_given(o)) {
+    for (int k = 0; k < 3; ++k)
+      if (!(std::isfinite(o.ray_box_min[k]) && std::isfinite(o.ray_box_max[k])))
+        return fail(SL_ERROR_INVALID_ARGUMENT, "ray_box_min and ray_box_max must be finite (or min > max for none)");
+  } else {
+    for (int k = 0; k < 3; ++k)
+      if (std::isnan(o.ray_box_min[k]) || std::isnan(o.ray_box_max[k]))
+        return fail(SL_ERROR_INVALID_ARGUMENT, "ray_box_min and ray_box_max must not be NaN");
+  }
   return SL_OK;
 }
 
@@ -110,6 +119,10 @@ void sl_build_options_default(SlBuildOptions* o) {
   o->perfect_splits = 1;
   o->threads = 0;
   o->expected_rays = 0.0;
+  for (int k = 0; k < 3; ++k) {
+    o->ray_box_min[k] = INFINITY;  // an empty box: rays go anywhere
+    o->ray_box_max[k] = -INFINITY;
+  }
 }
 
 SlStatus sl_tree_build(const float* vertices, int64_t vertex_count, const int32_t* triangles, int64_t triangle_count,

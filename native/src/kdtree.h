@@ -78,6 +78,12 @@ struct Tree {
   const float* vertex(int32_t triangle, int corner) const { return corners.data() + 9 * size_t(triangle) + 3 * corner; }
 };
 
+// True when the options give a ray box (min <= max on every axis).
+inline bool ray_box_given(const SlBuildOptions& o) {
+  return o.ray_box_min[0] <= o.ray_box_max[0] && o.ray_box_min[1] <= o.ray_box_max[1] &&
+         o.ray_box_min[2] <= o.ray_box_max[2];
+}
+
 // Thrown by build_tree when SlProgress::cancel is set.
 struct BuildCancelled : std::exception {
   const char* what() const noexcept override { return "build cancelled"; }

@@ -30,6 +30,8 @@ class BuildOptionsC(ctypes.Structure):
         ("perfect_splits", ctypes.c_int32),
         ("threads", ctypes.c_int32),
         ("expected_rays", ctypes.c_double),
+        ("ray_box_min", ctypes.c_float * 3),
+        ("ray_box_max", ctypes.c_float * 3),
     ]
 
 
@@ -37,6 +39,7 @@ class TreeStatsC(ctypes.Structure):
     _fields_ = [
         ("triangles", ctypes.c_int64),
         ("degenerate_triangles", ctypes.c_int64),
+        ("culled_triangles", ctypes.c_int64),
         ("nodes", ctypes.c_int64),
         ("leaves", ctypes.c_int64),
         ("empty_leaves", ctypes.c_int64),

@@ -92,16 +92,40 @@ BUILD_OPTION_TYPES = {
 def default_build_options():
     c = _abi.BuildOptionsC()
     _abi.lib().sl_build_options_default(ctypes.byref(c))
-    return {name: kind(getattr(c, name)) for name, kind in BUILD_OPTION_TYPES.items()}
+    options = {name: kind(getattr(c, name)) for name, kind in BUILD_OPTION_TYPES.items()}
+    options["ray_box"] = None  # any ray
+    return options
+
+
+def _ray_box(value, c):
+    """ray_box: None (any ray) or (lo, hi), two 3-vectors holding every ray segment."""
+    if value is None:
+        return
+    try:
+        lo, hi = (np.asarray(v, np.float64) for v in value)
+    except (TypeError, ValueError):
+        raise TypeError(f"build option ray_box must be None or (lo, hi) with two 3-vectors, got {value!r}") from None
+    if lo.shape != (3,) or hi.shape != (3,):
+        raise TypeError(f"build option ray_box must be None or (lo, hi) with two 3-vectors, got {value!r}")
+    if not (np.all(np.isfinite(lo)) and np.all(np.isfinite(hi)) and np.all(lo <= hi)):
+        raise ValueError(f"build option ray_box must have finite lo <= hi on every axis, got {value!r}")
+    # Rounded outward to float32, so the box still holds every segment.
+    lo32 = np.nextafter(lo.astype(np.float32), np.float32(-np.inf))
+    hi32 = np.nextafter(hi.astype(np.float32), np.float32(np.inf))
+    c.ray_box_min[:] = [float(x) for x in lo32]
+    c.ray_box_max[:] = [float(x) for x in hi32]
 
 
 def _build_options(options):
     c = _abi.BuildOptionsC()
     _abi.lib().sl_build_options_default(ctypes.byref(c))
     for name, value in options.items():
+        if name == "ray_box":
+            _ray_box(value, c)
+            continue
         kind = BUILD_OPTION_TYPES.get(name)
         if kind is None:
-            raise TypeError(f"unknown build option {name!r}; known: {', '.join(BUILD_OPTION_TYPES)}")
+            raise TypeError(f"unknown build option {name!r}; known: {', '.join(BUILD_OPTION_TYPES)}, ray_box")
         if name == "threads" and value is None:
             value = 0
         if kind is bool:
@@ -131,7 +155,9 @@ class KDTree:
     traversal_cost, intersection_cost, empty_bonus, max_leaf_size, max_depth,
     perfect_splits, threads (None or 0 = all cores), expected_rays (0 = any number; given,
     the tree stops subdividing where a split would cost more to build than it saves those
-    rays). The tree is immutable and safe to query from many threads at once.
+    rays), ray_box (None, or (lo, hi) holding every ray segment to be traced: triangles that
+    cannot meet it are left out; stats["culled_triangles"] counts them). The tree is immutable
+    and safe to query from many threads at once.
     """
 
     def __init__(self, vertices, triangles, progress=None, **build_options):
