@@ -22,16 +22,19 @@ def kd():
     return importlib.import_module("sightline_kd")
 
 
-def build_tree(geometry, progress=None, expected_rays=0):
+def build_tree(geometry, progress=None, expected_rays=0, ray_box=None):
     """A KDTree over exported geometry, or None for an empty scene (nothing can block).
 
     expected_rays: how many rays the tree is built for (0 = any number). A bake or a cast
     knows, and a tree for 100k rays over 200k triangles stops subdividing where a split would
     cost more to build than it saves those rays: the same answers, built 2 to 6 times faster.
+    ray_box: (lo, hi) holding every ray segment, or None; triangles no ray can reach (a ground
+    plane under the receivers, lit from above) are left out of the tree.
     """
     if geometry.triangle_count == 0:
         return None
-    return kd().KDTree(geometry.vertices, geometry.triangles, progress=progress, expected_rays=float(expected_rays))
+    return kd().KDTree(geometry.vertices, geometry.triangles, progress=progress, expected_rays=float(expected_rays),
+                       ray_box=ray_box)
 
 
 class EmptyTree:

@@ -80,7 +80,6 @@ def library_bake(grid, light):
         Ts.append(t.reshape(-1, 3) + base)
         base += len(v)
     mesh = grid.data
-    tree = sk.KDTree(np.concatenate(Vs), np.concatenate(Ts), expected_rays=len(mesh.vertices))  # as the operator
     P = np.empty(len(mesh.vertices) * 3, np.float32)
     mesh.attributes["position"].data.foreach_get("vector", P)
     P = P.reshape(-1, 3) @ np.array(grid.matrix_world)[:3, :3].T + np.array(grid.matrix_world)[:3, 3]
@@ -91,6 +90,10 @@ def library_bake(grid, light):
     side = np.sign(np.einsum("ij,ij->i", L - P, N))[:, None]
     O = _offset_rtg(P.astype(np.float64), N * np.where(side == 0, 1, side))
     D = (L.astype(np.float32) - O).astype(np.float32)
+    ends = O.astype(np.float64) + D.astype(np.float64)
+    box = (np.minimum(O.min(0), ends.min(0)), np.maximum(O.max(0), ends.max(0)))  # holds every segment
+    # As the operator: a tree for this many rays, without what none of them can reach
+    tree = sk.KDTree(np.concatenate(Vs), np.concatenate(Ts), expected_rays=len(O), ray_box=box)
     lit = ~tree.occluded(O, D, tmax=1.0)
     rgba = np.ones((len(P), 4), np.float32)
     rgba[:, :3] = lit[:, None]

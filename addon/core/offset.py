@@ -44,34 +44,81 @@ def offset_along_normal(points, normals, directions, magnitude=1.0):
     return np.where(near_zero, p + np.float32(_FLOAT_SCALE * magnitude) * n, moved).astype(np.float32)
 
 
+class SurfaceRays:
+    """Rays that start on a surface, offset by `method` and ready for the native query: float32
+    origins o, directions d, bounds tmin and tmax ("skip" keeps the surface points)."""
+
+    def __init__(self, method, o, d, tmin, tmax):
+        self.method, self.o, self.d, self.tmin, self.tmax = method, o, d, tmin, tmax
+
+    def __len__(self):
+        return len(self.o)
+
+    def box(self):
+        """(lo, hi) holding every segment o + t d, t in [tmin, tmax], or None if a ray is
+        unbounded. From the float32 values the query gets, in float64."""
+        if len(self.o) == 0:
+            return None
+        t1 = np.broadcast_to(np.asarray(self.tmax, np.float64), (len(self.o),))
+        if not np.all(np.isfinite(t1)):
+            return None
+        o, d = self.o.astype(np.float64), self.d.astype(np.float64)
+        t0 = np.broadcast_to(np.asarray(self.tmin, np.float64), (len(self.o),))
+        ends = [o + t0[:, None] * d, o + t1[:, None] * d]
+        return np.minimum(*[e.min(axis=0) for e in ends]), np.maximum(*[e.max(axis=0) for e in ends])
+
+
+def prepare_from_surface(points, normals, targets_or_dirs, is_segment, tmax, method, magnitude):
+    """The rays occluded_from_surface traces (see there), without tracing them."""
+    if method not in METHODS:
+        raise ValueError(f"offset method must be one of {METHODS}, got {method!r}")
+    p = np.asarray(points, np.float64)
+    goal = np.asarray(targets_or_dirs, np.float64)
+    tmax = np.broadcast_to(np.asarray(tmax, np.float64), (len(p),)).astype(np.float32)
+    if method == "normal":
+        d_guess = goal - p if is_segment else goal
+        o = offset_along_normal(p, normals, d_guess, magnitude)
+        d = goal - o if is_segment else goal
+        return SurfaceRays(method, o, d.astype(np.float32), np.float32(0.0), tmax)
+    d = goal - p if is_segment else goal
+    if method == "epsilon":
+        length = np.linalg.norm(d, axis=1)
+        with np.errstate(divide="ignore"):
+            tmin = np.where(length > 0, EPSILON / np.maximum(length, 1e-300), np.inf)
+        return SurfaceRays(method, p.astype(np.float32), d.astype(np.float32), tmin.astype(np.float32), tmax)
+    return SurfaceRays(method, p.astype(np.float32), d.astype(np.float32), np.float32(0.0), tmax)
+
+
+def occluded_prepared(tree, rays, receiver_ids=None, triangles=None, run=None, **query):
+    """Occlusion of prepared SurfaceRays."""
+    run = run or (lambda fn, n, *a, **k: fn(*a, **k))
+    if rays.method == "skip":
+        return _occluded_skipping_own(tree, rays.o, rays.d, rays.tmax, receiver_ids, triangles, run, **query)
+    return run(tree.occluded, len(rays), rays.o, rays.d, tmin=rays.tmin, tmax=rays.tmax, **query)
+
+
 def occluded_from_surface(tree, points, normals, targets_or_dirs, is_segment, tmax, method,
-                          receiver_ids=None, triangles=None, run=None, **query):
+                          receiver_ids=None, triangles=None, run=None, magnitude=None, **query):
     """Occlusion of rays that start on a surface.
 
     points, normals: (N,3) per ray. targets_or_dirs: segment end points when is_segment (then
     the ray covers t in [0, tmax] of target - origin, tmax <= 1), else directions.
     receiver_ids: (N,) global vertex index of each origin (for "skip"; -1 = not in the scene).
     run(fn, n, *args, **kw): calls a native query, so a caller can track progress.
+    magnitude: the scene's magnitude for the "normal" offset (default: from the tree's bounds).
     """
-    if method not in METHODS:
-        raise ValueError(f"offset method must be one of {METHODS}, got {method!r}")
-    run = run or (lambda fn, n, *a, **k: fn(*a, **k))
-    p = np.asarray(points, np.float64)
-    goal = np.asarray(targets_or_dirs, np.float64)
-    tmax = np.broadcast_to(np.asarray(tmax, np.float64), (len(p),))
-    if method == "normal":
-        d_guess = goal - p if is_segment else goal
-        o = offset_along_normal(p, normals, d_guess, scene_magnitude(tree, p))
-        d = goal - o if is_segment else goal
-        return run(tree.occluded, len(o), o, d, tmin=0.0, tmax=tmax.astype(np.float32), **query)
-    d = goal - p if is_segment else goal
-    if method == "epsilon":
-        length = np.linalg.norm(d, axis=1)
-        with np.errstate(divide="ignore"):
-            tmin = np.where(length > 0, EPSILON / np.maximum(length, 1e-300), np.inf)
-        return run(tree.occluded, len(p), p, d, tmin=tmin.astype(np.float32), tmax=tmax.astype(np.float32),
-                   **query)
-    return _occluded_skipping_own(tree, p, d, tmax, receiver_ids, triangles, run, **query)
+    if magnitude is None:
+        magnitude = scene_magnitude(tree, np.asarray(points, np.float64))
+    rays = prepare_from_surface(points, normals, targets_or_dirs, is_segment, tmax, method, magnitude)
+    return occluded_prepared(tree, rays, receiver_ids, triangles, run, **query)
+
+
+def magnitude_of(vertices):
+    """The largest absolute coordinate of a scene's vertices (1 when there is none): the scale
+    of the "normal" offset when it must be known before the tree."""
+    v = np.asarray(vertices)
+    m = float(np.max(np.abs(v))) if v.size else 0.0
+    return m if np.isfinite(m) and m > 0 else 1.0
 
 
 def _occluded_skipping_own(tree, p, d, tmax, receiver_ids, triangles, run, rounds=16, **query):

@@ -6,7 +6,7 @@ import numpy as np
 
 from . import camera as cam
 from .lights import distinct_samples, light_rays
-from .offset import occluded_from_surface
+from .offset import occluded_from_surface, occluded_prepared, prepare_from_surface, scene_magnitude
 
 MAX_RAYS_PER_BATCH = 1 << 20  # bounds memory: ~200 MB of float64 temporaries per batch
 
@@ -51,26 +51,41 @@ def light_ray_count(vertex_count, lights, samples):
     return vertex_count * samples * len(lights)
 
 
-def light_visibility(tree, points, normals, lights, samples, seed=0, method="normal",
-                     receiver_ids=None, triangles=None, tracker=None, **query):
-    """Fraction of light samples that reach each point, averaged over `lights`: (V,) float64."""
+class LightPlan:
+    """The shadow rays of a light bake, made before any tree: per batch, the receivers it
+    covers, how many samples are traced, their weights and the prepared rays of weight > 0."""
+
+    def __init__(self, vertex_count, light_count, samples):
+        self.vertex_count, self.light_count, self.samples = vertex_count, light_count, samples
+        self.batches = []   # (slice, traced, weights (n*traced), live mask, SurfaceRays, receiver ids)
+        self.skipped = 0    # identical and weight-0 samples: done without a ray, for progress
+
+    def box(self):
+        """(lo, hi) holding every segment of the bake, or None (a sun's rays are unbounded)."""
+        boxes = [b[4].box() for b in self.batches if len(b[4])]
+        if not boxes or any(b is None for b in boxes):
+            return None
+        return np.min([b[0] for b in boxes], axis=0), np.max([b[1] for b in boxes], axis=0)
+
+
+def plan_light_rays(points, normals, lights, samples, seed=0, method="normal", receiver_ids=None, magnitude=1.0):
+    """The rays light_visibility traces (see there), as a LightPlan."""
     if not lights:
         raise ValueError("no shadow-casting lights to bake")
     if samples < 1:
         raise ValueError(f"samples per light must be at least 1, got {samples}")
-    tracker = tracker or Tracker()
     p = np.asarray(points, np.float64)
     nrm = np.asarray(normals, np.float64)
     ids = None if receiver_ids is None else np.asarray(receiver_ids, np.int64)
     v = len(p)
-    total = np.zeros(v)
+    plan = LightPlan(v, len(lights), samples)
     step = max(1, MAX_RAYS_PER_BATCH // samples)
     for index, light in enumerate(lights):
         traced = distinct_samples(light, samples)  # identical samples are traced once
         for start in range(0, v, step):
             sl = slice(start, min(v, start + step))
             n = sl.stop - sl.start
-            tracker.base += n * (samples - traced)  # they count as done for progress
+            plan.skipped += n * (samples - traced)
             d, tmax, w = light_rays(light, p[sl], traced, seed=seed + 7919 * index)
             segment = light.type != "SUN"
             rp = np.repeat(p[sl], traced, axis=0)
@@ -80,16 +95,36 @@ def light_visibility(tree, points, normals, lights, samples, seed=0, method="nor
             rid = None if ids is None else np.repeat(ids[sl], traced)
             # Rays of weight 0 cannot add light; skip their traversal entirely.
             live = w.reshape(-1) > 0
-            free = np.zeros(n * traced, bool)
-            if live.any():
-                blocked = occluded_from_surface(
-                    tree, rp[live], rn[live], goal[live], segment, tmax.reshape(-1)[live], method,
-                    receiver_ids=None if rid is None else rid[live], triangles=triangles,
-                    run=tracker.run, **query)
-                free[live] = ~np.asarray(blocked, bool)
-            tracker.base += int(np.count_nonzero(~live))  # weight-0 rays count as done for progress
-            total[sl] += (w.reshape(-1) * free).reshape(n, traced).sum(axis=1) / traced
-    return total / len(lights)
+            plan.skipped += int(np.count_nonzero(~live))
+            rays = prepare_from_surface(rp[live], rn[live], goal[live], segment, tmax.reshape(-1)[live], method,
+                                        magnitude)
+            plan.batches.append((sl, traced, w.reshape(-1), live, rays, None if rid is None else rid[live]))
+    return plan
+
+
+def trace_light_plan(tree, plan, triangles=None, tracker=None, **query):
+    """Fraction of light samples that reach each point, averaged over the lights: (V,) float64."""
+    tracker = tracker or Tracker()
+    tracker.base += plan.skipped  # they count as done for progress
+    total = np.zeros(plan.vertex_count)
+    for sl, traced, w, live, rays, rid in plan.batches:
+        n = sl.stop - sl.start
+        free = np.zeros(n * traced, bool)
+        if live.any():
+            blocked = occluded_prepared(tree, rays, receiver_ids=rid, triangles=triangles, run=tracker.run, **query)
+            free[live] = ~np.asarray(blocked, bool)
+        total[sl] += (w * free).reshape(n, traced).sum(axis=1) / traced
+    return total / plan.light_count
+
+
+def light_visibility(tree, points, normals, lights, samples, seed=0, method="normal",
+                     receiver_ids=None, triangles=None, tracker=None, magnitude=None, **query):
+    """Fraction of light samples that reach each point, averaged over `lights`: (V,) float64.
+    magnitude: the scene's scale for the "normal" offset (default: from the tree's bounds)."""
+    if magnitude is None:
+        magnitude = scene_magnitude(tree, np.asarray(points, np.float64))
+    plan = plan_light_rays(points, normals, lights, samples, seed, method, receiver_ids, magnitude)
+    return trace_light_plan(tree, plan, triangles, tracker, **query)
 
 
 def camera_visibility(tree, points, normals, params, matrix_world, method="normal",

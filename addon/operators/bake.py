@@ -5,6 +5,7 @@ from bpy.props import EnumProperty, IntProperty, StringProperty
 
 from .. import engine
 from ..core import visibility
+from ..core.offset import magnitude_of
 from ..export import camera_params, export_scene
 from ..properties import ALGORITHM_ITEMS, DOMAIN_ITEMS, LIGHTS_ITEMS, OFFSET_ITEMS
 from ..scene_lights import shadow_lights
@@ -14,23 +15,33 @@ from .receivers import Receivers
 
 
 class BakeJob(Job):
-    def __init__(self, geometry, receivers, attribute, domain, query, method, total_rays, kind, compute_fn):
+    """compute_fn(tree, job) -> values. ray_box_fn(job), if given, returns a box holding every
+    ray segment of the bake (or None): the tree then leaves out what no ray can reach."""
+
+    def __init__(self, geometry, receivers, attribute, domain, query, method, total_rays, kind, compute_fn,
+                 ray_box_fn=None):
         super().__init__(total_rays)
         self.geometry, self.receivers = geometry, receivers
         self.attribute, self.domain, self.query, self.method = attribute, domain, query, method
-        self.kind, self._compute_fn = kind, compute_fn
+        self.kind, self._compute_fn, self._ray_box_fn = kind, compute_fn, ray_box_fn
+        self.culled = 0
         self.values = None
 
     def compute(self):
-        tree = engine.build_tree(self.geometry, expected_rays=self.tracker.total) or engine.EmptyTree()
-        self.values = self._compute_fn(tree, self)
+        box = self._ray_box_fn(self) if self._ray_box_fn else None
+        tree = engine.build_tree(self.geometry, expected_rays=self.tracker.total, ray_box=box)
+        if tree is not None and box is not None:
+            self.culled = int(tree.stats["culled_triangles"])
+        self.values = self._compute_fn(tree or engine.EmptyTree(), self)
 
     def apply(self, context, operator):
         self.receivers.write(context, self.attribute, self.values, self.domain)
         t = self.tracker
         lit = float(self.values.mean()) if len(self.values) else 0.0
+        culled = f"; {self.culled} triangles no ray could reach left out" if self.culled else ""
         summary = (f"{self.kind}: {len(self.receivers)} vertices on {len(self.receivers.names)} meshes, "
-                   f"{t.rays} rays, {t.mrays_per_s:.2f} Mrays/s, mean {lit:.3f}; scene {self.geometry.summary()}")
+                   f"{t.rays} rays, {t.mrays_per_s:.2f} Mrays/s, mean {lit:.3f}; scene {self.geometry.summary()}"
+                   f"{culled}")
         record_summary(context, self.kind, t.rays, t.mrays_per_s, t.seconds, summary, attribute=self.attribute)
         operator.report({"INFO"}, summary)
 
@@ -73,14 +84,22 @@ class SIGHTLINE_OT_bake_light_visibility(JobOperator, bpy.types.Operator):
         receivers = Receivers(context, depsgraph, attribute, geometry)
         seed, method, query = option(self, context, "seed"), _method(self, context), _query(self, context)
 
+        magnitude = magnitude_of(geometry.vertices)  # the offsets are made before the tree
+        plan = {}
+
+        def ray_box(job):
+            # The rays first: the tree then leaves out the triangles none of them can reach.
+            plan["rays"] = visibility.plan_light_rays(receivers.points, receivers.normals, lights, samples, seed=seed,
+                                                      method=method, receiver_ids=receivers.ids, magnitude=magnitude)
+            return plan["rays"].box()
+
         def run(tree, job):
-            return visibility.light_visibility(
-                tree, receivers.points, receivers.normals, lights, samples, seed=seed, method=method,
-                receiver_ids=receivers.ids, triangles=geometry.triangles, tracker=job.tracker, **query)
+            return visibility.trace_light_plan(tree, plan["rays"], triangles=geometry.triangles, tracker=job.tracker,
+                                               **query)
 
         total = visibility.light_ray_count(len(receivers), lights, samples)
         return BakeJob(geometry, receivers, attribute, option(self, context, "domain"), query, method, total,
-                       "Light visibility", run)
+                       "Light visibility", run, ray_box_fn=ray_box)
 
 
 class SIGHTLINE_OT_bake_camera_visibility(JobOperator, bpy.types.Operator):

@@ -100,12 +100,27 @@ def test_camera_visibility_matches_oracle(oracle_scene, kind):
     np.testing.assert_array_equal(rgba[certain, 0], expected[certain])
 
 
-@pytest.mark.xfail(strict=True, reason="known TA_A failure (DESIGN.md): an origin in a split plane; here 20 "
-                   "of 1681 grid vertices lie in the planes of the box's sides (x or y = +-0.5, split "
-                   "planes of the tree) and see the light through the box")
+@pytest.mark.xfail(strict=True, reason="known TA_A failure (DESIGN.md): an origin in a split plane; here about 30 "
+                   "of 1681 grid vertices lie in split planes of the camera bake's tree (the grid's own and the "
+                   "box's sides) and get a wrong line of sight")
 def test_ta_a_traversal_matches_oracle_too(oracle_scene):
+    # The camera bake: the light bake's tree leaves the grid out (no shadow ray can reach it),
+    # and over the box alone TA_A happens to meet no such plane.
+    g, _, cam = oracle_scene
+    assert bpy.ops.sightline.bake_camera_visibility(algorithm="TA_A") == {"FINISHED"}
+    rgba = scenes.color_values(g, "CameraVisibility")
+    expected, certain = camera_oracle(bpy.context.scene, cam, scenes.mesh_world_vertices(g))
+    np.testing.assert_array_equal(rgba[certain, 0], expected[certain])
+
+
+def test_light_bake_leaves_out_what_no_ray_can_reach(oracle_scene):
+    """The grid lies in z = 0 and every shadow ray starts just above it and runs up to the
+    light: its 3200 triangles are left out of the tree, the box's 12 kept, and the values are
+    still the oracle's (test_light_visibility_matches_oracle checks all three offsets)."""
     g, _, _ = oracle_scene
-    assert bpy.ops.sightline.bake_light_visibility(samples=1, algorithm="TA_A") == {"FINISHED"}
+    assert bpy.ops.sightline.bake_light_visibility(samples=1) == {"FINISHED"}
+    summary = bpy.context.scene.sightline.last_summary
+    assert "3212 triangles used" in summary and "3200 triangles no ray could reach left out" in summary
     rgba = scenes.color_values(g, "LightVisibility")
     expected, certain = light_oracle(scenes.mesh_world_vertices(g))
     np.testing.assert_array_equal(rgba[certain, 0], expected[certain])
