@@ -59,13 +59,18 @@ class SurfaceRays:
         unbounded. From the float32 values the query gets, in float64."""
         if len(self.o) == 0:
             return None
-        t1 = np.broadcast_to(np.asarray(self.tmax, np.float64), (len(self.o),))
+        t1 = np.broadcast_to(np.asarray(self.tmax, np.float32), (len(self.o),))
         if not np.all(np.isfinite(t1)):
             return None
-        o, d = self.o.astype(np.float64), self.d.astype(np.float64)
-        t0 = np.broadcast_to(np.asarray(self.tmin, np.float64), (len(self.o),))
-        ends = [o + t0[:, None] * d, o + t1[:, None] * d]
-        return np.minimum(*[e.min(axis=0) for e in ends]), np.maximum(*[e.max(axis=0) for e in ends])
+        # 0 <= tmin <= tmax: the segment lies between o and its far end, computed in float32
+        # (one pass over the rays) and then widened by more than that arithmetic's rounding:
+        # at most 3 ulps of the axis's largest magnitude, against 2^-20 of it here.
+        far = self.o + t1[:, None] * self.d
+        # Per column: numpy reduces a strided column about 9x faster than it reduces axis 0.
+        lo = np.array([min(self.o[:, k].min(), far[:, k].min()) for k in range(3)], np.float64)
+        hi = np.array([max(self.o[:, k].max(), far[:, k].max()) for k in range(3)], np.float64)
+        pad = np.maximum(np.abs(lo), np.abs(hi)) * 2.0 ** -20
+        return lo - pad, hi + pad
 
 
 def prepare_from_surface(points, normals, targets_or_dirs, is_segment, tmax, method, magnitude):
