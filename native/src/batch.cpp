@@ -79,8 +79,7 @@ unsigned setup_rays(const RayBatch& batch, int64_t first, int count, Ray* rays) 
 // groups of four that make a packet walk together (TA_B), the others one at a time.
 template <class Query, class Write>
 void run_rays(const Tree& tree, const RayBatch& batch, int64_t begin, int64_t end, float spread, Write write) {
-  const bool packets = batch.algorithm == SL_ALGORITHM_TA_B;
-  const int single_algorithm = batch.algorithm == SL_ALGORITHM_TA_A ? SL_ALGORITHM_TA_A : SL_ALGORITHM_TA_B;
+  const bool packets = batch.algorithm == SL_ALGORITHM_TA_B;  // traverse() takes TA_B_SINGLE as TA_B
   RayPacket p;
   for (int64_t i = begin; i < end;) {
     const int count = int(std::min<int64_t>(4, end - i));
@@ -95,7 +94,7 @@ void run_rays(const Tree& tree, const RayBatch& batch, int64_t begin, int64_t en
         Query q;
         if (valid & (1u << j)) {
           q.set_limit(p.ray[j].tmax);
-          traverse(tree, p.ray[j], q, single_algorithm);
+          traverse(tree, p.ray[j], q, batch.algorithm);
         }
         write(i + j, q);
       }

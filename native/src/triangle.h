@@ -21,8 +21,8 @@ struct Ray {
   float inv_d[3];  // 1/d per axis, +-inf where d is +-0 (the sign of zero is kept)
   float tmin, tmax;
   float max_abs_o, max_abs_d;  // scale of o and d, for TA_B's rounding bounds
-  float moving[3];             // 1 where d[k] != 0, else 0 (o[k] + t d[k] is then exact)
-  Float4 o4, d4, moving4;      // o, d and moving in one register each, for TA_B's points
+  Float4 o4, d4;               // o and d in one register each (lane 3 is 0), for TA_B's points
+  Float4 moving4;              // per axis 1 where d[k] != 0, else 0 (o[k] + t d[k] is then exact)
   double t_unscale;            // d is scaled by it, tmin, tmax divided; a found t is multiplied by it
   double tmin_user, tmax_user; // the caller's bounds, which a hit must meet exactly
   // Watertight shear: kz is the dominant axis of d; kx, ky follow it (swapped when d[kz] < 0
@@ -79,11 +79,11 @@ inline bool setup_ray(Ray& r, const float* o, const float* d_in, float tmin, flo
     r.o[k] = o[k];
     r.d[k] = d[k];
     r.inv_d[k] = 1.0f / d[k];
-    r.moving[k] = d[k] != 0.0f ? 1.0f : 0.0f;
   }
   r.o4 = Float4{r.o[0], r.o[1], r.o[2], 0.0f};
   r.d4 = Float4{r.d[0], r.d[1], r.d[2], 0.0f};
-  r.moving4 = Float4{r.moving[0], r.moving[1], r.moving[2], 0.0f};
+  auto moving = [](float x) { return x != 0.0f ? 1.0f : 0.0f; };
+  r.moving4 = Float4{moving(d[0]), moving(d[1]), moving(d[2]), 0.0f};
   // The scaled bounds are rounded outward (they only prune); a hit is accepted against the
   // caller's own bounds, in double, so a tmin that underflows when scaled still holds.
   r.tmin_user = tmin;
