@@ -24,10 +24,10 @@ def scene_magnitude(tree, points):
     """Largest absolute coordinate of the scene (tree bounds), or of the points without a tree."""
     try:
         st = tree.stats
-        m = max(max(abs(x) for x in st["bounds_min"]), max(abs(x) for x in st["bounds_max"]))
+        bounds = [max(max(abs(x) for x in st["bounds_min"]), max(abs(x) for x in st["bounds_max"]))]
     except (AttributeError, KeyError, ValueError, TypeError):
-        m = float(np.max(np.abs(points))) if len(points) else 0.0
-    return m if np.isfinite(m) and m > 0 else 1.0
+        bounds = points
+    return magnitude_of(bounds)
 
 
 def offset_along_normal(points, normals, directions, magnitude=1.0):
@@ -119,9 +119,9 @@ def occluded_from_surface(tree, points, normals, targets_or_dirs, is_segment, tm
 
 
 def magnitude_of(vertices):
-    """The largest absolute coordinate of a scene's vertices (1 when there is none): the scale
-    of the "normal" offset when it must be known before the tree."""
-    v = np.asarray(vertices)
+    """The largest absolute coordinate of a scene's vertices (1 when there is none, or it is
+    not finite): the scale of the "normal" offset, also when it must be known before the tree."""
+    v = np.asarray(vertices, np.float64)
     m = float(np.max(np.abs(v))) if v.size else 0.0
     return m if np.isfinite(m) and m > 0 else 1.0
 

@@ -6,7 +6,7 @@ import numpy as np
 
 from . import camera as cam
 from .lights import distinct_samples, light_rays
-from .offset import occluded_from_surface, occluded_prepared, prepare_from_surface, scene_magnitude
+from .offset import occluded_from_surface, occluded_prepared, prepare_from_surface
 
 MAX_RAYS_PER_BATCH = 1 << 20  # bounds memory: ~200 MB of float64 temporaries per batch
 
@@ -69,7 +69,9 @@ class LightPlan:
 
 
 def plan_light_rays(points, normals, lights, samples, seed=0, method="normal", receiver_ids=None, magnitude=1.0):
-    """The rays light_visibility traces (see there), as a LightPlan."""
+    """The shadow rays of a light bake, as a LightPlan: for each light, `samples` rays per
+    point towards it (one where all samples coincide), offset off the surface by `method` at
+    the scene's `magnitude`; trace them with trace_light_plan."""
     if not lights:
         raise ValueError("no shadow-casting lights to bake")
     if samples < 1:
@@ -115,16 +117,6 @@ def trace_light_plan(tree, plan, triangles=None, tracker=None, **query):
             free[live] = ~np.asarray(blocked, bool)
         total[sl] += (w * free).reshape(n, traced).sum(axis=1) / traced
     return total / plan.light_count
-
-
-def light_visibility(tree, points, normals, lights, samples, seed=0, method="normal",
-                     receiver_ids=None, triangles=None, tracker=None, magnitude=None, **query):
-    """Fraction of light samples that reach each point, averaged over `lights`: (V,) float64.
-    magnitude: the scene's scale for the "normal" offset (default: from the tree's bounds)."""
-    if magnitude is None:
-        magnitude = scene_magnitude(tree, np.asarray(points, np.float64))
-    plan = plan_light_rays(points, normals, lights, samples, seed, method, receiver_ids, magnitude)
-    return trace_light_plan(tree, plan, triangles, tracker, **query)
 
 
 def camera_visibility(tree, points, normals, params, matrix_world, method="normal",

@@ -46,6 +46,31 @@ class BakeJob(Job):
         operator.report({"INFO"}, summary)
 
 
+def light_bake_job(context, depsgraph, attribute, samples, lights, domain="POINT", seed=0, method="normal",
+                   query=None):
+    """The light bake's job for the selected meshes (main thread: exports and reads them).
+    Its worker makes the shadow rays first, so the tree leaves out the triangles none of them
+    can reach, then traces them."""
+    query = query or {}
+    geometry = export_scene(context, "shadow", depsgraph=depsgraph)
+    receivers = Receivers(context, depsgraph, attribute, geometry)
+    magnitude = magnitude_of(geometry.vertices)  # the offsets are made before the tree
+    plan = {}
+
+    def ray_box(job):
+        plan["rays"] = visibility.plan_light_rays(receivers.points, receivers.normals, lights, samples, seed=seed,
+                                                  method=method, receiver_ids=receivers.ids, magnitude=magnitude)
+        return plan["rays"].box()
+
+    def run(tree, job):
+        return visibility.trace_light_plan(tree, plan["rays"], triangles=geometry.triangles, tracker=job.tracker,
+                                           **query)
+
+    total = visibility.light_ray_count(len(receivers), lights, samples)
+    return BakeJob(geometry, receivers, attribute, domain, query, method, total, "Light visibility", run,
+                   ray_box_fn=ray_box)
+
+
 def _query(operator, context):
     return {"algorithm": engine.ALGORITHMS[option(operator, context, "algorithm")]}
 
@@ -80,26 +105,8 @@ class SIGHTLINE_OT_bake_light_visibility(JobOperator, bpy.types.Operator):
         if not lights:
             why = "; ".join(f"{k}: {v}" for k, v in skipped.items()) or "the scene has none"
             raise UserError(f"No shadow-casting lights to bake ({why})")
-        geometry = export_scene(context, "shadow", depsgraph=depsgraph)
-        receivers = Receivers(context, depsgraph, attribute, geometry)
-        seed, method, query = option(self, context, "seed"), _method(self, context), _query(self, context)
-
-        magnitude = magnitude_of(geometry.vertices)  # the offsets are made before the tree
-        plan = {}
-
-        def ray_box(job):
-            # The rays first: the tree then leaves out the triangles none of them can reach.
-            plan["rays"] = visibility.plan_light_rays(receivers.points, receivers.normals, lights, samples, seed=seed,
-                                                      method=method, receiver_ids=receivers.ids, magnitude=magnitude)
-            return plan["rays"].box()
-
-        def run(tree, job):
-            return visibility.trace_light_plan(tree, plan["rays"], triangles=geometry.triangles, tracker=job.tracker,
-                                               **query)
-
-        total = visibility.light_ray_count(len(receivers), lights, samples)
-        return BakeJob(geometry, receivers, attribute, option(self, context, "domain"), query, method, total,
-                       "Light visibility", run, ray_box_fn=ray_box)
+        return light_bake_job(context, depsgraph, attribute, samples, lights, option(self, context, "domain"),
+                              option(self, context, "seed"), _method(self, context), _query(self, context))
 
 
 class SIGHTLINE_OT_bake_camera_visibility(JobOperator, bpy.types.Operator):

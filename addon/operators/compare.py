@@ -11,7 +11,7 @@ from .. import engine
 from ..core import camera as cam
 from ..core import compare
 from ..core.lights import light_rays
-from ..core.offset import offset_along_normal, scene_magnitude
+from ..core.offset import magnitude_of, offset_along_normal
 from ..export import camera_params, export_scene
 from ..properties import ALGORITHM_ITEMS
 from ..scene_lights import shadow_lights
@@ -32,7 +32,7 @@ def shadow_batch(geometry, lights, samples, seed=0, max_receivers=MAX_RECEIVERS)
         idx = idx[:: int(np.ceil(idx.size / max_receivers))]
     p = geometry.vertices[idx].astype(np.float64)
     n = normals[idx]
-    magnitude = scene_magnitude(None, geometry.vertices)
+    magnitude = magnitude_of(geometry.vertices)
     origins, dirs, far = [], [], []
     for k, light in enumerate(lights):
         d, tmax, w = light_rays(light, p, samples, seed=seed + 7919 * k)
