@@ -51,40 +51,41 @@ static void fill_ray(RTCRay& r, const Job* job, size_t i) {
   r.time = 0.f;
 }
 
-static void intersect_worker(Job* job) {
-  RTCIntersectContext ctx;
-  rtcInitIntersectContext(&ctx);
+// Runs body(i) for every ray, claiming chunks of CHUNK rays from the job's shared counter.
+template <class Body>
+static void for_each_ray(Job* job, Body body) {
   for (;;) {
     size_t begin = job->next.fetch_add(CHUNK);
     if (begin >= job->n) return;
     size_t end = std::min(job->n, begin + CHUNK);
-    for (size_t i = begin; i < end; ++i) {
-      RTCRayHit rh;
-      fill_ray(rh.ray, job, i);
-      rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
-      rh.hit.primID = RTC_INVALID_GEOMETRY_ID;
-      rtcIntersect1(job->scene, &ctx, &rh);
-      bool hit = rh.hit.geomID != RTC_INVALID_GEOMETRY_ID;
-      job->t[i] = hit ? rh.ray.tfar : INFINITY;
-      job->prim[i] = hit ? (int)rh.hit.primID : -1;
-    }
+    for (size_t i = begin; i < end; ++i) body(i);
   }
+}
+
+static void intersect_worker(Job* job) {
+  RTCIntersectContext ctx;
+  rtcInitIntersectContext(&ctx);
+  for_each_ray(job, [&](size_t i) {
+    RTCRayHit rh;
+    fill_ray(rh.ray, job, i);
+    rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+    rh.hit.primID = RTC_INVALID_GEOMETRY_ID;
+    rtcIntersect1(job->scene, &ctx, &rh);
+    bool hit = rh.hit.geomID != RTC_INVALID_GEOMETRY_ID;
+    job->t[i] = hit ? rh.ray.tfar : INFINITY;
+    job->prim[i] = hit ? (int)rh.hit.primID : -1;
+  });
 }
 
 static void occluded_worker(Job* job) {
   RTCIntersectContext ctx;
   rtcInitIntersectContext(&ctx);
-  for (;;) {
-    size_t begin = job->next.fetch_add(CHUNK);
-    if (begin >= job->n) return;
-    size_t end = std::min(job->n, begin + CHUNK);
-    for (size_t i = begin; i < end; ++i) {
-      RTCRay r;
-      fill_ray(r, job, i);
-      rtcOccluded1(job->scene, &ctx, &r);
-      job->occ[i] = r.tfar == -INFINITY ? 1 : 0;
-    }
-  }
+  for_each_ray(job, [&](size_t i) {
+    RTCRay r;
+    fill_ray(r, job, i);
+    rtcOccluded1(job->scene, &ctx, &r);
+    job->occ[i] = r.tfar == -INFINITY ? 1 : 0;
+  });
 }
 
 int main(int argc, char** argv) {
@@ -99,12 +100,9 @@ int main(int argc, char** argv) {
     return 2;
   }
   if (threads < 1) threads = (int)std::max(1u, std::thread::hardware_concurrency());
-  auto V = read_array<float>(dir + "/V.f32");
-  auto T = read_array<int>(dir + "/T.i32");
-  auto O = read_array<float>(dir + "/O.f32");
-  auto D = read_array<float>(dir + "/D.f32");
-  auto tmin = read_array<float>(dir + "/tmin.f32");
-  auto tmax = read_array<float>(dir + "/tmax.f32");
+  const RayFolder folder = read_ray_folder(dir);
+  const auto &V = folder.V, &O = folder.O, &D = folder.D, &tmin = folder.tmin, &tmax = folder.tmax;
+  const auto& T = folder.T;
   size_t nv = V.size() / 3, nt = T.size() / 3, n = O.size() / 3;
   if (D.size() != O.size() || tmin.size() != n || tmax.size() != n) {
     std::fprintf(stderr, "ray arrays disagree in length\n");

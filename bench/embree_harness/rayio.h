@@ -37,3 +37,21 @@ static void write_array(const std::string& path, const std::vector<T>& data) {
   }
   std::fclose(f);
 }
+
+// A benchmark folder: the scene and one ray set (bench/engines.py write_scene, write_rays).
+struct RayFolder {
+  std::vector<float> V;  // vertices, n x 3
+  std::vector<int> T;    // triangles, m x 3
+  std::vector<float> O, D, tmin, tmax;
+};
+
+static RayFolder read_ray_folder(const std::string& dir) {
+  RayFolder f;
+  f.V = read_array<float>(dir + "/V.f32");
+  f.T = read_array<int>(dir + "/T.i32");
+  f.O = read_array<float>(dir + "/O.f32");
+  f.D = read_array<float>(dir + "/D.f32");
+  f.tmin = read_array<float>(dir + "/tmin.f32");
+  f.tmax = read_array<float>(dir + "/tmax.f32");
+  return f;
+}

@@ -236,12 +236,9 @@ int main(int argc, char** argv) {
   if (argc > 6) tree.options.max_leaf_size = std::atoi(argv[6]);
   if (argc > 7) tree.options.perfect_splits = std::atoi(argv[7]);
   tree.options.threads = 1;
-  auto V = read_array<float>(dir + "/V.f32");
-  auto T = read_array<int>(dir + "/T.i32");
-  auto O = read_array<float>(dir + "/O.f32");
-  auto D = read_array<float>(dir + "/D.f32");
-  auto tmin = read_array<float>(dir + "/tmin.f32");
-  auto tmax = read_array<float>(dir + "/tmax.f32");
+  const RayFolder folder = read_ray_folder(dir);
+  const auto &V = folder.V, &O = folder.O, &D = folder.D, &tmin = folder.tmin, &tmax = folder.tmax;
+  const auto& T = folder.T;
   // the tree's own copy of the geometry, as sl_tree_build makes it (corners in input order)
   tree.corners.resize(3 * T.size());
   for (size_t i = 0; i < T.size(); ++i)
