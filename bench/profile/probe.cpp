@@ -7,7 +7,7 @@
 //   probe DIR intersect|occluded ta_b|ta_a|ta_a_div|ta_b_fast RUNS [Ci] [leaf] [perfect]
 // ta_a_div: TA_A dividing at every node, as in the 1997 papers; ta_b_fast: fast_tab.h;
 // plane_t: fast_tab.h with t from the triangle's plane; coherence: leaf sharing in ray groups;
-// packet4: closest hits in SSE packets of 4 consecutive rays (packet4.h)
+// (packets are the library's own now: the bench's ta_b against ta_b_single)
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -20,7 +20,6 @@
 #include "kdtree.h"
 #include "traverse.h"
 #include "fast_tab.h"
-#include "packet4.h"
 
 using namespace sl;
 
@@ -141,32 +140,6 @@ __attribute__((noinline)) uint64_t run_fast(const Tree& tree, const proto::Packe
   return hits;
 }
 
-// Closest hits in packets of 4 consecutive rays (packet4.h), falling back to single rays.
-__attribute__((noinline)) size_t run_packets(const Tree& tree, const std::vector<float>& O, const std::vector<float>& D,
-                                             const std::vector<float>& tmin, const std::vector<float>& tmax,
-                                             std::vector<int32_t>& out) {
-  size_t n = O.size() / 3, fallbacks = 0;
-  for (size_t b = 0; b < n; b += 4) {
-    Ray r[4];
-    bool ok = b + 4 <= n;
-    for (size_t l = 0; ok && l < 4; ++l) ok = setup_ray(r[l], &O[3 * (b + l)], &D[3 * (b + l)], tmin[b + l], tmax[b + l]);
-    float t[4];
-    int32_t prim[4];
-    if (ok && proto4::closest4(tree, r, t, prim)) {
-      for (int l = 0; l < 4; ++l) out[b + l] = prim[l];
-      continue;
-    }
-    ++fallbacks;
-    for (size_t i = b; i < std::min(n, b + 4); ++i) {
-      Ray one;
-      ClosestHit q(tmax[i]);
-      if (setup_ray(one, &O[3 * i], &D[3 * i], tmin[i], tmax[i])) traverse(tree, one, q, SL_ALGORITHM_TA_B);
-      out[i] = q.prim;
-    }
-  }
-  return fallbacks;
-}
-
 __attribute__((noinline)) void run_reference(const Tree& tree, const std::string& query, const std::vector<float>& O,
                                              const std::vector<float>& D, const std::vector<float>& tmin,
                                              const std::vector<float>& tmax, std::vector<int32_t>& out) {
@@ -250,27 +223,6 @@ int main(int argc, char** argv) {
   int algorithm = alg == "ta_a" ? SL_ALGORITHM_TA_A : alg == "ta_a_div" ? 2 : SL_ALGORITHM_TA_B;
   if (alg == "coherence") {
     coherence(tree, O, D, tmin, tmax);
-    return 0;
-  }
-  if (alg == "packet4") {
-    std::vector<int32_t> a(n), b(n);
-    std::vector<double> tp, tr;
-    size_t fallbacks = 0;
-    for (int run = 0; run <= runs; ++run) {
-      double q0 = now();
-      fallbacks = run_packets(tree, O, D, tmin, tmax, a);
-      double q1 = now();
-      run_reference(tree, "intersect", O, D, tmin, tmax, b);
-      double q2 = now();
-      if (run > 0 || runs == 0) { tp.push_back(q1 - q0); tr.push_back(q2 - q1); }
-    }
-    std::sort(tp.begin(), tp.end());
-    std::sort(tr.begin(), tr.end());
-    size_t differ = 0;
-    for (size_t i = 0; i < n; ++i) differ += a[i] != b[i];
-    std::printf("{\"rays\": %zu, \"packet_mrays\": %.3f, \"single_mrays\": %.3f, \"speedup\": %.3f, \"differ\": %zu, "
-                "\"fallback_packets\": %zu}\n", n, n / tp[tp.size() / 2] / 1e6, n / tr[tr.size() / 2] / 1e6,
-                tr[tr.size() / 2] / tp[tp.size() / 2], differ, fallbacks);
     return 0;
   }
   if (alg == "plane_t") {
