@@ -86,6 +86,7 @@ def test_a_small_box_keeps_only_what_overlaps_it():
     (((0, 0, np.nan), (1, 1, 1)), ValueError),
     (((0, 0, 0), (1, 1, np.inf)), ValueError),
     (((2, 0, 0), (1, 1, 1)), ValueError),
+    (((0, 0, 0), (1e39, 1, 1)), ValueError),
     (((0, 0), (1, 1)), TypeError),
     ("everywhere", TypeError),
 ])

@@ -109,6 +109,9 @@ def _ray_box(value, c):
         raise TypeError(f"build option ray_box must be None or (lo, hi) with two 3-vectors, got {value!r}")
     if not (np.all(np.isfinite(lo)) and np.all(np.isfinite(hi)) and np.all(lo <= hi)):
         raise ValueError(f"build option ray_box must have finite lo <= hi on every axis, got {value!r}")
+    big = float(np.finfo(np.float32).max)
+    if np.any(np.abs(lo) > big) or np.any(np.abs(hi) > big):
+        raise ValueError(f"build option ray_box must lie within float32's range (|x| <= {big:.4g}), got {value!r}")
     # Rounded outward to float32, so the box still holds every segment.
     lo32 = np.nextafter(lo.astype(np.float32), np.float32(-np.inf))
     hi32 = np.nextafter(hi.astype(np.float32), np.float32(np.inf))
