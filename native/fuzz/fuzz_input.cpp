@@ -3,6 +3,7 @@
 
 #include <cfloat>
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
 #include <limits>
 
@@ -266,7 +267,11 @@ Case decode(const uint8_t* data, size_t size) {
   const double* placement = kScales[r.byte() % 8];
   c.scale = placement[0];
   c.offset = placement[1];
-  options_from(r.byte(), flags & 64, flags & 128, c.options);
+  // SIGHTLINE_FUZZ_SERIAL (set by `make fuzz-ci`) builds every tree on one thread: libFuzzer's
+  // coverage counters are plain increments, so two build threads running the same code lose
+  // counts at random, and the run's corpus (and verdict) would differ from run to run.
+  static const bool serial = std::getenv("SIGHTLINE_FUZZ_SERIAL") != nullptr;
+  options_from(r.byte(), flags & 64, !serial && (flags & 128), c.options);
   Decoder dec{r, c.scale, c.offset};
 
   if (c.mode == SCENE_TETRA) add_tetra(dec, c);

@@ -10,9 +10,18 @@ mkdir -p "$work/artifacts/old"; find "$work/artifacts" -maxdepth 1 -type f -exec
 log=$work/fuzz.log
 start=$(date +%s)
 # FUZZ_RUNS set: a fixed number of executions from FUZZ_SEED (default 1) instead of a time
-# limit, so the run is the same every time (CI must not pass or fail by luck).
+# limit, so the run is the same every time (CI must not pass or fail by luck). A fixed seed
+# alone is not enough: two runs parted after a few hundred inputs, for two reasons.
+# - Comparison tracing (-use_cmp) feeds compared values into the mutation dictionary,
+#   pointers among them, and those move with ASLR and the environment's size.
+# - Coverage counters are plain increments, and two build threads running the same code lose
+#   some at random; SIGHTLINE_FUZZ_SERIAL builds every tree on one thread.
+# With both off, three runs gave the same corpus file for file. `make fuzz` keeps both on.
 limit=(-max_total_time="$seconds")
-if [ -n "${FUZZ_RUNS:-}" ]; then limit=(-runs="$FUZZ_RUNS" -seed="${FUZZ_SEED:-1}"); fi
+if [ -n "${FUZZ_RUNS:-}" ]; then
+  limit=(-runs="$FUZZ_RUNS" -seed="${FUZZ_SEED:-1}" -use_cmp=0)
+  export SIGHTLINE_FUZZ_SERIAL=1
+fi
 # Leak detection stays on: a tree leaked on an error path is a bug too.
 "$bin" "${limit[@]}" -print_final_stats=1 -timeout=10 -rss_limit_mb=2048 -max_len=2048 \
   -artifact_prefix="$work/artifacts/" "$work/corpus" "$seeds" >"$log" 2>&1
