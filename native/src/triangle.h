@@ -12,6 +12,7 @@
 #include <limits>
 
 #include "common.h"
+#include "compensated.h"
 
 namespace sl {
 
@@ -112,13 +113,32 @@ inline bool setup_ray(Ray& r, const float* o, const float* d_in, float tmin, flo
   return true;
 }
 
+// plane_t's careful path: num = n . (base - o) and den = n . d, with n = (b - a) x (c - b),
+// in twice double's precision throughout. Out of line and marked cold: it has not run once
+// on the bench's ray sets, and inlined it made every plane_t call cost about 100
+// instructions more (spills around code that never runs).
+__attribute__((noinline, cold)) inline void plane_terms_compensated(const Ray& r, const float* a, const float* b,
+                                                                    const float* c, const float* base, double& num,
+                                                                    double& den) {
+  double n[3], hi[3], lo[3];
+  cross_compensated(a, b, c, n);
+  for (int k = 0; k < 3; ++k) {
+    const TwoDoubles diff = two_sum(double(base[k]), -double(r.o[k]));
+    hi[k] = diff.hi;
+    lo[k] = diff.lo;
+  }
+  const double d[3] = {r.d[0], r.d[1], r.d[2]}, zero[3] = {0.0, 0.0, 0.0};
+  num = dot3_compensated(n, hi, lo);
+  den = dot3_compensated(n, d, zero);
+}
+
 // t where the ray meets the plane of triangle p0 p1 p2 through its corner `base`, in double,
 // or NaN when the ray is parallel to it in double. The plane's normal comes from the two shorter edges (they meet at
 // the corner opposite the longest), so a sliver with one far corner keeps its small side:
 // with the normal taken from the far corner's edges the fuzzer found t = 0 for a true 0.998.
 // Written out per case rather than with indexed edge arrays: this runs for every ray that
 // passes a triangle's inside test, and the indexed form cost twice the instructions.
-inline double plane_t(const Ray& r, const float* p0, const float* p1, const float* p2, const float* base) {
+__attribute__((always_inline)) inline double plane_t(const Ray& r, const float* p0, const float* p1, const float* p2, const float* base) {
   struct D3 { double x, y, z; };
   auto sub = [](const float* b, const float* a) { return D3{double(b[0]) - a[0], double(b[1]) - a[1], double(b[2]) - a[2]}; };
   auto len2 = [](const D3& e) { return e.x * e.x + e.y * e.y + e.z * e.z; };
@@ -127,17 +147,34 @@ inline double plane_t(const Ray& r, const float* p0, const float* p1, const floa
   // Longest edge i; the other two, i1 = i + 1 and i2 = i + 2, meet at corner q[i2]:
   // a = e[i1] (q[i1] -> q[i2]), c = e[i2] (q[i2] -> q[i]).
   D3 a, c;
+  double la, lc;                        // |a|^2, |c|^2
+  const float *a_from, *c_from, *c_to;  // a runs a_from -> c_from, c runs c_from -> c_to
   if (l0 >= l1 ? l0 >= l2 : false) {          // longest e0
-    a = e1, c = e2;
+    a = e1, c = e2, la = l1, lc = l2, a_from = p1, c_from = p2, c_to = p0;
   } else if (l0 >= l1 || l1 < l2) {           // longest e2
-    a = e0, c = e1;
+    a = e0, c = e1, la = l0, lc = l1, a_from = p0, c_from = p1, c_to = p2;
   } else {                                    // longest e1
-    a = e2, c = e0;
+    a = e2, c = e0, la = l2, lc = l0, a_from = p2, c_from = p0, c_to = p1;
   }
-  const double nx = a.y * c.z - a.z * c.y, ny = a.z * c.x - a.x * c.z, nz = a.x * c.y - a.y * c.x;
-  const double den = nx * r.d[0] + ny * r.d[1] + nz * r.d[2];
+  const double n[3] = {a.y * c.z - a.z * c.y, a.z * c.x - a.x * c.z, a.x * c.y - a.y * c.x};
   const D3 to_base = sub(base, r.o);
-  const double num = nx * to_base.x + ny * to_base.y + nz * to_base.z;
+  const double tb[3] = {to_base.x, to_base.y, to_base.z}, d[3] = {r.d[0], r.d[1], r.d[2]};
+  auto dot = [](const double* u, const double* v) { return u[0] * v[0] + u[1] * v[1] + u[2] * v[2]; };
+  double den = dot(n, d), num = dot(n, tb);
+  // Double's rounding moves each normal component by at most about 2^-51 of its two terms,
+  // which 2 |a| |c| bounds, and each dot product by 2^-52 of its terms: n . v is off by less
+  // than 2^-50 2 |a| |c| |v|_1, with |d|_1 <= 3 max|d| and |tb|_1 <= sqrt(3) |tb|. Where num
+  // or den could so lose more than 2^-26 of itself (a float t holds 2^-24), as on thin
+  // slivers, grazing rays and origins very near the plane, all three are redone in twice the
+  // precision, from exact edges and an exact base - o. The test compares squares, from the
+  // edge lengths already at hand. (At 2^-20 the shadow rays leaving a surface took that path
+  // on a fifth of their plane tests; at 2^-26, on none of the bench's.)
+  // Fuzzer findings: an origin 5e-29 off the plane with base.x - o.x rounded in double got
+  // t = 0 for a true 1; a sliver with corners at 1e22, 4e24 and 4e34 got n.z = 0 for a true
+  // 5.2e25, which against d.z = 4e34 moved t by 1.2e-4.
+  const double ac2 = la * lc, max_d = r.max_abs_d;
+  if (36.0 * ac2 * (max_d * max_d) > 0x1p48 * (den * den) || 12.0 * ac2 * dot(tb, tb) > 0x1p48 * (num * num))
+    plane_terms_compensated(r, a_from, c_from, c_to, base, num, den);
   if (den == 0.0) return std::numeric_limits<double>::quiet_NaN();
   return num / den;
 }

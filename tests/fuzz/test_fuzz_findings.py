@@ -135,3 +135,63 @@ def test_t_from_the_plane_through_the_corner_nearest_the_origin():
     for algorithm in ("ta_b", "ta_b_single", "ta_a"):
         hits = tree.intersect(origin, direction, algorithm=algorithm)
         assert hits.hit[0] and abs(hits.t[0] - 1.0) < 1e-4, (algorithm, hits.t, hits.prim)
+
+
+def test_t_when_base_minus_origin_loses_the_offset_in_double():
+    # The scene of the test above, another ray aimed at vertex 3 (t = 1) from 5e-29 beside
+    # triangle 44's plane. The corner nearest the origin is now vertex 8 (6.25e-7 away against
+    # vertex 3's 7.75e-6), and 6.25e-7 + 4.7e-29 in double is 6.25e-7: num = n . (base - o)
+    # came out 0, so t = 0. Since then a dot product that cancels to within 2^-26 of its terms
+    # is redone in twice double's precision with base - o exact (triangle.h, compensated.h).
+    # Found by make fuzz with seed 12 (corpus unit regress-t-base-offset-below-double).
+    b, h = 3.99999999e-06, 9.24103648e-38
+    top, bottom, fan = -6.75000001e-06, -1.35e-05, 6.24999984e-07
+    vertices = np.array([[b, -b, top], [0, -b, top], [b, h, top], [0, h, top],
+                         [b, -b, bottom], [0, -b, bottom], [b, h, bottom], [0, h, bottom]]
+                        + [[fan, fan, fan]] * 4, np.float32)
+    triangles = np.array([[7, 8, 3]], np.int32)  # triangle 44 alone
+    origin = np.array([[-4.73324217e-29, 0, 9.99999997e-07]], np.float32)
+    direction = np.array([[4.73324217e-29, 9.24103648e-38, -7.7499999e-06]], np.float32)
+    tree = sk.KDTree(vertices, triangles, threads=1)
+    for algorithm in ("ta_b", "ta_b_single", "ta_a"):
+        hits = tree.intersect(origin, direction, algorithm=algorithm)
+        assert hits.hit[0] and abs(hits.t[0] - 1.0) < 1e-4, (algorithm, hits.t, hits.prim)
+
+
+def test_t_of_a_sliver_whose_normal_cancels_in_double():
+    # A tetrahedron with corners at (1e22, 4e24, 1e5), (1e5, 1e5, 4e34) and near (1e5, 1e5, 1e5);
+    # the ray from near (0, 0, 1e5) is aimed at the 4e34 corner (exact rational t = 1). The
+    # plane's normal came from the two edges at the 4e24 corner, and n.z, a difference of two
+    # products of 4e46, kept none of its true 5.2e25: against d.z = 4e34 that moved t to
+    # 0.99988. The normal is now recomputed from exact edges in twice double's precision when
+    # its rounding could move num or den by 2^-26. (Found by make fuzz with seed 11, corpus
+    # unit regress-t-normal-cancels-far-sliver.)
+    vertices = np.array([[9.51851882e+21, 4.23836312e+24, 99998], [99999, 100003, 4.03981033e+34],
+                         [-4.03981033e+34, -4.03981033e+34, -4.03981033e+34], [99986.75, 100004.125, 100007.5]],
+                        np.float32)
+    triangles = np.array([[0, 1, 2], [0, 3, 1], [0, 2, 3], [1, 3, 2]], np.int32)
+    origin = np.array([[2.35128494e-38, 7.60017383e-06, 99986]], np.float32)
+    direction = np.array([[99999, 100003, 4.03981033e+34]], np.float32)
+    options = dict(threads=1, intersection_cost=1000.0, empty_bonus=0.5, max_leaf_size=8, max_depth=100)
+    tree = sk.KDTree(vertices, triangles, **options)
+    for algorithm in ("ta_b", "ta_b_single", "ta_a"):
+        hits = tree.intersect(origin, direction, tmin=1e-30, tmax=1.00000002e+30, algorithm=algorithm)
+        assert hits.hit[0] and abs(hits.t[0] - 1.0) < 1e-5, (algorithm, hits.t, hits.prim)
+
+
+def test_t_of_a_sliver_with_a_corner_at_5e19():
+    # A tetrahedron with corners near 1e-6, at 5e19 and at 1e6; the ray from y = 2e17 meets
+    # the face (0, 1, 2) at t = 0.999999837 (oracle margin 1.1e-4) but got 0.999627 with the
+    # normal in plain double. Filed as an open finding (native/fuzz/open); it has passed since
+    # 65ca2ee, whose nearest corner (from the float offsets) gives a better-placed plane, which
+    # was noticed only now. Kept as a regression test with the two findings above.
+    vertices = np.array([[-1.99999999e-06, -1.50000005e-06, -1.40000002e-05], [3.00000011e-06, 4.98638507e+19, -9.99999997e-07],
+                         [1000000, 1000000, 1000000], [-1.40000002e-05, -1.9210229e-09, 8.12500002e-06]], np.float32)
+    triangles = np.array([[0, 1, 2], [0, 3, 1], [0, 2, 3], [1, 3, 2]], np.int32)
+    origin = np.array([[-2.3098039e-06, 1.95544518e+17, -1.33416661e-05]], np.float32)
+    direction = np.array([[1.5598041e-06, 1.22704189e+19, 2.59166609e-06]], np.float32)
+    options = dict(threads=1, intersection_cost=15.0, empty_bonus=0.0, max_leaf_size=1)
+    tree = sk.KDTree(vertices, triangles, **options)
+    for algorithm in ("ta_b", "ta_b_single", "ta_a"):
+        hits = tree.intersect(origin, direction, algorithm=algorithm)
+        assert hits.hit[0] and abs(hits.t[0] - 0.999999837) < 1e-6, (algorithm, hits.t, hits.prim)
