@@ -38,38 +38,41 @@ inline TwoDoubles two_product(double a, double b) {
   return {p, ((x.hi * y.hi - p) + x.hi * y.lo + x.lo * y.hi) + x.lo * y.lo};
 }
 
-// sum of a[k] * (b_hi[k] + b_lo[k]) for k < 3, as if computed in twice double's precision and
-// rounded once: the b_lo terms are small corrections, summed plainly.
-inline double dot3_compensated(const double* a, const double* b_hi, const double* b_lo) {
-  TwoDoubles p = two_product(a[0], b_hi[0]);
+// sum of (a_hi[k] + a_lo[k]) (b_hi[k] + b_lo[k]) for k < 3, as if computed in twice double's
+// precision and rounded once: the products of the hi parts are exact (two_product) and summed
+// with two_sum; the lo parts are small corrections, summed plainly (lo * lo left out).
+inline double dot3_compensated(const double* a_hi, const double* a_lo, const double* b_hi, const double* b_lo) {
+  TwoDoubles p = two_product(a_hi[0], b_hi[0]);
   double sum = p.hi, err = p.lo;
   for (int k = 1; k < 3; ++k) {
-    const TwoDoubles q = two_product(a[k], b_hi[k]);
+    const TwoDoubles q = two_product(a_hi[k], b_hi[k]);
     const TwoDoubles s = two_sum(sum, q.hi);
     sum = s.hi;
     err += s.lo + q.lo;
   }
-  err += a[0] * b_lo[0] + a[1] * b_lo[1] + a[2] * b_lo[2];
+  for (int k = 0; k < 3; ++k) err += a_hi[k] * b_lo[k] + a_lo[k] * b_hi[k];
   return sum + err;
 }
 
-// (b - a) x (c - b) for float corners, computed from the exact edges (two_sum of the corners)
-// with twice double's precision and rounded once per component.
-inline void cross_compensated(const float* a, const float* b, const float* c, double n[3]) {
+// (b - a) x (c - b) for float corners, from the exact edges (two_sum of the corners), each
+// component as hi + lo to about 2^-106 of its two products (lo * lo terms left out).
+inline void cross_compensated(const float* a, const float* b, const float* c, double n_hi[3], double n_lo[3]) {
   TwoDoubles u[3], v[3];  // u = b - a, v = c - b, exactly
   for (int k = 0; k < 3; ++k) {
     u[k] = two_sum(double(b[k]), -double(a[k]));
     v[k] = two_sum(double(c[k]), -double(b[k]));
   }
-  auto component = [&](int i, int j) {  // u_i v_j - u_j v_i; the lo * lo terms (2^-106) are left out
+  auto component = [&](int i, int j, int out) {  // u_i v_j - u_j v_i
     const TwoDoubles p = two_product(u[i].hi, v[j].hi), q = two_product(u[j].hi, v[i].hi);
     const TwoDoubles s = two_sum(p.hi, -q.hi);
     const double small = (u[i].hi * v[j].lo + u[i].lo * v[j].hi) - (u[j].hi * v[i].lo + u[j].lo * v[i].hi);
-    return s.hi + (s.lo + (p.lo - q.lo) + small);
+    const TwoDoubles n = two_sum(s.hi, s.lo + (p.lo - q.lo) + small);
+    n_hi[out] = n.hi;
+    n_lo[out] = n.lo;
   };
-  n[0] = component(1, 2);
-  n[1] = component(2, 0);
-  n[2] = component(0, 1);
+  component(1, 2, 0);
+  component(2, 0, 1);
+  component(0, 1, 2);
 }
 
 }  // namespace sl

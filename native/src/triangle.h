@@ -114,22 +114,25 @@ inline bool setup_ray(Ray& r, const float* o, const float* d_in, float tmin, flo
 }
 
 // plane_t's careful path: num = n . (base - o) and den = n . d, with n = (b - a) x (c - b),
-// in twice double's precision throughout. Out of line and marked cold: it has not run once
-// on the bench's ray sets, and inlined it made every plane_t call cost about 100
-// instructions more (spills around code that never runs).
+// in twice double's precision throughout: n is kept as hi + lo, since a normal rounded to
+// double is not enough where base - o is long and n's components cancel against each other
+// in num (a fuzzer finding: a corner at 1e30, 5e17 from the others, got t = 0 for a true 1).
+// Out of line and marked cold: it has not run once on the bench's ray sets, and inlined it
+// made every plane_t call cost about 100 instructions more (spills around code that never
+// runs).
 __attribute__((noinline, cold)) inline void plane_terms_compensated(const Ray& r, const float* a, const float* b,
                                                                     const float* c, const float* base, double& num,
                                                                     double& den) {
-  double n[3], hi[3], lo[3];
-  cross_compensated(a, b, c, n);
+  double n_hi[3], n_lo[3], to_base_hi[3], to_base_lo[3];
+  cross_compensated(a, b, c, n_hi, n_lo);
   for (int k = 0; k < 3; ++k) {
     const TwoDoubles diff = two_sum(double(base[k]), -double(r.o[k]));
-    hi[k] = diff.hi;
-    lo[k] = diff.lo;
+    to_base_hi[k] = diff.hi;
+    to_base_lo[k] = diff.lo;
   }
   const double d[3] = {r.d[0], r.d[1], r.d[2]}, zero[3] = {0.0, 0.0, 0.0};
-  num = dot3_compensated(n, hi, lo);
-  den = dot3_compensated(n, d, zero);
+  num = dot3_compensated(n_hi, n_lo, to_base_hi, to_base_lo);
+  den = dot3_compensated(n_hi, n_lo, d, zero);
 }
 
 // t where the ray meets the plane of triangle p0 p1 p2 through its corner `base`, in double,

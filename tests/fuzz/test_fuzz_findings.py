@@ -195,3 +195,21 @@ def test_t_of_a_sliver_with_a_corner_at_5e19():
     for algorithm in ("ta_b", "ta_b_single", "ta_a"):
         hits = tree.intersect(origin, direction, algorithm=algorithm)
         assert hits.hit[0] and abs(hits.t[0] - 0.999999837) < 1e-6, (algorithm, hits.t, hits.prim)
+
+
+def test_t_when_the_normal_rounded_to_double_cancels_against_a_far_base():
+    # One corner at (-1e30, -1e30, -1e30), the other two near the origin but 5e17 apart in x;
+    # the ray from (-1e30, -14, -14) along (1e30, 14, 15) meets the triangle at t = 1. All three
+    # corners are 1e30 from the origin, so the plane went through the far one: base - o is
+    # (0, -1e30, -1e30) and num = n . (base - o) is the difference of n.y and n.z, 5e47 each,
+    # times 1e30. With n rounded to double that difference is noise: t = 0, even on the
+    # careful path of the two tests above; it now keeps n as hi + lo. (make fuzz, seed 21;
+    # corpus unit regress-t-normal-rounded-far-base.)
+    vertices = np.array([[-1.00000002e+30, -1.00000002e+30, -1.00000002e+30], [-4.97338659e+17, 13.5, 13.5],
+                         [-13.25, -9.875, 8.76695772e-10]], np.float32)
+    tree = sk.KDTree(vertices, np.array([[0, 1, 2]], np.int32), threads=1)
+    origin = np.array([[-1.00000002e+30, -14, -14]], np.float32)
+    direction = np.array([[1.00000002e+30, 14, 15]], np.float32)
+    for algorithm in ("ta_b", "ta_b_single", "ta_a"):
+        hits = tree.intersect(origin, direction, algorithm=algorithm)
+        assert hits.hit[0] and abs(hits.t[0] - 1.0) < 1e-4, (algorithm, hits.t, hits.prim)
