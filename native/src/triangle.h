@@ -228,6 +228,11 @@ inline bool intersect_triangle(const Ray& r, const float* p0, const float* p1, c
     t = double(U * Az + V * Bz + W * Cz) / double(det);
   }
   if (!(t >= double(tmin) && t <= double(tmax))) return false;  // also rejects NaN
+  // A true hit lies within 2 FLT_MAX of the origin along d's dominant axis, where setup_ray
+  // scaled d to at least 2^63: its t is below 2^66. A larger t (the plane met far outside a
+  // triangle that the float edge test accepted in numeric trouble) would become +inf below,
+  // which sl_occluded took for a hit and sl_intersect did not (a fuzzer finding).
+  if (!(t <= 0x1p66)) return false;
   const double t_user = t * r.t_unscale;
   if (!(t_user >= r.tmin_user && t_user <= r.tmax_user)) return false;
   hit.t = float(t);

@@ -213,3 +213,22 @@ def test_t_when_the_normal_rounded_to_double_cancels_against_a_far_base():
     for algorithm in ("ta_b", "ta_b_single", "ta_a"):
         hits = tree.intersect(origin, direction, algorithm=algorithm)
         assert hits.hit[0] and abs(hits.t[0] - 1.0) < 1e-4, (algorithm, hits.t, hits.prim)
+
+
+def test_a_plane_met_beyond_float_range_is_no_hit_for_either_query():
+    # Two corners at 1e30, one at (-14, -14, -14); the ray along (-2.7e28, -2.7e28, -0.14) is
+    # accepted by the float edge test in numeric trouble, but the triangle's plane is met at
+    # user t = 2.5e29, a point at 7e57, far outside it (exact rational arithmetic: a miss).
+    # In the ray's scaled units that t is 5.4e38 and became +inf as a float: sl_occluded
+    # counted it (inf <= tmax) and sl_intersect did not. A true hit's scaled t is below 2^66;
+    # beyond that the test now rejects, for both. (make fuzz, seed 31; corpus unit
+    # regress-scaled-t-beyond-float.)
+    vertices = np.array([[-14, -4.125, -1.00000002e+30], [-1.00000002e+30, -1.00000002e+30, -0.875], [-14, -14, -14]],
+                        np.float32)
+    tree = sk.KDTree(vertices, np.array([[0, 1, 2]], np.int32), threads=1)
+    origin = np.array([[-14, -12.75, -13.5]], np.float32)
+    direction = np.array([[-2.74509818e+28, -2.74509818e+28, -0.139705658]], np.float32)
+    for algorithm in ("ta_b", "ta_b_single", "ta_a"):
+        hits = tree.intersect(origin, direction, algorithm=algorithm)
+        occluded = tree.occluded(origin, direction, algorithm=algorithm)
+        assert not hits.hit[0] and not occluded[0], (algorithm, hits.t, occluded)
