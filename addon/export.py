@@ -68,14 +68,13 @@ def mesh_positions(mesh):
     return pos.reshape(n, 3)
 
 
-def mesh_arrays(mesh):
-    """(positions (n,3) float32, triangles (m,3) int32) of a mesh, with foreach_get."""
-    pos = mesh_positions(mesh)
+def mesh_triangles(mesh):
+    """Loop triangles (m,3) int32 of a mesh, with foreach_get."""
     tris = mesh.loop_triangles
     tri = np.empty(len(tris) * 3, np.int32)
     if len(tris):
         tris.foreach_get("vertices", tri)
-    return pos, tri.reshape(-1, 3)
+    return tri.reshape(-1, 3)
 
 
 def vertex_normals(mesh):
@@ -98,19 +97,95 @@ def export_scene(context, purpose, camera_params=None, camera_matrix=None, depsg
     visible_camera and, given camera_params and camera_matrix, skips objects entirely outside
     the frustum.
     """
+    return scan_scene(context, purpose, camera_params, camera_matrix, depsgraph).export()
+
+
+def _world_bounds_miss(world, ray_box):
+    """True when an object's world vertices lie wholly outside the box (lo, hi) on some axis:
+    every one of its triangles then misses every ray segment inside the box."""
+    lo, hi = (np.asarray(b, np.float64) for b in ray_box)
+    for k in range(3):  # per column: numpy's (n,3) axis reductions are slow
+        column = world[:, k]
+        if column.min() > hi[k] or column.max() < lo[k]:
+            return True
+    return False
+
+
+class SceneScan:
+    """The render-visible objects of a scene with their world vertices, before their triangles
+    are read (reading a mesh's triangles costs about 20 times its positions).
+
+    magnitude: the largest absolute world coordinate over them (offset.magnitude_of of the
+    vertices export() would give without a ray box), so rays can be made first. export(ray_box)
+    then reads triangles only for objects that can meet a segment inside the box."""
+
+    def __init__(self, parts, skipped, seconds):
+        # parts: [name, instanced, original name, world (n,3) float32, triangles, or a reader]
+        self._parts, self._skipped, self._seconds = parts, skipped, seconds
+        self.magnitude = magnitude_of_parts(parts)
+
+    def export(self, ray_box=None):
+        start = time.perf_counter()
+        skipped = dict(self._skipped)
+        parts_v, parts_t, parts_o = [], [], []
+        objects, vertex_base = [], {}
+        offset = 0
+        for name, instanced, original_name, world, triangles in self._parts:
+            if ray_box is not None and _world_bounds_miss(world, ray_box):
+                skipped["out of every ray's reach"] = skipped.get("out of every ray's reach", 0) + 1
+                continue
+            tri = triangles() if callable(triangles) else triangles
+            index = len(objects)
+            objects.append(name)
+            if not instanced:
+                vertex_base[original_name] = offset
+            parts_v.append(world)
+            parts_t.append(tri + np.int32(offset))
+            parts_o.append(np.full(len(tri), index, np.int32))
+            offset += len(world)
+        if parts_v:
+            vertices = np.concatenate(parts_v)
+            triangles = np.concatenate(parts_t).astype(np.int32, copy=False)
+            triangle_object = np.concatenate(parts_o)
+        else:
+            vertices = np.zeros((0, 3), np.float32)
+            triangles = np.zeros((0, 3), np.int32)
+            triangle_object = np.zeros(0, np.int32)
+        return SceneGeometry(vertices, triangles, triangle_object, objects, vertex_base, skipped,
+                             self._seconds + time.perf_counter() - start)
+
+
+def magnitude_of_parts(parts):
+    m = 0.0
+    for part in parts:
+        world = part[3]
+        if len(world):
+            m = max(m, float(max(np.abs(world[:, k]).max() for k in range(3))))
+    return m if np.isfinite(m) and m > 0 else 1.0
+
+
+def scan_scene(context, purpose, camera_params=None, camera_matrix=None, depsgraph=None):
+    """The SceneScan of export_scene's objects (same arguments); triangles of objects that are
+    not instances are read only when export() keeps them."""
     if purpose not in PURPOSES:
         raise ValueError(f"purpose must be one of {PURPOSES}, got {purpose!r}")
     start = time.perf_counter()
     depsgraph = depsgraph or context.evaluated_depsgraph_get()
     collections = _render_collections(depsgraph.view_layer)
     flag = "visible_shadow" if purpose == "shadow" else "visible_camera"
-    cache = {}          # mesh datablock pointer -> (pos, tri, corners)
-    parts_v, parts_t, parts_o = [], [], []
-    objects, vertex_base, skipped = [], {}, {}
-    offset = 0
+    positions = {}   # mesh datablock pointer -> (pos, corners)
+    triangles = {}   # mesh datablock pointer -> tri
+    parts, skipped = [], {}
 
     def skip(reason):
         skipped[reason] = skipped.get(reason, 0) + 1
+
+    def mesh_reader(mesh, key):
+        def read():
+            if key not in triangles:
+                triangles[key] = mesh_triangles(mesh)
+            return triangles[key]
+        return read
 
     for inst in depsgraph.object_instances:
         ob = inst.object
@@ -133,25 +208,34 @@ def export_scene(context, purpose, camera_params=None, camera_matrix=None, depsg
         matrix = np.array(inst.matrix_world, dtype=np.float64)
         if ob.type == "MESH":
             key = ob.data.as_pointer()
-            if key not in cache:
-                pos, tri = mesh_arrays(ob.data)
-                cache[key] = (pos, tri, _local_bounds_corners(pos) if len(pos) else None)
-            pos, tri, corners = cache[key]
+            if key not in positions:
+                pos = mesh_positions(ob.data)
+                positions[key] = (pos, _local_bounds_corners(pos) if len(pos) else None)
+            pos, corners = positions[key]
+            face_count = len(ob.data.loops) - 2 * len(ob.data.polygons)  # triangles, without making them
+            # An instance's mesh may not outlive this iteration: its triangles are read now.
+            tri = mesh_reader(ob.data, key)
+            if inst.is_instance and face_count:
+                tri = tri()
         else:
             key = ("to_mesh", original.as_pointer())
-            if key not in cache:
+            if key not in positions:
                 try:
                     mesh = ob.to_mesh()
                 except RuntimeError:
                     mesh = None
                 if mesh is None:
-                    cache[key] = (np.zeros((0, 3), np.float32), np.zeros((0, 3), np.int32), None)
+                    positions[key] = (np.zeros((0, 3), np.float32), None)
+                    triangles[key] = np.zeros((0, 3), np.int32)
                 else:
-                    pos, tri = mesh_arrays(mesh)
-                    cache[key] = (pos.copy(), tri.copy(), _local_bounds_corners(pos) if len(pos) else None)
+                    pos = mesh_positions(mesh).copy()
+                    positions[key] = (pos, _local_bounds_corners(pos) if len(pos) else None)
+                    triangles[key] = mesh_triangles(mesh).copy()
                     ob.to_mesh_clear()
-            pos, tri, corners = cache[key]
-        if len(tri) == 0:
+            pos, corners = positions[key]
+            tri = triangles[key]
+            face_count = len(tri)
+        if face_count == 0:
             skip("no faces")
             continue
         if purpose == "camera" and camera_params is not None:
@@ -160,26 +244,9 @@ def export_scene(context, purpose, camera_params=None, camera_matrix=None, depsg
                 skip("outside the camera frustum")
                 continue
         world = (pos.astype(np.float64) @ matrix[:3, :3].T + matrix[:3, 3]).astype(np.float32)
-        index = len(objects)
         name = original.name if not inst.is_instance else f"{inst.parent.original.name}/{original.name}"
-        objects.append(name)
-        if not inst.is_instance:
-            vertex_base[original.name] = offset
-        parts_v.append(world)
-        parts_t.append(tri + np.int32(offset))
-        parts_o.append(np.full(len(tri), index, np.int32))
-        offset += len(world)
-
-    if parts_v:
-        vertices = np.concatenate(parts_v)
-        triangles = np.concatenate(parts_t).astype(np.int32, copy=False)
-        triangle_object = np.concatenate(parts_o)
-    else:
-        vertices = np.zeros((0, 3), np.float32)
-        triangles = np.zeros((0, 3), np.int32)
-        triangle_object = np.zeros(0, np.int32)
-    return SceneGeometry(vertices, triangles, triangle_object, objects, vertex_base, skipped,
-                         time.perf_counter() - start)
+        parts.append([name, inst.is_instance, original.name, world, tri])
+    return SceneScan(parts, skipped, time.perf_counter() - start)
 
 
 def camera_params(scene, camera_object):

@@ -57,7 +57,7 @@ class LightPlan:
 
     def __init__(self, vertex_count, light_count, samples):
         self.vertex_count, self.light_count, self.samples = vertex_count, light_count, samples
-        self.batches = []   # (slice, traced, weights (n*traced), live mask, SurfaceRays, receiver ids)
+        self.batches = []   # (slice, traced, weights (n*traced), live mask, SurfaceRays)
         self.skipped = 0    # identical and weight-0 samples: done without a ray, for progress
 
     def box(self):
@@ -68,17 +68,17 @@ class LightPlan:
         return np.min([b[0] for b in boxes], axis=0), np.max([b[1] for b in boxes], axis=0)
 
 
-def plan_light_rays(points, normals, lights, samples, seed=0, method="normal", receiver_ids=None, magnitude=1.0):
+def plan_light_rays(points, normals, lights, samples, seed=0, method="normal", magnitude=1.0):
     """The shadow rays of a light bake, as a LightPlan: for each light, `samples` rays per
     point towards it (one where all samples coincide), offset off the surface by `method` at
-    the scene's `magnitude`; trace them with trace_light_plan."""
+    the scene's `magnitude`; trace them with trace_light_plan. Nothing here depends on the
+    scene's triangles, so the plan (and its box) can come before the export."""
     if not lights:
         raise ValueError("no shadow-casting lights to bake")
     if samples < 1:
         raise ValueError(f"samples per light must be at least 1, got {samples}")
     p = np.asarray(points, np.float64)
     nrm = np.asarray(normals, np.float64)
-    ids = None if receiver_ids is None else np.asarray(receiver_ids, np.int64)
     v = len(p)
     plan = LightPlan(v, len(lights), samples)
     step = max(1, MAX_RAYS_PER_BATCH // samples)
@@ -94,25 +94,27 @@ def plan_light_rays(points, normals, lights, samples, seed=0, method="normal", r
             rn = np.repeat(nrm[sl], traced, axis=0)
             flat_d = d.reshape(-1, 3)
             goal = rp + flat_d if segment else flat_d
-            rid = None if ids is None else np.repeat(ids[sl], traced)
             # Rays of weight 0 cannot add light; skip their traversal entirely.
             live = w.reshape(-1) > 0
             plan.skipped += int(np.count_nonzero(~live))
             rays = prepare_from_surface(rp[live], rn[live], goal[live], segment, tmax.reshape(-1)[live], method,
                                         magnitude)
-            plan.batches.append((sl, traced, w.reshape(-1), live, rays, None if rid is None else rid[live]))
+            plan.batches.append((sl, traced, w.reshape(-1), live, rays))
     return plan
 
 
-def trace_light_plan(tree, plan, triangles=None, tracker=None, **query):
-    """Fraction of light samples that reach each point, averaged over the lights: (V,) float64."""
+def trace_light_plan(tree, plan, receiver_ids=None, triangles=None, tracker=None, **query):
+    """Fraction of light samples that reach each point, averaged over the lights: (V,) float64.
+    receiver_ids and triangles: for the "skip own faces" offset (each point's exported vertex)."""
     tracker = tracker or Tracker()
     tracker.base += plan.skipped  # they count as done for progress
     total = np.zeros(plan.vertex_count)
-    for sl, traced, w, live, rays, rid in plan.batches:
+    ids = None if receiver_ids is None else np.asarray(receiver_ids, np.int64)
+    for sl, traced, w, live, rays in plan.batches:
         n = sl.stop - sl.start
         free = np.zeros(n * traced, bool)
         if live.any():
+            rid = None if ids is None else np.repeat(ids[sl], traced)[live]
             blocked = occluded_prepared(tree, rays, receiver_ids=rid, triangles=triangles, run=tracker.run, **query)
             free[live] = ~np.asarray(blocked, bool)
         total[sl] += (w * free).reshape(n, traced).sum(axis=1) / traced

@@ -5,8 +5,7 @@ from bpy.props import EnumProperty, IntProperty, StringProperty
 
 from .. import engine
 from ..core import visibility
-from ..core.offset import magnitude_of
-from ..export import camera_params, export_scene
+from ..export import camera_params, export_scene, scan_scene
 from ..properties import ALGORITHM_ITEMS, DOMAIN_ITEMS, LIGHTS_ITEMS, OFFSET_ITEMS
 from ..scene_lights import shadow_lights
 from .common import (Job, JobOperator, UserError, has_selected_mesh, not_running, not_running_with_camera,
@@ -46,27 +45,45 @@ class BakeJob(Job):
         operator.report({"INFO"}, summary)
 
 
+# Bakes of up to this many rays make them on the main thread, before the export, so that the
+# export reads no triangles of objects out of every ray's reach (on the bench scene, the
+# receiver grid: 0.02 s of the bake's 0.11 s). Larger ones would hold up the UI for longer
+# than the export itself: they make their rays on the worker, and the tree leaves out the
+# same triangles one by one (ray_box).
+PLAN_BEFORE_EXPORT_RAYS = 1 << 21
+
+
 def light_bake_job(context, depsgraph, attribute, samples, lights, domain="POINT", seed=0, method="normal",
-                   query=None):
+                   query=None, plan_before_export_rays=PLAN_BEFORE_EXPORT_RAYS):
     """The light bake's job for the selected meshes (main thread: exports and reads them).
-    Its worker makes the shadow rays first, so the tree leaves out the triangles none of them
-    can reach, then traces them."""
+    The shadow rays are made before the tree, so that it leaves out what none can reach, and
+    for small enough bakes before the export too."""
     query = query or {}
-    geometry = export_scene(context, "shadow", depsgraph=depsgraph)
-    receivers = Receivers(context, depsgraph, attribute, geometry)
-    magnitude = magnitude_of(geometry.vertices)  # the offsets are made before the tree
+    scan = scan_scene(context, "shadow", depsgraph=depsgraph)
+    receivers = Receivers(context, depsgraph, attribute)
+    total = visibility.light_ray_count(len(receivers), lights, samples)
+
+    def make_plan():
+        return visibility.plan_light_rays(receivers.points, receivers.normals, lights, samples, seed=seed,
+                                          method=method, magnitude=scan.magnitude)
+
     plan = {}
+    if total <= plan_before_export_rays:
+        plan["rays"] = make_plan()
+        geometry = scan.export(ray_box=plan["rays"].box())
+    else:
+        geometry = scan.export()
+    receivers.link(geometry)
 
     def ray_box(job):
-        plan["rays"] = visibility.plan_light_rays(receivers.points, receivers.normals, lights, samples, seed=seed,
-                                                  method=method, receiver_ids=receivers.ids, magnitude=magnitude)
+        if "rays" not in plan:
+            plan["rays"] = make_plan()
         return plan["rays"].box()
 
     def run(tree, job):
-        return visibility.trace_light_plan(tree, plan["rays"], triangles=geometry.triangles, tracker=job.tracker,
-                                           **query)
+        return visibility.trace_light_plan(tree, plan["rays"], receiver_ids=receivers.ids,
+                                           triangles=geometry.triangles, tracker=job.tracker, **query)
 
-    total = visibility.light_ray_count(len(receivers), lights, samples)
     return BakeJob(geometry, receivers, attribute, domain, query, method, total, "Light visibility", run,
                    ray_box_fn=ray_box)
 

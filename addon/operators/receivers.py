@@ -8,10 +8,10 @@ from .common import UserError
 
 
 class Receivers:
-    """Selected meshes, their world positions and normals stacked, and where each one's
-    vertices sit in the exported scene (for the "skip own faces" offset)."""
+    """Selected meshes, their world positions and normals stacked, and (after link) where each
+    one's vertices sit in the exported scene (for the "skip own faces" offset)."""
 
-    def __init__(self, context, depsgraph, attribute, geometry):
+    def __init__(self, context, depsgraph, attribute, geometry=None):
         objects = [ob for ob in context.selected_objects if ob.type == "MESH"]
         if not objects:
             raise UserError("Select one or more mesh objects to bake")
@@ -27,7 +27,7 @@ class Receivers:
             raise UserError("Refused: " + "; ".join(", ".join(n) for n in shared) + " share one mesh, which holds "
                             "one attribute; select one of them, or make them single-user")
         self.names = [ob.name for ob in objects]
-        points, normals, ids, self.slices = [], [], [], []
+        points, normals, self.slices = [], [], []
         start = 0
         for ob in objects:
             try:
@@ -36,13 +36,19 @@ class Receivers:
                 raise UserError(str(ex)) from None
             points.append(p)
             normals.append(n)
-            base = geometry.vertex_base.get(ob.name)
-            ids.append(np.arange(len(p)) + base if base is not None else np.full(len(p), -1))
             self.slices.append(slice(start, start + len(p)))
             start += len(p)
         self.points = np.concatenate(points) if points else np.zeros((0, 3))
         self.normals = np.concatenate(normals) if normals else np.zeros((0, 3))
-        self.ids = np.concatenate(ids).astype(np.int64) if ids else np.zeros(0, np.int64)
+        self.ids = np.full(len(self.points), -1, np.int64)
+        if geometry is not None:
+            self.link(geometry)
+
+    def link(self, geometry):
+        """Each point's vertex in the exported scene, or -1 where its mesh was not exported."""
+        for name, sl in zip(self.names, self.slices):
+            base = geometry.vertex_base.get(name)
+            self.ids[sl] = np.arange(sl.stop - sl.start) + base if base is not None else -1
 
     def __len__(self):
         return len(self.points)

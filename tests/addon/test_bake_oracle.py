@@ -9,6 +9,7 @@ from bpy_extras.object_utils import world_to_camera_view
 from mathutils import Vector
 
 import addon_scenes as scenes
+from addon_jobs import light_job
 
 LIGHT = (0.3, 0.2, 4.0)
 BOX = ((-0.5, -0.5, 0.5), (0.5, 0.5, 1.5))
@@ -115,15 +116,39 @@ def test_ta_a_traversal_matches_oracle_too(oracle_scene):
 
 def test_light_bake_leaves_out_what_no_ray_can_reach(oracle_scene):
     """The grid lies in z = 0 and every shadow ray starts just above it and runs up to the
-    light: its 3200 triangles are left out of the tree, the box's 12 kept, and the values are
-    still the oracle's (test_light_visibility_matches_oracle checks all three offsets)."""
+    light: the bake makes its rays first, and the export does not read the grid's triangles;
+    only the box's 12 are used, and the values are still the oracle's
+    (test_light_visibility_matches_oracle checks all three offsets)."""
     g, _, _ = oracle_scene
     assert bpy.ops.sightline.bake_light_visibility(samples=1) == {"FINISHED"}
     summary = bpy.context.scene.sightline.last_summary
-    assert "3212 triangles used" in summary and "3200 triangles no ray could reach left out" in summary
+    assert "1 objects, 12 triangles used; skipped: 1 out of every ray's reach" in summary
     rgba = scenes.color_values(g, "LightVisibility")
     expected, certain = light_oracle(scenes.mesh_world_vertices(g))
     np.testing.assert_array_equal(rgba[certain, 0], expected[certain])
+
+
+@pytest.mark.parametrize("method", ["normal", "epsilon", "skip"])
+def test_large_bake_leaves_out_the_same_triangles_in_the_tree(oracle_scene, method):
+    """A bake of more rays than light_bake_job makes before the export (here: any) exports the
+    grid and, with the normal offset, leaves its 3200 triangles out of the tree one by one
+    (ray_box), with the same values as the bake whose export never read them. The other
+    offsets start their rays on the grid itself (tmin, or skipping its own faces): the grid
+    stays in both ways."""
+    values = {}
+    for plan_first in (1 << 30, 0):
+        job = light_job(samples=1, method=method, plan_before_export_rays=plan_first)
+        job.run_compute()
+        assert job.error is None
+        values[plan_first] = job.values
+        exported, culled = job.geometry.triangle_count, job.culled
+        if method != "normal":
+            assert (exported, culled) == (3212, 0)
+        elif plan_first:
+            assert (exported, culled) == (12, 0) and job.geometry.skipped == {"out of every ray's reach": 1}
+        else:
+            assert (exported, culled) == (3212, 3200)
+    np.testing.assert_array_equal(values[1 << 30], values[0])
 
 
 def test_corner_domain_takes_each_corners_vertex(oracle_scene):

@@ -136,3 +136,25 @@ def test_geometry_nodes_instances_with_world_matrices(export, empty_scene):
             centres.append(geo.vertices[geo.triangles[geo.triangle_object == i].ravel()].mean(axis=0))
     centres = np.array(sorted(map(tuple, np.round(centres, 4))))
     np.testing.assert_allclose(centres, [(-2, -2, 5), (-2, 2, 5), (2, -2, 5), (2, 2, 5)], atol=1e-4)
+
+
+def test_a_ray_box_leaves_out_objects_wholly_outside_it(export, empty_scene):
+    """scan_scene reads positions only; export(ray_box) then skips objects whose world vertices
+    miss the box on some axis (their triangles are never read) and keeps any that touch it.
+    The scan's magnitude is that of the whole scene, box or not."""
+    scenes.grid(n=3)                      # z = 0, [-2, 2]^2
+    scenes.box("Box")                     # z in [0.5, 1.5]
+    far = scenes.box("Far")
+    far.location = (-20, 0, 0)            # x in [-20.5, -19.5]
+    bpy.context.view_layer.update()
+    scan = export.scan_scene(bpy.context, "shadow")
+    whole = scan.export()
+    assert sorted(whole.objects) == ["Box", "Far", "Grid"]
+    assert scan.magnitude == pytest.approx(20.5) and scan.magnitude == float(np.abs(whole.vertices).max())
+    above = scan.export(ray_box=((-1.0, -1.0, 1e-6), (1.0, 1.0, 3.0)))  # just above the grid
+    assert above.objects == ["Box"] and above.skipped == {"out of every ray's reach": 2}
+    assert above.triangles.shape == (12, 3) and above.vertex_base == {"Box": 0}
+    touching = scan.export(ray_box=((-1.0, -1.0, 0.0), (1.0, 1.0, 3.0)))  # down to z = 0
+    assert sorted(touching.objects) == ["Box", "Grid"]
+    np.testing.assert_array_equal(touching.triangles[touching.triangle_object == touching.objects.index("Box")],
+                                  above.triangles + touching.vertex_base["Box"])
