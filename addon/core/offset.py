@@ -73,6 +73,29 @@ class SurfaceRays:
         return lo - pad, hi + pad
 
 
+    def count_meeting(self, lo, hi):
+        """How many segments meet the box (lo, hi) (slab test in float32: an estimate, for
+        sizing a tree by the rays that will enter it)."""
+        n = len(self.o)
+        if n == 0:
+            return 0
+        near = np.broadcast_to(np.asarray(self.tmin, np.float32), (n,)).copy()
+        far = np.broadcast_to(np.asarray(self.tmax, np.float32), (n,)).copy()
+        with np.errstate(divide="ignore", invalid="ignore"):
+            for k in range(3):
+                o, d = self.o[:, k], self.d[:, k]
+                a = (np.float32(lo[k]) - o) / d
+                b = (np.float32(hi[k]) - o) / d
+                # Parallel to the slab: inside it for every t (-inf, inf), or for none (inf, inf).
+                inside = (o >= lo[k]) & (o <= hi[k])
+                parallel = d == 0
+                a = np.where(parallel, np.where(inside, -np.inf, np.inf), a)
+                b = np.where(parallel, np.inf, b)
+                np.maximum(near, np.minimum(a, b), out=near)
+                np.minimum(far, np.maximum(a, b), out=far)
+        return int(np.count_nonzero(near <= far))
+
+
 def prepare_from_surface(points, normals, targets_or_dirs, is_segment, tmax, method, magnitude):
     """The rays occluded_from_surface traces (see there), without tracing them."""
     if method not in METHODS:

@@ -68,6 +68,11 @@ class LightPlan:
         return np.min([b[0] for b in boxes], axis=0), np.max([b[1] for b in boxes], axis=0)
 
 
+    def rays_meeting(self, lo, hi):
+        """How many of the plan's rays meet the box (lo, hi): the rays a tree over it is for."""
+        return sum(b[4].count_meeting(lo, hi) for b in self.batches)
+
+
 def plan_light_rays(points, normals, lights, samples, seed=0, method="normal", magnitude=1.0):
     """The shadow rays of a light bake, as a LightPlan: for each light, `samples` rays per
     point towards it (one where all samples coincide), offset off the surface by `method` at

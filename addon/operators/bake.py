@@ -15,20 +15,29 @@ from .receivers import Receivers
 
 class BakeJob(Job):
     """compute_fn(tree, job) -> values. ray_box_fn(job), if given, returns a box holding every
-    ray segment of the bake (or None): the tree then leaves out what no ray can reach."""
+    ray segment of the bake (or None): the tree then leaves out what no ray can reach.
+    rays_meeting_fn(lo, hi), if given, counts the rays that meet the scene's box: the tree is
+    built for those (default: every ray of the bake)."""
 
     def __init__(self, geometry, receivers, attribute, domain, query, method, total_rays, kind, compute_fn,
-                 ray_box_fn=None):
+                 ray_box_fn=None, rays_meeting_fn=None):
         super().__init__(total_rays)
         self.geometry, self.receivers = geometry, receivers
         self.attribute, self.domain, self.query, self.method = attribute, domain, query, method
         self.kind, self._compute_fn, self._ray_box_fn = kind, compute_fn, ray_box_fn
+        self._rays_meeting_fn = rays_meeting_fn
         self.culled = 0
+        self.expected_rays = total_rays
         self.values = None
 
     def compute(self):
         box = self._ray_box_fn(self) if self._ray_box_fn else None
-        tree = engine.build_tree(self.geometry, expected_rays=self.tracker.total, ray_box=box)
+        if self._rays_meeting_fn is not None and self.geometry.triangle_count:
+            v = self.geometry.vertices
+            lo = [float(v[:, k].min()) for k in range(3)]  # per column: faster than axis 0
+            hi = [float(v[:, k].max()) for k in range(3)]
+            self.expected_rays = self._rays_meeting_fn(lo, hi)
+        tree = engine.build_tree(self.geometry, expected_rays=self.expected_rays, ray_box=box)
         if tree is not None and box is not None:
             self.culled = int(tree.stats["culled_triangles"])
         self.values = self._compute_fn(tree or engine.EmptyTree(), self)
@@ -84,8 +93,14 @@ def light_bake_job(context, depsgraph, attribute, samples, lights, domain="POINT
         return visibility.trace_light_plan(tree, plan["rays"], receiver_ids=receivers.ids,
                                            triangles=geometry.triangles, tracker=job.tracker, **query)
 
+    def rays_meeting(lo, hi):
+        # A light bake's rays mostly pass by the occluders (on the bench scene 30k of 100k meet
+        # the monkey's box), and a tree built for every ray took 0.034 s against 0.021 s (the
+        # trace, 3 to 4 ms, alike). At least 1: a tree for 0 rays is the full tree.
+        return max(1, plan["rays"].rays_meeting(lo, hi))
+
     return BakeJob(geometry, receivers, attribute, domain, query, method, total, "Light visibility", run,
-                   ray_box_fn=ray_box)
+                   ray_box_fn=ray_box, rays_meeting_fn=rays_meeting)
 
 
 def _query(operator, context):

@@ -45,3 +45,28 @@ def test_unbounded_rays_have_no_box(offset):
     n = np.tile([0.0, 0.0, 1.0], (4, 1))
     rays = offset.prepare_from_surface(p, n, np.tile([0.0, 0.0, 1.0], (4, 1)), False, np.inf, "normal", 1.0)
     assert rays.box() is None
+
+
+def test_count_meeting_a_box_agrees_with_sampling_each_segment(offset):
+    """SurfaceRays.count_meeting (the rays a bake's tree is built for) against a dense
+    sampling of each segment in float64, with rays parallel to a slab inside and outside it."""
+    rng = np.random.default_rng(5)
+    n = 3000
+    points = rng.uniform(-2, 2, size=(n, 3))
+    normals = np.tile([0.0, 0.0, 1.0], (n, 1))
+    goals = points + rng.normal(size=(n, 3))
+    goals[:200, 2] = points[:200, 2]  # parallel to the z slabs (d.z is 0 after the offset too)
+    rays = offset.prepare_from_surface(points, normals, goals, True, 1.0, "skip", 1.0)
+    lo, hi = np.array([-0.5, -0.7, -0.3]), np.array([0.6, 0.4, 0.9])
+    o, d = rays.o.astype(np.float64), rays.d.astype(np.float64)
+    t0 = np.broadcast_to(np.asarray(rays.tmin, np.float64), (n,))
+    t1 = np.broadcast_to(np.asarray(rays.tmax, np.float64), (n,))
+    s = np.linspace(0.0, 1.0, 4001)
+    inside = np.zeros(n, bool)
+    for k in range(0, len(s), 500):
+        t = t0[:, None] + (t1 - t0)[:, None] * s[None, k:k + 500]
+        p = o[:, None, :] + t[:, :, None] * d[:, None, :]
+        inside |= np.all((p >= lo) & (p <= hi), axis=2).any(axis=1)
+    counted = rays.count_meeting(lo, hi)
+    assert 0 < inside.sum() <= counted <= inside.sum() + 5  # sampling can miss a grazing corner
+    assert rays.count_meeting(lo + 10, hi + 10) == 0
