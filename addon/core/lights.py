@@ -65,12 +65,20 @@ def light_rays(light, points, samples, seed=0):
     p = np.asarray(points, np.float64)
     v = len(p)
     m = np.asarray(light.matrix_world, np.float64)
-    pattern = sampling.stratified_square(samples, seed)
-    uv = sampling.shifted(pattern, sampling.rotations(v, seed))
     weight = np.ones((v, samples))
     center = m[:3, 3]
     axis = m[:3, :3] @ np.array([0.0, 0.0, -1.0])  # lights point down their local -Z
 
+    if light.type in ("POINT", "SPOT") and light.radius == 0.0:
+        # A point without size: every sample aims at the centre (what the disk below gives
+        # with radius 0, without building a basis or drawing samples per receiver).
+        d = np.broadcast_to(center - p[:, None, :], (v, samples, 3)).copy()
+        if light.type == "SPOT":
+            weight = weight * _spot_weight(light, m, -d)[...]
+        return d, np.ones((v, samples)), weight
+
+    pattern = sampling.stratified_square(samples, seed)
+    uv = sampling.shifted(pattern, sampling.rotations(v, seed))
     if light.type == "SUN":
         axis_n = axis / np.linalg.norm(axis)
         to_light = -axis_n
@@ -78,14 +86,6 @@ def light_rays(light, points, samples, seed=0):
         t1, t2 = _basis_around(to_light[None, :])
         d = local[..., :1] * t1 + local[..., 1:2] * t2 + local[..., 2:3] * to_light
         return d, np.full((v, samples), np.inf), weight
-
-    if light.type in ("POINT", "SPOT") and light.radius == 0.0:
-        # A point without size: every sample aims at the centre (what the disk below gives
-        # with radius 0, without building a basis per receiver).
-        d = np.broadcast_to(center - p[:, None, :], (v, samples, 3)).copy()
-        if light.type == "SPOT":
-            weight = weight * _spot_weight(light, m, -d)[...]
-        return d, np.ones((v, samples)), weight
 
     if light.type in ("POINT", "SPOT"):
         to_center = center - p

@@ -95,15 +95,19 @@ def plan_light_rays(points, normals, lights, samples, seed=0, method="normal", m
             plan.skipped += n * (samples - traced)
             d, tmax, w = light_rays(light, p[sl], traced, seed=seed + 7919 * index)
             segment = light.type != "SUN"
-            rp = np.repeat(p[sl], traced, axis=0)
-            rn = np.repeat(nrm[sl], traced, axis=0)
+            # One traced sample (a light without size) needs no copies of the points.
+            rp = p[sl] if traced == 1 else np.repeat(p[sl], traced, axis=0)
+            rn = nrm[sl] if traced == 1 else np.repeat(nrm[sl], traced, axis=0)
             flat_d = d.reshape(-1, 3)
             goal = rp + flat_d if segment else flat_d
+            flat_tmax = tmax.reshape(-1)
             # Rays of weight 0 cannot add light; skip their traversal entirely.
             live = w.reshape(-1) > 0
-            plan.skipped += int(np.count_nonzero(~live))
-            rays = prepare_from_surface(rp[live], rn[live], goal[live], segment, tmax.reshape(-1)[live], method,
-                                        magnitude)
+            dead = int(np.count_nonzero(~live))
+            plan.skipped += dead
+            if dead:
+                rp, rn, goal, flat_tmax = rp[live], rn[live], goal[live], flat_tmax[live]
+            rays = prepare_from_surface(rp, rn, goal, segment, flat_tmax, method, magnitude)
             plan.batches.append((sl, traced, w.reshape(-1), live, rays))
     return plan
 
