@@ -169,6 +169,10 @@ def test_cancel_in_the_middle_of_a_bake_changes_nothing(scene):
     big = scenes.grid(name="Big", n=160, z=-0.5)
     old_attribute(big, "LightVisibility", 0.125)
     scenes.select_only(big)
+    # A light with size, so that all 256 samples are traced (6.5M rays, about a second): the
+    # scene's sizeless light traces one per vertex, 26k rays, which may all finish between two
+    # looks at the progress (a fresh-clone run of bpy 5.3 did).
+    bpy.data.objects["Light"].data.shadow_soft_size = 0.5
     before = snapshot()
     job = light_job(samples=256)
     worker = threading.Thread(target=job.run_compute)
