@@ -212,10 +212,8 @@ int main(int argc, char** argv) {
   const RayFolder folder = read_ray_folder(dir);
   const auto &V = folder.V, &O = folder.O, &D = folder.D, &tmin = folder.tmin, &tmax = folder.tmax;
   const auto& T = folder.T;
-  // the tree's own copy of the geometry, as sl_tree_build makes it (corners in input order)
-  tree.corners.resize(3 * T.size());
-  for (size_t i = 0; i < T.size(); ++i)
-    for (int a = 0; a < 3; ++a) tree.corners[3 * i + a] = V[3 * size_t(T[i]) + a];
+  // the tree's own copy of the geometry, as sl_tree_build makes it
+  set_geometry(tree, V.data(), int64_t(V.size() / 3), T.data(), int64_t(T.size() / 3));
   auto b0 = std::chrono::steady_clock::now();
   build_tree(tree, nullptr);
   double build = std::chrono::duration<double>(std::chrono::steady_clock::now() - b0).count();

@@ -692,6 +692,21 @@ bool may_meet_box(const float* a, const float* b, const float* c, const float* l
 
 }  // namespace
 
+void set_geometry(Tree& tree, const float* vertices, int64_t vertex_count, const int32_t* triangles,
+                  int64_t triangle_count) {
+  const size_t corners = 3 * size_t(triangle_count);
+  std::vector<int32_t> renumber(size_t(vertex_count), -1);
+  for (size_t i = 0; i < corners; ++i) renumber[size_t(triangles[i])] = 0;  // used
+  int32_t used = 0;
+  for (int32_t& id : renumber)
+    if (id == 0) id = used++;
+  tree.vertices.resize(3 * size_t(used));
+  for (int64_t v = 0; v < vertex_count; ++v)
+    if (renumber[size_t(v)] >= 0) std::memcpy(&tree.vertices[3 * size_t(renumber[size_t(v)])], vertices + 3 * v, 12);
+  tree.corner_index.resize(corners);
+  for (size_t i = 0; i < corners; ++i) tree.corner_index[i] = renumber[size_t(triangles[i])];
+}
+
 void build_tree(Tree& tree, SlProgress* progress) {
   const auto start = std::chrono::steady_clock::now();
   const SlBuildOptions& opt = tree.options;
@@ -781,7 +796,7 @@ void build_tree(Tree& tree, SlProgress* progress) {
   if (!tree.nodes.empty()) collect_stats(tree, 0, bounds, 0, bounds.surface_area(), stats);
   stats.nodes = int64_t(tree.nodes.size());
   stats.bytes = int64_t(tree.nodes.size() * sizeof(KdNode) + tree.leaf_prims.size() * sizeof(uint32_t) +
-                        tree.corners.size() * sizeof(float));
+                        tree.geometry_bytes());
   for (int k = 0; k < 3; ++k) {
     stats.bounds_min[k] = bounds.empty() ? 0.0f : bounds.lo[k];
     stats.bounds_max[k] = bounds.empty() ? 0.0f : bounds.hi[k];

@@ -151,9 +151,7 @@ SlStatus sl_tree_build(const float* vertices, int64_t vertex_count, const int32_
       sl::Tree& t = handle->tree;
       t.options = opt;
       if (opt.threads == 0) t.options.threads = resolve_threads(0);
-      t.corners.resize(size_t(9) * size_t(triangle_count));
-      for (int64_t i = 0; i < 3 * triangle_count; ++i)
-        std::memcpy(&t.corners[3 * size_t(i)], vertices + 3 * int64_t(triangles[i]), 3 * sizeof(float));
+      sl::set_geometry(t, vertices, vertex_count, triangles, triangle_count);
       sl::build_tree(t, progress);
       t.options.threads = opt.threads;
     } catch (...) {

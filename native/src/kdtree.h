@@ -62,9 +62,13 @@ struct LeafList {
 struct Tree {
   std::vector<KdNode> nodes;        // nodes[0] is the root
   std::vector<uint32_t> leaf_prims; // leaf triangle lists
-  // The three corners of every triangle, 9 floats each, in input order: the leaf test reads
-  // them without going through the index buffer (one dependent load fewer per triangle).
-  std::vector<float> corners;
+  // The geometry, indexed: each vertex some triangle uses, once (x, y, z floats, in the
+  // caller's order), and three indices into it per triangle, in input order. A copy of the
+  // corners per triangle (36 bytes) would save the leaf test one dependent load; callgrind
+  // counts that as 1 to 2 % of a ray's instructions, no measurable time, against 18 bytes per
+  // triangle more on a closed mesh (two triangles per vertex).
+  std::vector<float> vertices;
+  std::vector<int32_t> corner_index;
   Box bounds;                       // of the non-degenerate triangles
   SlBuildOptions options;
   SlTreeStats stats;
@@ -74,9 +78,17 @@ struct Tree {
     if (n == 1) return {&node.word, 1};
     return {leaf_prims.data() + (n ? node.word : 0), n};
   }
-  size_t triangle_count() const { return corners.size() / 9; }
-  const float* vertex(int32_t triangle, int corner) const { return corners.data() + 9 * size_t(triangle) + 3 * corner; }
+  size_t triangle_count() const { return corner_index.size() / 3; }
+  const float* vertex(int32_t triangle, int corner) const {
+    return vertices.data() + 3 * size_t(corner_index[3 * size_t(triangle) + corner]);
+  }
+  size_t geometry_bytes() const { return vertices.size() * sizeof(float) + corner_index.size() * sizeof(int32_t); }
 };
+
+// Fills tree.vertices and tree.corner_index from the caller's arrays (indices already checked
+// to lie in [0, vertex_count)); vertices no triangle uses are left out.
+void set_geometry(Tree& tree, const float* vertices, int64_t vertex_count, const int32_t* triangles,
+                  int64_t triangle_count);
 
 // True when the options give a ray box (min <= max on every axis).
 inline bool ray_box_given(const SlBuildOptions& o) {
@@ -89,7 +101,7 @@ struct BuildCancelled : std::exception {
   const char* what() const noexcept override { return "build cancelled"; }
 };
 
-// Builds `tree` (nodes, leaf lists, stats) over tree.corners.
+// Builds `tree` (nodes, leaf lists, stats) over its geometry (set_geometry).
 // Throws std::bad_alloc on memory exhaustion; the C ABI turns that into a status.
 void build_tree(Tree& tree, SlProgress* progress);
 
