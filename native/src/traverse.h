@@ -236,12 +236,34 @@ inline void traverse_ta_a(const Tree& tree, const Ray& r, Query& q) {
 // Queries. A leaf accepts any hit in [ray tmin, best so far], not only hits inside the leaf's
 // own interval: a triangle clipped into a neighbour leaf by rounding is still found, and the
 // traversal stops only once the best hit lies before the leaf's exit.
+
+// The last four triangles a ray tested (a mailbox, after Amanatides and Woo). A triangle that
+// straddles split planes sits in several leaves, and a ray walking through them tested it
+// again with the same result: a repeat cannot change an answer (the limit only shrinks, and a
+// hit is already kept), so it is skipped. Repeats were 8 to 20 % of the tests on balls and
+// grass, most of them the expensive ones (a shadow ray's own triangle passes the edge test in
+// every leaf it is in), 2 to 3 % on room. Callgrind: -17 % instructions per ray on grass
+// camera rays, -8 % on balls shadow rays, +1 to 2 % on room and city, where repeats are rare
+// (marking the triangles that are in several leaves, to look only at those, saved nothing).
+struct RecentTriangles {
+  Int4 ids = Int4{-1, -1, -1, -1};
+  unsigned next = 0;
+  // True when `id` was tested just before; else remembers it.
+  bool seen(int32_t id) {
+    if (lane_mask(ids == Int4{id, id, id, id})) return true;
+    ids[next] = id;
+    next = (next + 1) & 3u;
+    return false;
+  }
+};
+
 struct ClosestHit {
   float t = kInf;       // in the ray's scaled units, for ordering and pruning
   float t_user = kInf;  // the same hit in the caller's units, for the answer
   int32_t prim = -1;
   float u = 0.0f, v = 0.0f;
   float limit = kInf;  // tmax, shrinking to the best hit
+  RecentTriangles recent;
 
   ClosestHit() = default;
   explicit ClosestHit(float tmax) : limit(tmax) {}
@@ -249,15 +271,13 @@ struct ClosestHit {
 
   bool leaf(const Tree& tree, const Ray& r, const KdNode& node, float t_exit) {
     LeafList list = tree.leaf_list(node);
-    for (uint32_t i = 0; i < list.count; ++i) {
-      const int32_t id = int32_t(list.ids[i]);
-      test(tree, r, id);
-    }
+    for (uint32_t i = 0; i < list.count; ++i) test(tree, r, int32_t(list.ids[i]));
     return finished(t_exit);
   }
   // One triangle; the packet traversal (packet.h) calls it lane by lane. False: a closer hit
   // may still come.
   bool test(const Tree& tree, const Ray& r, int32_t id) {
+    if (recent.seen(id)) return false;
     TriangleHit h;
     if (intersect_triangle(r, tree.vertex(id, 0), tree.vertex(id, 1), tree.vertex(id, 2), r.tmin, limit, h)) {
       // Ties at equal t go to the lower id so the answer does not depend on leaf order.
@@ -278,6 +298,7 @@ struct ClosestHit {
 
 struct AnyHit {
   bool hit = false;
+  RecentTriangles recent;
   void set_limit(float) {}  // the ray's own tmax bounds the test
   bool leaf(const Tree& tree, const Ray& r, const KdNode& node, float) {
     LeafList list = tree.leaf_list(node);
@@ -286,6 +307,7 @@ struct AnyHit {
     return false;
   }
   bool test(const Tree& tree, const Ray& r, int32_t id) {
+    if (recent.seen(id)) return false;  // it missed before (else the walk had stopped)
     TriangleHit h;
     hit = intersect_triangle(r, tree.vertex(id, 0), tree.vertex(id, 1), tree.vertex(id, 2), r.tmin, r.tmax, h);
     return hit;
