@@ -6,7 +6,7 @@ import numpy as np
 
 from . import camera as cam
 from .lights import distinct_samples, light_rays
-from .offset import occluded_from_surface, occluded_prepared, prepare_from_surface
+from .offset import occluded_prepared, prepare_from_surface, scene_magnitude
 
 MAX_RAYS_PER_BATCH = 1 << 20  # bounds memory: ~200 MB of float64 temporaries per batch
 
@@ -130,17 +130,39 @@ def trace_light_plan(tree, plan, receiver_ids=None, triangles=None, tracker=None
     return total / plan.light_count
 
 
-def camera_visibility(tree, points, normals, params, matrix_world, method="normal",
-                      receiver_ids=None, triangles=None, tracker=None, **query):
-    """1 where a point is inside the camera's frame and clip range and its line of sight to
-    the camera (up to the clip_start plane, which the render never sees past) is unblocked."""
-    tracker = tracker or Tracker()
+class CameraPlan:
+    """The lines of sight of a camera bake, made before any tree: which points are in the
+    camera's frame and clip range, and per batch their prepared rays towards the camera."""
+
+    def __init__(self, vertex_count, inside):
+        self.vertex_count = vertex_count
+        self.inside = inside        # indices of the points in frame
+        self.batches = []           # (slice into inside, SurfaceRays)
+
+    def box(self):
+        """(lo, hi) holding every line of sight, or None when there is none."""
+        boxes = [b[1].box() for b in self.batches if len(b[1])]
+        if not boxes or any(b is None for b in boxes):
+            return None
+        return np.min([b[0] for b in boxes], axis=0), np.max([b[1] for b in boxes], axis=0)
+
+    def rays_meeting(self, lo, hi):
+        return sum(b[1].count_meeting(lo, hi) for b in self.batches)
+
+    @property
+    def ray_count(self):
+        return len(self.inside)
+
+
+def plan_camera_rays(points, normals, params, matrix_world, method="normal", magnitude=1.0):
+    """The lines of sight of a camera bake, as a CameraPlan: from each point inside the frame
+    and clip range towards the camera (up to the clip_start plane, which the render never sees
+    past), offset off the surface by `method` at the scene's `magnitude`."""
     p = np.asarray(points, np.float64)
-    inside = cam.in_frame(params, matrix_world, p)
-    out = np.zeros(len(p))
-    idx = np.nonzero(inside)[0]
+    idx = np.nonzero(cam.in_frame(params, matrix_world, p))[0]
+    plan = CameraPlan(len(p), idx)
     if idx.size == 0:
-        return out
+        return plan
     rot, loc = cam.rotation_location(matrix_world)
     forward = rot @ np.array([0.0, 0.0, -1.0])
     q = p[idx]
@@ -150,14 +172,34 @@ def camera_visibility(tree, points, normals, params, matrix_world, method="norma
     else:
         target = np.broadcast_to(loc, q.shape)
     tmax = 1.0 - params.clip_start / depth
-    rid = None if receiver_ids is None else np.asarray(receiver_ids, np.int64)[idx]
+    n = np.asarray(normals, np.float64)[idx]
     for start in range(0, idx.size, MAX_RAYS_PER_BATCH):
-        sl = slice(start, start + MAX_RAYS_PER_BATCH)
-        blocked = occluded_from_surface(tree, q[sl], np.asarray(normals, np.float64)[idx][sl], target[sl], True,
-                                        tmax[sl], method, receiver_ids=None if rid is None else rid[sl],
-                                        triangles=triangles, run=tracker.run, **query)
-        out[idx[sl]] = (~np.asarray(blocked, bool)).astype(np.float64)
+        sl = slice(start, min(idx.size, start + MAX_RAYS_PER_BATCH))
+        plan.batches.append((sl, prepare_from_surface(q[sl], n[sl], target[sl], True, tmax[sl], method, magnitude)))
+    return plan
+
+
+def trace_camera_plan(tree, plan, receiver_ids=None, triangles=None, tracker=None, **query):
+    """1 where a point of the plan is in frame with an unblocked line of sight, else 0: (V,)."""
+    tracker = tracker or Tracker()
+    out = np.zeros(plan.vertex_count)
+    ids = None if receiver_ids is None else np.asarray(receiver_ids, np.int64)[plan.inside]
+    for sl, rays in plan.batches:
+        blocked = occluded_prepared(tree, rays, receiver_ids=None if ids is None else ids[sl], triangles=triangles,
+                                    run=tracker.run, **query)
+        out[plan.inside[sl]] = (~np.asarray(blocked, bool)).astype(np.float64)
     return out
+
+
+def camera_visibility(tree, points, normals, params, matrix_world, method="normal",
+                      receiver_ids=None, triangles=None, tracker=None, magnitude=None, **query):
+    """1 where a point is inside the camera's frame and clip range and its line of sight to
+    the camera (up to the clip_start plane, which the render never sees past) is unblocked.
+    magnitude: the scene's, for the "normal" offset (default: from the tree's bounds)."""
+    if magnitude is None:
+        magnitude = scene_magnitude(tree, np.asarray(points, np.float64))
+    plan = plan_camera_rays(points, normals, params, matrix_world, method, magnitude)
+    return trace_camera_plan(tree, plan, receiver_ids, triangles, tracker, **query)
 
 
 def cast_camera(tree, params, matrix_world, object_of_triangle=None, tracker=None, **query):

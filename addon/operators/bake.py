@@ -5,7 +5,7 @@ from bpy.props import EnumProperty, IntProperty, StringProperty
 
 from .. import engine
 from ..core import visibility
-from ..export import camera_params, export_scene, scan_scene
+from ..export import camera_params, scan_scene
 from ..properties import ALGORITHM_ITEMS, DOMAIN_ITEMS, LIGHTS_ITEMS, OFFSET_ITEMS
 from ..scene_lights import shadow_lights
 from .common import (Job, JobOperator, UserError, has_selected_mesh, not_running, not_running_with_camera,
@@ -62,20 +62,11 @@ class BakeJob(Job):
 PLAN_BEFORE_EXPORT_RAYS = 1 << 21
 
 
-def light_bake_job(context, depsgraph, attribute, samples, lights, domain="POINT", seed=0, method="normal",
-                   query=None, plan_before_export_rays=PLAN_BEFORE_EXPORT_RAYS):
-    """The light bake's job for the selected meshes (main thread: exports and reads them).
-    The shadow rays are made before the tree, so that it leaves out what none can reach, and
-    for small enough bakes before the export too."""
-    query = query or {}
-    scan = scan_scene(context, "shadow", depsgraph=depsgraph)
-    receivers = Receivers(context, depsgraph, attribute)
-    total = visibility.light_ray_count(len(receivers), lights, samples)
-
-    def make_plan():
-        return visibility.plan_light_rays(receivers.points, receivers.normals, lights, samples, seed=seed,
-                                          method=method, magnitude=scan.magnitude)
-
+def _planned_job(scan, receivers, total, make_plan, trace, kind, attribute, domain, query, method,
+                 plan_before_export_rays):
+    """A BakeJob whose rays (make_plan() -> a plan with box() and rays_meeting()) are made before
+    the tree, so that it leaves out what none can reach, and for small enough bakes before the
+    export too. trace(tree, plan, geometry, job) -> values."""
     plan = {}
     if total <= plan_before_export_rays:
         plan["rays"] = make_plan()
@@ -90,17 +81,58 @@ def light_bake_job(context, depsgraph, attribute, samples, lights, domain="POINT
         return plan["rays"].box()
 
     def run(tree, job):
-        return visibility.trace_light_plan(tree, plan["rays"], receiver_ids=receivers.ids,
-                                           triangles=geometry.triangles, tracker=job.tracker, **query)
+        return trace(tree, plan["rays"], geometry, job)
 
     def rays_meeting(lo, hi):
-        # A light bake's rays mostly pass by the occluders (on the bench scene 30k of 100k meet
-        # the monkey's box), and a tree built for every ray took 0.034 s against 0.021 s (the
+        # A bake's rays mostly pass by the occluders (on the bench scene 30k of 100k meet the
+        # monkey's box), and a tree built for every ray took 0.034 s against 0.021 s (the
         # trace, 3 to 4 ms, alike). At least 1: a tree for 0 rays is the full tree.
         return max(1, plan["rays"].rays_meeting(lo, hi))
 
-    return BakeJob(geometry, receivers, attribute, domain, query, method, total, "Light visibility", run,
+    return BakeJob(geometry, receivers, attribute, domain, query, method, total, kind, run,
                    ray_box_fn=ray_box, rays_meeting_fn=rays_meeting)
+
+
+def light_bake_job(context, depsgraph, attribute, samples, lights, domain="POINT", seed=0, method="normal",
+                   query=None, plan_before_export_rays=PLAN_BEFORE_EXPORT_RAYS):
+    """The light bake's job for the selected meshes (main thread: exports and reads them)."""
+    query = query or {}
+    scan = scan_scene(context, "shadow", depsgraph=depsgraph)
+    receivers = Receivers(context, depsgraph, attribute)
+
+    def make_plan():
+        return visibility.plan_light_rays(receivers.points, receivers.normals, lights, samples, seed=seed,
+                                          method=method, magnitude=scan.magnitude)
+
+    def trace(tree, plan, geometry, job):
+        return visibility.trace_light_plan(tree, plan, receiver_ids=receivers.ids, triangles=geometry.triangles,
+                                           tracker=job.tracker, **query)
+
+    total = visibility.light_ray_count(len(receivers), lights, samples)
+    return _planned_job(scan, receivers, total, make_plan, trace, "Light visibility", attribute, domain, query,
+                        method, plan_before_export_rays)
+
+
+def camera_bake_job(context, depsgraph, attribute, domain="POINT", method="normal", query=None,
+                    plan_before_export_rays=PLAN_BEFORE_EXPORT_RAYS):
+    """The camera bake's job for the selected meshes (main thread: exports and reads them)."""
+    query = query or {}
+    scene = context.scene
+    params = camera_params(scene, scene.camera)
+    matrix = [list(row) for row in scene.camera.evaluated_get(depsgraph).matrix_world]
+    scan = scan_scene(context, "camera", params, matrix, depsgraph=depsgraph)
+    receivers = Receivers(context, depsgraph, attribute)
+
+    def make_plan():
+        return visibility.plan_camera_rays(receivers.points, receivers.normals, params, matrix, method=method,
+                                           magnitude=scan.magnitude)
+
+    def trace(tree, plan, geometry, job):
+        return visibility.trace_camera_plan(tree, plan, receiver_ids=receivers.ids, triangles=geometry.triangles,
+                                            tracker=job.tracker, **query)
+
+    return _planned_job(scan, receivers, len(receivers), make_plan, trace, "Camera visibility", attribute, domain,
+                        query, method, plan_before_export_rays)
 
 
 def _query(operator, context):
@@ -157,23 +189,9 @@ class SIGHTLINE_OT_bake_camera_visibility(JobOperator, bpy.types.Operator):
         return not_running_with_camera(cls, context) and has_selected_mesh(cls, context)
 
     def make_job(self, context):
-        scene = context.scene
         attribute = option(self, context, "attribute", "camera_attribute")
-        depsgraph = context.evaluated_depsgraph_get()
-        cam_ob = scene.camera
-        params = camera_params(scene, cam_ob)
-        matrix = [list(row) for row in cam_ob.evaluated_get(depsgraph).matrix_world]
-        geometry = export_scene(context, "camera", params, matrix, depsgraph=depsgraph)
-        receivers = Receivers(context, depsgraph, attribute, geometry)
-        method, query = _method(self, context), _query(self, context)
-
-        def run(tree, job):
-            return visibility.camera_visibility(
-                tree, receivers.points, receivers.normals, params, matrix, method=method,
-                receiver_ids=receivers.ids, triangles=geometry.triangles, tracker=job.tracker, **query)
-
-        return BakeJob(geometry, receivers, attribute, option(self, context, "domain"), query, method,
-                       len(receivers), "Camera visibility", run)
+        return camera_bake_job(context, context.evaluated_depsgraph_get(), attribute, option(self, context, "domain"),
+                               _method(self, context), _query(self, context))
 
 
 CLASSES = (SIGHTLINE_OT_bake_light_visibility, SIGHTLINE_OT_bake_camera_visibility)

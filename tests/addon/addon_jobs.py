@@ -17,3 +17,11 @@ def light_job(samples, **options):
     depsgraph = bpy.context.evaluated_depsgraph_get()
     lights, _ = lights_mod.shadow_lights(bpy.context, depsgraph)
     return bake_mod.light_bake_job(bpy.context, depsgraph, "LightVisibility", samples, lights, **options)
+
+
+def camera_job(**options):
+    """The camera bake's job for the current selection, made by the add-on's camera_bake_job;
+    options go to it (plan_before_export_rays, method, ...)."""
+    bake_mod = importlib.import_module(MODULE + ".addon.operators.bake")
+    depsgraph = bpy.context.evaluated_depsgraph_get()
+    return bake_mod.camera_bake_job(bpy.context, depsgraph, "CameraVisibility", **options)

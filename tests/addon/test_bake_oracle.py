@@ -9,7 +9,7 @@ from bpy_extras.object_utils import world_to_camera_view
 from mathutils import Vector
 
 import addon_scenes as scenes
-from addon_jobs import light_job
+from addon_jobs import camera_job, light_job
 
 LIGHT = (0.3, 0.2, 4.0)
 BOX = ((-0.5, -0.5, 0.5), (0.5, 0.5, 1.5))
@@ -101,14 +101,39 @@ def test_camera_visibility_matches_oracle(oracle_scene, kind):
     np.testing.assert_array_equal(rgba[certain, 0], expected[certain])
 
 
-@pytest.mark.xfail(strict=True, reason="known TA_A failure (DESIGN.md): an origin in a split plane; here about 30 "
-                   "of 1681 grid vertices lie in split planes of the camera bake's tree (the grid's own and the "
-                   "box's sides) and get a wrong line of sight")
+@pytest.mark.parametrize("kind", ["PERSP", "ORTHO"])
+def test_camera_visibility_matches_oracle_when_rays_start_on_the_grid(oracle_scene, kind):
+    """With the "skip own faces" offset the lines of sight start exactly on the grid, whose
+    plane is a split plane of the tree (the grid stays in it: every ray starts on it)."""
+    g, _, cam = oracle_scene
+    cam.data.type = kind
+    cam.data.ortho_scale = 4.5
+    assert bpy.ops.sightline.bake_camera_visibility(offset="SKIP") == {"FINISHED"}
+    rgba = scenes.color_values(g, "CameraVisibility")
+    expected, certain = camera_oracle(bpy.context.scene, cam, scenes.mesh_world_vertices(g))
+    np.testing.assert_array_equal(rgba[certain, 0], expected[certain])
+
+
+@pytest.mark.xfail(strict=True, reason="known TA_A failure (DESIGN.md): an origin in a split plane; with the "
+                   "\"skip own faces\" offset every line of sight starts in the grid's plane, a split plane of the "
+                   "camera bake's tree, and some get a wrong answer")
 def test_ta_a_traversal_matches_oracle_too(oracle_scene):
-    # The camera bake: the light bake's tree leaves the grid out (no shadow ray can reach it),
+    # With the normal offset both bakes leave the grid out of the tree (no ray can reach it),
     # and over the box alone TA_A happens to meet no such plane.
     g, _, cam = oracle_scene
-    assert bpy.ops.sightline.bake_camera_visibility(algorithm="TA_A") == {"FINISHED"}
+    assert bpy.ops.sightline.bake_camera_visibility(algorithm="TA_A", offset="SKIP") == {"FINISHED"}
+    rgba = scenes.color_values(g, "CameraVisibility")
+    expected, certain = camera_oracle(bpy.context.scene, cam, scenes.mesh_world_vertices(g))
+    np.testing.assert_array_equal(rgba[certain, 0], expected[certain])
+
+
+def test_camera_bake_leaves_out_what_no_ray_can_reach(oracle_scene):
+    """Every line of sight leaves the grid upwards, towards the camera: the export does not
+    read the grid's triangles, and the values are still the oracle's."""
+    g, _, cam = oracle_scene
+    assert bpy.ops.sightline.bake_camera_visibility() == {"FINISHED"}
+    summary = bpy.context.scene.sightline.last_summary
+    assert "1 objects, 12 triangles used; skipped: 1 out of every ray's reach" in summary
     rgba = scenes.color_values(g, "CameraVisibility")
     expected, certain = camera_oracle(bpy.context.scene, cam, scenes.mesh_world_vertices(g))
     np.testing.assert_array_equal(rgba[certain, 0], expected[certain])
@@ -217,3 +242,16 @@ def test_light_with_shadows_off_is_skipped_with_a_reason(oracle_scene):
     bpy.data.lights["Light"].use_shadow = False
     with pytest.raises(RuntimeError, match="use_shadow"):
         bpy.ops.sightline.bake_light_visibility()
+
+
+def test_large_camera_bake_gives_the_same_values(oracle_scene):
+    """The camera bake made after the export (more lines of sight than are made before it)
+    exports the grid and leaves it out of the tree one by one, with the same values."""
+    values = {}
+    for plan_first in (1 << 30, 0):
+        job = camera_job(plan_before_export_rays=plan_first)
+        job.run_compute()
+        assert job.error is None
+        values[plan_first] = job.values
+        assert (job.geometry.triangle_count, job.culled) == ((12, 0) if plan_first else (3212, 3200))
+    np.testing.assert_array_equal(values[1 << 30], values[0])
