@@ -21,7 +21,7 @@ struct Ray {
   float d[3];
   float inv_d[3];  // 1/d per axis, +-inf where d is +-0 (the sign of zero is kept)
   float tmin, tmax;
-  float max_abs_o, max_abs_d;  // scale of o and d, for TA_B's rounding bounds
+  float max_abs_o, max_abs_d;  // scale of o (with an underflow floor, see setup_ray) and of d, for TA_B's rounding bounds
   Float4 o4, d4;               // o and d in one register each (lane 3 is 0), for TA_B's points
   Float4 moving4;              // per axis 1 where d[k] != 0, else 0 (o[k] + t d[k] is then exact)
   double t_unscale;            // d is scaled by it, tmin, tmax divided; a found t is multiplied by it
@@ -94,8 +94,15 @@ inline bool setup_ray(Ray& r, const float* o, const float* d_in, float tmin, flo
   if (double(r.tmin) > lo) r.tmin = std::nextafter(r.tmin, -kInf);
   r.tmax = float(hi);
   if (double(r.tmax) < hi) r.tmax = std::nextafter(r.tmax, kInf);
-  r.max_abs_o = max_f(std::fabs(o[0]), max_f(std::fabs(o[1]), std::fabs(o[2])));
   r.max_abs_d = max_f(std::fabs(d[0]), max_f(std::fabs(d[1]), std::fabs(d[2])));
+  // A t that underflows (below float's normal range in the ray's scaled units) is off by up to
+  // 2^-150 absolute, not relative, and o + t d by up to 2^-149 max|d|: TA_B's rounding bound
+  // (kPointError (max_abs_o + |t| max|d|), traverse.h) gets that floor through max_abs_o, as
+  // 2^-149 / kPointError = 2^-128 of max|d| (max|d| < 2^64: below 2^-64). Rounded into |o| it
+  // vanishes for any origin with a coordinate beyond 2^-40 (1e-12). A fuzzer finding: an origin 2.4e-38 from one split plane and
+  // 9e-38 from another, whose crossings both underflowed to t = -0, skipped the cell between
+  // them and a triangle in it (tmin < 0).
+  r.max_abs_o = max_f(std::fabs(o[0]), max_f(std::fabs(o[1]), std::fabs(o[2]))) + 0x1p-128f * r.max_abs_d;
   float ax = std::fabs(d[0]), ay = std::fabs(d[1]), az = std::fabs(d[2]);
   int kz = (ax > ay) ? (ax > az ? 0 : 2) : (ay > az ? 1 : 2);
   int kx = (kz + 1) % 3, ky = (kx + 1) % 3;

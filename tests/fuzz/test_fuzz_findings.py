@@ -232,3 +232,32 @@ def test_a_plane_met_beyond_float_range_is_no_hit_for_either_query():
         hits = tree.intersect(origin, direction, algorithm=algorithm)
         occluded = tree.occluded(origin, direction, algorithm=algorithm)
         assert not hits.hit[0] and not occluded[0], (algorithm, hits.t, occluded)
+
+
+def test_crossings_whose_t_underflows_do_not_skip_the_cell_between_them():
+    # The box-and-fan scene again; the ray starts 2.4e-38 from the box's face x = 0 and 9e-38
+    # from its face y = h, with tmin = -1, and meets triangle 7 (in y = h) at t = -6.8e-39. In
+    # the ray's scaled units both plane crossings underflowed to t = -0, so TA_B's points sat
+    # at the origin with boxes of no width, the cell between the two planes looked empty, and
+    # the answer was triangle 48 at t = 2.3e-8 (TA_A found triangle 7). An underflowing t is
+    # off by up to 2^-150 absolute: that floor is now part of every point's rounding box
+    # (setup_ray). Found by make fuzz, seed 61 (corpus unit regress-underflowing-t-skips-a-cell);
+    # older than this session's changes.
+    b, h = 3.99999999e-06, 9.24103648e-38
+    top, bottom, fan = 1.24999997e-06, -1.35e-05, 6.24999984e-07
+    vertices = np.array([[b, -b, top], [0, -b, top], [b, h, top], [0, h, top],
+                         [b, -b, bottom], [0, -b, bottom], [b, h, bottom], [0, h, bottom]]
+                        + [[fan, fan, fan]] * 4, np.float32)
+    triangles = np.array([
+        [0, 2, 3], [0, 3, 1], [4, 5, 7], [4, 7, 6], [0, 1, 4], [1, 5, 4], [2, 6, 3], [6, 7, 3], [0, 4, 2],
+        [4, 6, 2], [1, 3, 5], [3, 7, 5], [9, 11, 8], [8, 8, 8], [8, 8, 8], [3, 5, 7], [2, 8, 8], [8, 11, 0],
+        [11, 11, 11], [4, 0, 11], [0, 0, 8], [4, 6, 0], [0, 6, 5], [3, 3, 8], [0, 1, 0], [6, 6, 8], [0, 0, 6],
+        [7, 7, 8], [3, 9, 9], [9, 9, 9], [9, 9, 9], [11, 8, 8], [8, 8, 8], [8, 2, 7], [8, 8, 8], [8, 11, 0],
+        [6, 1, 4], [0, 8, 2], [4, 11, 4], [0, 11, 1], [4, 3, 4], [9, 9, 9], [9, 9, 9], [9, 9, 9], [9, 9, 9],
+        [9, 9, 11], [8, 8, 8], [8, 8, 8], [8, 3, 5]], np.int32)
+    origin = np.array([[2.35098856e-38, 0, 0]], np.float32)
+    direction = np.array([[1, -13.625, 8.76695772e-10]], np.float32)
+    tree = sk.KDTree(vertices, triangles, threads=1, intersection_cost=15.0, empty_bonus=0.9, max_depth=100)
+    for algorithm in ("ta_b", "ta_b_single", "ta_a"):
+        hits = tree.intersect(origin, direction, tmin=-1.0, algorithm=algorithm)
+        assert hits.prim[0] == 7 and abs(hits.t[0] + 6.782412e-39) < 1e-43, (algorithm, hits.t, hits.prim)
