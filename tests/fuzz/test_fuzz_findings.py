@@ -9,6 +9,17 @@ import numpy as np
 import sightline_kd as sk
 
 
+def box_and_fan(top):
+    """The fuzzer's box-and-fan scene (mode 2 at scale 1e-6) that several findings share: a box
+    from z = -1.35e-5 to `top`, 4e-6 wide in x and from -4e-6 to the denormal 9.24e-38 in y
+    (vertices 0 to 7), and four copies of one point (vertices 8 to 11) for a fan of triangles."""
+    b, h = 3.99999999e-06, 9.24103648e-38
+    bottom, fan = -1.35e-05, 6.24999984e-07
+    return np.array([[b, -b, top], [0, -b, top], [b, h, top], [0, h, top],
+                     [b, -b, bottom], [0, -b, bottom], [b, h, bottom], [0, h, bottom]]
+                    + [[fan, fan, fan]] * 4, np.float32)
+
+
 def test_overflowing_t_is_not_a_hit_for_occluded_only():
     # A tetrahedron with one vertex at x = -1.7e38 and a ray with a tiny direction: the true
     # hit on triangle 3 is at t = 1.0423 (float64). The watertight test computed
@@ -116,11 +127,7 @@ def test_t_from_the_plane_through_the_corner_nearest_the_origin():
     # lost the 5e-29 offset, and t came out 0, a hit at the origin. The plane now goes through
     # the corner nearest the origin (vertex 3, where base - origin is exact). Found by
     # make fuzz-ci (corpus unit regress-t-plane-through-nearest-corner); fixed with this test.
-    b, h = 3.99999999e-06, 9.24103648e-38
-    top, bottom, fan = 1.24999997e-06, -1.35e-05, 6.24999984e-07
-    vertices = np.array([[b, -b, top], [0, -b, top], [b, h, top], [0, h, top],
-                         [b, -b, bottom], [0, -b, bottom], [b, h, bottom], [0, h, bottom]]
-                        + [[fan, fan, fan]] * 4, np.float32)
+    vertices = box_and_fan(top=1.24999997e-06)
     triangles = np.array([
         [0, 2, 3], [0, 3, 1], [4, 5, 7], [4, 7, 6], [0, 1, 4], [1, 5, 4], [2, 6, 3], [6, 7, 3], [0, 4, 2],
         [4, 6, 2], [1, 3, 5], [3, 7, 5], [9, 11, 8], [8, 8, 8], [8, 8, 8], [7, 2, 8], [8, 8, 11], [0, 11, 11],
@@ -144,11 +151,7 @@ def test_t_when_base_minus_origin_loses_the_offset_in_double():
     # came out 0, so t = 0. Since then a dot product that cancels to within 2^-26 of its terms
     # is redone in twice double's precision with base - o exact (triangle.h, compensated.h).
     # Found by make fuzz with seed 12 (corpus unit regress-t-base-offset-below-double).
-    b, h = 3.99999999e-06, 9.24103648e-38
-    top, bottom, fan = -6.75000001e-06, -1.35e-05, 6.24999984e-07
-    vertices = np.array([[b, -b, top], [0, -b, top], [b, h, top], [0, h, top],
-                         [b, -b, bottom], [0, -b, bottom], [b, h, bottom], [0, h, bottom]]
-                        + [[fan, fan, fan]] * 4, np.float32)
+    vertices = box_and_fan(top=-6.75000001e-06)
     triangles = np.array([[7, 8, 3]], np.int32)  # triangle 44 alone
     origin = np.array([[-4.73324217e-29, 0, 9.99999997e-07]], np.float32)
     direction = np.array([[4.73324217e-29, 9.24103648e-38, -7.7499999e-06]], np.float32)
@@ -243,11 +246,7 @@ def test_crossings_whose_t_underflows_do_not_skip_the_cell_between_them():
     # off by up to 2^-150 absolute: that floor is now part of every point's rounding box
     # (setup_ray). Found by make fuzz, seed 61 (corpus unit regress-underflowing-t-skips-a-cell);
     # older than this session's changes.
-    b, h = 3.99999999e-06, 9.24103648e-38
-    top, bottom, fan = 1.24999997e-06, -1.35e-05, 6.24999984e-07
-    vertices = np.array([[b, -b, top], [0, -b, top], [b, h, top], [0, h, top],
-                         [b, -b, bottom], [0, -b, bottom], [b, h, bottom], [0, h, bottom]]
-                        + [[fan, fan, fan]] * 4, np.float32)
+    vertices = box_and_fan(top=1.24999997e-06)
     triangles = np.array([
         [0, 2, 3], [0, 3, 1], [4, 5, 7], [4, 7, 6], [0, 1, 4], [1, 5, 4], [2, 6, 3], [6, 7, 3], [0, 4, 2],
         [4, 6, 2], [1, 3, 5], [3, 7, 5], [9, 11, 8], [8, 8, 8], [8, 8, 8], [3, 5, 7], [2, 8, 8], [8, 11, 0],
