@@ -11,6 +11,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .core import camera as cam
+from .core.offset import magnitude_of
 
 MESH_LIKE = {"MESH", "CURVE", "SURFACE", "FONT", "META", "CURVES_LEGACY"}
 PURPOSES = ("shadow", "camera")
@@ -156,12 +157,10 @@ class SceneScan:
 
 
 def magnitude_of_parts(parts):
-    m = 0.0
-    for part in parts:
-        world = part[3]
-        if len(world):
-            m = max(m, float(max(np.abs(world[:, k]).max() for k in range(3))))
-    return m if np.isfinite(m) and m > 0 else 1.0
+    """offset.magnitude_of over every part's world vertices, from each part's largest absolute
+    coordinate (per column: numpy's (n,3) reductions are slow) instead of one concatenation."""
+    largest = [float(np.abs(world[:, k]).max()) for _, _, _, world, _ in parts if len(world) for k in range(3)]
+    return magnitude_of(largest)
 
 
 def scan_scene(context, purpose, camera_params=None, camera_matrix=None, depsgraph=None):

@@ -72,7 +72,6 @@ class SurfaceRays:
         pad = np.maximum(np.abs(lo), np.abs(hi)) * 2.0 ** -20
         return lo - pad, hi + pad
 
-
     def count_meeting(self, lo, hi):
         """How many segments meet the box (lo, hi) (slab test in float32: an estimate, for
         sizing a tree by the rays that will enter it)."""

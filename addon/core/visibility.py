@@ -62,15 +62,20 @@ class LightPlan:
 
     def box(self):
         """(lo, hi) holding every segment of the bake, or None (a sun's rays are unbounded)."""
-        boxes = [b[4].box() for b in self.batches if len(b[4])]
-        if not boxes or any(b is None for b in boxes):
-            return None
-        return np.min([b[0] for b in boxes], axis=0), np.max([b[1] for b in boxes], axis=0)
-
+        return _box_of([b[4] for b in self.batches])
 
     def rays_meeting(self, lo, hi):
         """How many of the plan's rays meet the box (lo, hi): the rays a tree over it is for."""
         return sum(b[4].count_meeting(lo, hi) for b in self.batches)
+
+
+def _box_of(ray_sets):
+    """(lo, hi) holding every segment of the SurfaceRays in `ray_sets`, or None when there is
+    none or one is unbounded."""
+    boxes = [rays.box() for rays in ray_sets if len(rays)]
+    if not boxes or any(b is None for b in boxes):
+        return None
+    return np.min([b[0] for b in boxes], axis=0), np.max([b[1] for b in boxes], axis=0)
 
 
 def plan_light_rays(points, normals, lights, samples, seed=0, method="normal", magnitude=1.0):
@@ -141,17 +146,10 @@ class CameraPlan:
 
     def box(self):
         """(lo, hi) holding every line of sight, or None when there is none."""
-        boxes = [b[1].box() for b in self.batches if len(b[1])]
-        if not boxes or any(b is None for b in boxes):
-            return None
-        return np.min([b[0] for b in boxes], axis=0), np.max([b[1] for b in boxes], axis=0)
+        return _box_of([b[1] for b in self.batches])
 
     def rays_meeting(self, lo, hi):
         return sum(b[1].count_meeting(lo, hi) for b in self.batches)
-
-    @property
-    def ray_count(self):
-        return len(self.inside)
 
 
 def plan_camera_rays(points, normals, params, matrix_world, method="normal", magnitude=1.0):

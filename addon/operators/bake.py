@@ -14,13 +14,12 @@ from .receivers import Receivers
 
 
 class BakeJob(Job):
-    """compute_fn(tree, job) -> values. ray_box_fn(job), if given, returns a box holding every
-    ray segment of the bake (or None): the tree then leaves out what no ray can reach.
-    rays_meeting_fn(lo, hi), if given, counts the rays that meet the scene's box: the tree is
-    built for those (default: every ray of the bake)."""
+    """compute_fn(tree, job) -> values. ray_box_fn(job) returns a box holding every ray segment
+    of the bake (or None): the tree then leaves out what no ray can reach. rays_meeting_fn(lo,
+    hi) counts the rays that meet the scene's box: the tree is built for those."""
 
     def __init__(self, geometry, receivers, attribute, domain, query, method, total_rays, kind, compute_fn,
-                 ray_box_fn=None, rays_meeting_fn=None):
+                 ray_box_fn, rays_meeting_fn):
         super().__init__(total_rays)
         self.geometry, self.receivers = geometry, receivers
         self.attribute, self.domain, self.query, self.method = attribute, domain, query, method
@@ -31,8 +30,8 @@ class BakeJob(Job):
         self.values = None
 
     def compute(self):
-        box = self._ray_box_fn(self) if self._ray_box_fn else None
-        if self._rays_meeting_fn is not None and self.geometry.triangle_count:
+        box = self._ray_box_fn(self)
+        if self.geometry.triangle_count:
             v = self.geometry.vertices
             lo = [float(v[:, k].min()) for k in range(3)]  # per column: faster than axis 0
             hi = [float(v[:, k].max()) for k in range(3)]
