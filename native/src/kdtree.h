@@ -64,9 +64,10 @@ struct Tree {
   std::vector<uint32_t> leaf_prims; // leaf triangle lists
   // The geometry, indexed: each vertex some triangle uses, once (x, y, z floats, in the
   // caller's order), and three indices into it per triangle, in input order. A copy of the
-  // corners per triangle (36 bytes) would save the leaf test one dependent load; callgrind
-  // counts that as 1 to 2 % of a ray's instructions, no measurable time, against 18 bytes per
-  // triangle more on a closed mesh (two triangles per vertex).
+  // corners per triangle (36 bytes) would save the leaf test one dependent load: 1 to 5 % of a
+  // ray's instructions (callgrind) and about 3 % of its time (an in-process A/B), against 18
+  // bytes per triangle more on a closed mesh (two triangles per vertex); a soup that shares no
+  // vertices takes 12 bytes per triangle more this way.
   std::vector<float> vertices;
   std::vector<int32_t> corner_index;
   Box bounds;                       // of the non-degenerate triangles

@@ -21,7 +21,7 @@ struct Ray {
   float d[3];
   float inv_d[3];  // 1/d per axis, +-inf where d is +-0 (the sign of zero is kept)
   float tmin, tmax;
-  float max_abs_o, max_abs_d;  // scale of o (with an underflow floor, see setup_ray) and of d, for TA_B's rounding bounds
+  float max_abs_o, max_abs_d;  // scale of o (with an underflow floor: setup_ray) and of d, for TA_B's bounds
   Float4 o4, d4;               // o and d in one register each (lane 3 is 0), for TA_B's points
   Float4 moving4;              // per axis 1 where d[k] != 0, else 0 (o[k] + t d[k] is then exact)
   double t_unscale;            // d is scaled by it, tmin, tmax divided; a found t is multiplied by it
@@ -99,9 +99,9 @@ inline bool setup_ray(Ray& r, const float* o, const float* d_in, float tmin, flo
   // 2^-150 absolute, not relative, and o + t d by up to 2^-149 max|d|: TA_B's rounding bound
   // (kPointError (max_abs_o + |t| max|d|), traverse.h) gets that floor through max_abs_o, as
   // 2^-149 / kPointError = 2^-128 of max|d| (max|d| < 2^64: below 2^-64). Rounded into |o| it
-  // vanishes for any origin with a coordinate beyond 2^-40 (1e-12). A fuzzer finding: an origin 2.4e-38 from one split plane and
-  // 9e-38 from another, whose crossings both underflowed to t = -0, skipped the cell between
-  // them and a triangle in it (tmin < 0).
+  // vanishes for any origin with a coordinate beyond 2^-40 (1e-12). A fuzzer finding: an
+  // origin 2.4e-38 from one split plane and 9e-38 from another, whose crossings both
+  // underflowed to t = -0, skipped the cell between them and a triangle in it (tmin < 0).
   r.max_abs_o = max_f(std::fabs(o[0]), max_f(std::fabs(o[1]), std::fabs(o[2]))) + 0x1p-128f * r.max_abs_d;
   float ax = std::fabs(d[0]), ay = std::fabs(d[1]), az = std::fabs(d[2]);
   int kz = (ax > ay) ? (ax > az ? 0 : 2) : (ay > az ? 1 : 2);
@@ -148,7 +148,8 @@ __attribute__((noinline, cold)) inline void plane_terms_compensated(const Ray& r
 // with the normal taken from the far corner's edges the fuzzer found t = 0 for a true 0.998.
 // Written out per case rather than with indexed edge arrays: this runs for every ray that
 // passes a triangle's inside test, and the indexed form cost twice the instructions.
-__attribute__((always_inline)) inline double plane_t(const Ray& r, const float* p0, const float* p1, const float* p2, const float* base) {
+__attribute__((always_inline)) inline double plane_t(const Ray& r, const float* p0, const float* p1, const float* p2,
+                                                      const float* base) {
   struct D3 { double x, y, z; };
   auto sub = [](const float* b, const float* a) { return D3{double(b[0]) - a[0], double(b[1]) - a[1], double(b[2]) - a[2]}; };
   auto len2 = [](const D3& e) { return e.x * e.x + e.y * e.y + e.z * e.z; };
