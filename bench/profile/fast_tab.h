@@ -189,7 +189,7 @@ bool walk(const Tree& tree, const Packed& pk, const Ray& r, Query& q, uint32_t s
 template <class Query>
 void traverse(const Tree& tree, const Packed& pk, const Ray& r, Query& q) {
   float a, b;
-  if (tree.nodes.empty() || !clip_to_box(r, tree.bounds, a, b)) return;
+  if (tree.nodes.empty() || !clip_to_box(r, tree.bounds4, a, b)) return;
   Point entry, exit;
   entry.t = a;
   exit.t = b;
@@ -211,7 +211,7 @@ namespace proto {
 template <class Query>
 inline void traverse_ta_a_div(const Tree& tree, const Ray& r, Query& q) {
   float t0, t1;
-  if (tree.nodes.empty() || !clip_to_box(r, tree.bounds, t0, t1)) return;
+  if (tree.nodes.empty() || !clip_to_box(r, tree.bounds4, t0, t1)) return;
   TaaEntry stack[kStackSize];
   int top = 0;
   const KdNode* nodes = tree.nodes.data();

@@ -737,6 +737,7 @@ void build_tree(Tree& tree, SlProgress* progress) {
     bounds.extend(c);
   }
   tree.bounds = bounds;
+  tree.bounds4 = Box4(bounds);
   tree.nodes.clear();
   tree.leaf_prims.clear();
 

@@ -62,6 +62,19 @@ inline Int4 lanes_of(unsigned mask) {
   return Int4{-int32_t(mask & 1u), -int32_t((mask >> 1) & 1u), -int32_t((mask >> 2) & 1u), -int32_t((mask >> 3) & 1u)};
 }
 
+inline Float4 splat(float x) { return Float4{x, x, x, x}; }
+inline Float4 fabs4(Float4 x) {
+  const int32_t m = 0x7fffffff;  // all but the sign bit
+  return Float4(Int4(x) & Int4{m, m, m, m});
+}
+
+// A Box as two registers (lane 3 is 0), for clipping rays against it.
+struct Box4 {
+  Float4 lo{}, hi{};
+  Box4() = default;
+  explicit Box4(const Box& b) : lo{b.lo[0], b.lo[1], b.lo[2], 0.0f}, hi{b.hi[0], b.hi[1], b.hi[2], 0.0f} {}
+};
+
 inline float min_f(float a, float b) { return b < a ? b : a; }
 inline float max_f(float a, float b) { return b > a ? b : a; }
 

@@ -71,6 +71,7 @@ struct Tree {
   std::vector<float> vertices;
   std::vector<int32_t> corner_index;
   Box bounds;                       // of the non-degenerate triangles
+  Box4 bounds4;                     // the same, for clip_to_box
   SlBuildOptions options;
   SlTreeStats stats;
 

@@ -23,12 +23,6 @@
 
 namespace sl {
 
-inline Float4 splat(float x) { return Float4{x, x, x, x}; }
-inline Float4 fabs4(Float4 x) {
-  const int32_t m = 0x7fffffff;  // all but the sign bit
-  return Float4(Int4(x) & Int4{m, m, m, m});
-}
-
 struct RayPacket {
   Ray ray[4];                   // each set up by setup_ray
   Float4 o[3], d[3], inv_d[3];  // per axis, lane i from ray[i]
@@ -153,7 +147,7 @@ inline void traverse_ta_b_packet(const Tree& tree, const RayPacket& p, PacketQue
   float t0[4] = {0, 0, 0, 0}, t1[4] = {0, 0, 0, 0};
   unsigned live = 0;
   for (int i = 0; i < 4; ++i)
-    if (clip_to_box(p.ray[i], tree.bounds, t0[i], t1[i])) live |= 1u << i;
+    if (clip_to_box(p.ray[i], tree.bounds4, t0[i], t1[i])) live |= 1u << i;
   q.done = 15u & ~live;
   if (!live) return;
   PacketPoint stack[kPacketStackSize];

@@ -19,27 +19,21 @@ constexpr int kStackSize = 128;  // TA_A: > the builder's hard depth limit (100)
 
 // Clip the ray to the scene box. Axes with d[k] = +-0 constrain only by containment, so no
 // 0 * inf = NaN appears. The interval is widened by a few ulps so that a hit lying exactly on
-// the box surface is never clipped away by rounding.
-inline bool clip_to_box(const Ray& r, const Box& b, float& t0, float& t1) {
-  float a = r.tmin, c = r.tmax;
-  for (int k = 0; k < 3; ++k) {
-    if (r.d[k] == 0.0f) {
-      if (r.o[k] < b.lo[k] || r.o[k] > b.hi[k]) return false;
-      continue;
-    }
-    float tn = (b.lo[k] - r.o[k]) * r.inv_d[k];
-    float tf = (b.hi[k] - r.o[k]) * r.inv_d[k];
-    if (tn > tf) {
-      float s = tn;
-      tn = tf;
-      tf = s;
-    }
-    tn -= std::fabs(tn) * 1e-6f;
-    tf += std::fabs(tf) * 1e-6f;
-    if (tn > a) a = tn;
-    if (tf < c) c = tf;
-    if (!(a <= c)) return false;
-  }
+// the box surface is never clipped away by rounding. Three axes at once, without branches;
+// t0 and t1 are folded in axis order, so they are the values an axis-by-axis loop gives.
+inline bool clip_to_box(const Ray& r, const Box4& b, float& t0, float& t1) {
+  const Int4 still = r.d4 == Float4{};  // lane 3 too, where o, lo and hi are all 0
+  if (lane_mask(still & ((r.o4 < b.lo) | (r.o4 > b.hi)))) return false;
+  const Float4 tn = (b.lo - r.o4) * r.inv_d4, tf = (b.hi - r.o4) * r.inv_d4;
+  const Int4 swap = tn > tf;
+  Float4 t_near = select4(swap, tf, tn), t_far = select4(swap, tn, tf);
+  t_near -= fabs4(t_near) * splat(1e-6f);
+  t_far += fabs4(t_far) * splat(1e-6f);
+  t_near = select4(still, splat(-kInf), t_near);  // no bound from a still axis (NaN is none either)
+  t_far = select4(still, splat(kInf), t_far);
+  const float a = max_f(max_f(max_f(r.tmin, t_near[0]), t_near[1]), t_near[2]);
+  const float c = min_f(min_f(min_f(r.tmax, t_far[0]), t_far[1]), t_far[2]);
+  if (!(a <= c)) return false;
   t0 = a;
   t1 = c;
   return true;
@@ -167,7 +161,7 @@ inline bool ta_b_walk(const Tree& tree, const Ray& r, Query& q, uint32_t start, 
 template <class Query>
 inline void traverse_ta_b(const Tree& tree, const Ray& r, Query& q) {
   float a, b;
-  if (tree.nodes.empty() || !clip_to_box(r, tree.bounds, a, b)) return;
+  if (tree.nodes.empty() || !clip_to_box(r, tree.bounds4, a, b)) return;
   TabPoint stack[kTabStackSize];
   TabPoint& entry = stack[0];
   TabPoint& exit = stack[1];
@@ -195,7 +189,7 @@ struct TaaEntry {
 template <class Query>
 inline void traverse_ta_a(const Tree& tree, const Ray& r, Query& q) {
   float t0, t1;
-  if (tree.nodes.empty() || !clip_to_box(r, tree.bounds, t0, t1)) return;
+  if (tree.nodes.empty() || !clip_to_box(r, tree.bounds4, t0, t1)) return;
   TaaEntry stack[kStackSize];
   int top = 0;
   const KdNode* nodes = tree.nodes.data();

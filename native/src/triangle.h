@@ -16,14 +16,14 @@
 
 namespace sl {
 
+// o, d and 1/d are read per axis (o[k]) and as registers (o4), lane 3 being 0 (1/d: +inf).
 struct Ray {
-  float o[3];
-  float d[3];
-  float inv_d[3];  // 1/d per axis, +-inf where d is +-0 (the sign of zero is kept)
+  union { Float4 o4; float o[4]; };
+  union { Float4 d4; float d[4]; };
+  union { Float4 inv_d4; float inv_d[4]; };  // 1/d per axis, +-inf where d is +-0 (the sign of zero is kept)
+  Float4 moving4;              // per axis 1 where d[k] != 0, else 0 (o[k] + t d[k] is then exact)
   float tmin, tmax;
   float max_abs_o, max_abs_d;  // scale of o (with an underflow floor: setup_ray) and of d, for TA_B's bounds
-  Float4 o4, d4;               // o and d in one register each (lane 3 is 0), for TA_B's points
-  Float4 moving4;              // per axis 1 where d[k] != 0, else 0 (o[k] + t d[k] is then exact)
   double t_unscale;            // d is scaled by it, tmin, tmax divided; a found t is multiplied by it
   double tmin_user, tmax_user; // the caller's bounds, which a hit must meet exactly
   // Watertight shear: kz is the dominant axis of d; kx, ky follow it (swapped when d[kz] < 0
@@ -44,6 +44,14 @@ inline int frexp_exponent(float x) {
     return e;
   }
   return biased - 126;
+}
+
+// 2^e as a float, for e in [-126, 127].
+inline float pow2f(int e) {
+  const uint32_t bits = uint32_t(127 + e) << 23;
+  float x;
+  std::memcpy(&x, &bits, sizeof x);
+  return x;
 }
 
 // 2^e as a double, for e within the normal range.
@@ -67,24 +75,23 @@ inline double pow2(int e) {
 // a unit-sized direction no longer overflows t (a scale of [0.5, 1) did, found next).
 inline bool setup_ray(Ray& r, const float* o, const float* d_in, float tmin, float tmax) {
   r.t_unscale = 1.0;
-  if (!finite3(o) || !(tmin <= tmax)) return false;
-  if (!finite3(d_in)) return false;
-  const float m = max_f(std::fabs(d_in[0]), max_f(std::fabs(d_in[1]), std::fabs(d_in[2])));
+  const Float4 o4{o[0], o[1], o[2], 0.0f}, d_in4{d_in[0], d_in[1], d_in[2], 0.0f};
+  // x - x is 0 exactly for finite x, NaN for an infinity or NaN.
+  if (lane_mask((o4 - o4 == Float4{}) & (d_in4 - d_in4 == Float4{})) != 15u || !(tmin <= tmax)) return false;
+  const Float4 abs_d_in = fabs4(d_in4);
+  const float m = max_f(abs_d_in[0], max_f(abs_d_in[1], abs_d_in[2]));
   if (m == 0.0f) return false;
-  const int e = 64 - frexp_exponent(m);
+  const int e = 64 - frexp_exponent(m);  // in [-64, 213]
   const double scale = pow2(e), unscale = pow2(-e);  // d is multiplied, every t divided, by scale
-  float d[3];
-  for (int k = 0; k < 3; ++k) d[k] = float(double(d_in[k]) * scale);
+  // Multiplied by 2^e in float: one rounding of the exact product, as in double and then
+  // rounded to float. Beyond float's 2^127 in two steps; scaling up, both are exact.
+  const Float4 d4 = e <= 127 ? d_in4 * splat(pow2f(e)) : (d_in4 * splat(pow2f(127))) * splat(pow2f(e - 127));
   r.t_unscale = scale;
-  for (int k = 0; k < 3; ++k) {
-    r.o[k] = o[k];
-    r.d[k] = d[k];
-    r.inv_d[k] = 1.0f / d[k];
-  }
-  r.o4 = Float4{r.o[0], r.o[1], r.o[2], 0.0f};
-  r.d4 = Float4{r.d[0], r.d[1], r.d[2], 0.0f};
-  auto moving = [](float x) { return x != 0.0f ? 1.0f : 0.0f; };
-  r.moving4 = Float4{moving(d[0]), moving(d[1]), moving(d[2]), 0.0f};
+  r.o4 = o4;
+  r.d4 = d4;
+  r.inv_d4 = splat(1.0f) / d4;
+  r.moving4 = Float4(Int4(d4 != Float4{}) & Int4(splat(1.0f)));
+  const float* d = r.d;
   // The scaled bounds are rounded outward (they only prune); a hit is accepted against the
   // caller's own bounds, in double, so a tmin that underflows when scaled still holds.
   r.tmin_user = tmin;
@@ -94,7 +101,8 @@ inline bool setup_ray(Ray& r, const float* o, const float* d_in, float tmin, flo
   if (double(r.tmin) > lo) r.tmin = std::nextafter(r.tmin, -kInf);
   r.tmax = float(hi);
   if (double(r.tmax) < hi) r.tmax = std::nextafter(r.tmax, kInf);
-  r.max_abs_d = max_f(std::fabs(d[0]), max_f(std::fabs(d[1]), std::fabs(d[2])));
+  const Float4 abs_d = fabs4(d4), abs_o = fabs4(o4);
+  r.max_abs_d = max_f(abs_d[0], max_f(abs_d[1], abs_d[2]));
   // A t that underflows (below float's normal range in the ray's scaled units) is off by up to
   // 2^-150 absolute, not relative, and o + t d by up to 2^-149 max|d|: TA_B's rounding bound
   // (kPointError (max_abs_o + |t| max|d|), traverse.h) gets that floor through max_abs_o, as
@@ -102,12 +110,13 @@ inline bool setup_ray(Ray& r, const float* o, const float* d_in, float tmin, flo
   // vanishes for any origin with a coordinate beyond 2^-40 (1e-12). A fuzzer finding: an
   // origin 2.4e-38 from one split plane and 9e-38 from another, whose crossings both
   // underflowed to t = -0, skipped the cell between them and a triangle in it (tmin < 0).
-  r.max_abs_o = max_f(std::fabs(o[0]), max_f(std::fabs(o[1]), std::fabs(o[2]))) + 0x1p-128f * r.max_abs_d;
-  float ax = std::fabs(d[0]), ay = std::fabs(d[1]), az = std::fabs(d[2]);
-  int kz = (ax > ay) ? (ax > az ? 0 : 2) : (ay > az ? 1 : 2);
-  int kx = (kz + 1) % 3, ky = (kx + 1) % 3;
+  r.max_abs_o = max_f(abs_o[0], max_f(abs_o[1], abs_o[2])) + 0x1p-128f * r.max_abs_d;
+  const float ax = abs_d[0], ay = abs_d[1], az = abs_d[2];
+  const int kz = (ax > ay) ? (ax > az ? 0 : 2) : (ay > az ? 1 : 2);
+  static constexpr int kNextAxis[3] = {1, 2, 0};
+  int kx = kNextAxis[kz], ky = kNextAxis[kx];
   if (d[kz] < 0.0f) {
-    int tmp = kx;
+    const int tmp = kx;
     kx = ky;
     ky = tmp;
   }
@@ -116,7 +125,7 @@ inline bool setup_ray(Ray& r, const float* o, const float* d_in, float tmin, flo
   r.kz = kz;
   r.sx = d[kx] / d[kz];
   r.sy = d[ky] / d[kz];
-  r.sz = 1.0f / d[kz];
+  r.sz = r.inv_d[kz];  // 1 / d[kz]
   return true;
 }
 
