@@ -3,7 +3,7 @@
 # `make bench ARGS="--quick --scenes balls,tetra"`. Results go to bench/results/.
 BENCH_BIN := build/bench
 BENCH_CXX ?= g++
-BENCH_CXXFLAGS := -O2 -std=c++17 -Wall -Wextra
+BENCH_CXXFLAGS := -O2 -std=c++17 -Wall -Wextra -Wno-psabi
 MATPLOTLIB := matplotlib==3.9.2
 
 .PHONY: bench bench-quick bench-bake bench-probe bench-build-probe bench-deps bench-harness bench-clean

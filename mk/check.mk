@@ -13,7 +13,7 @@ FUZZ_SEEDS := native/fuzz/corpus
 FUZZ_HARNESS := $(wildcard native/fuzz/*.cpp native/fuzz/*.h)
 # The library's own float flags (no -ffast-math, no contraction), plus the sanitizers.
 FUZZ_FLAGS := -std=c++17 -O2 -g -fno-omit-frame-pointer -fno-math-errno -fno-trapping-math \
-  -ffp-contract=off -fsanitize=address,undefined,float-cast-overflow -fno-sanitize-recover=all \
+  -ffp-contract=off -Wno-psabi -fsanitize=address,undefined,float-cast-overflow -fno-sanitize-recover=all \
   -Inative/include -Inative/src -pthread
 
 # The sanitized library is built by CMake (SIGHTLINE_SANITIZE=ON) with g++, whose libasan is

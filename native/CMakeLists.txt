@@ -22,7 +22,8 @@ target_include_directories(sightline_kd PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/inclu
 # The same flags serve the Linux and the mingw-w64 build (see native/toolchains/).
 # No -ffast-math: the watertight test and TA_B's plane comparisons rely on IEEE rules.
 set(SIGHTLINE_FLAGS -O2 -fno-math-errno -fno-trapping-math -ffp-contract=off)
-target_compile_options(sightline_kd PRIVATE ${SIGHTLINE_FLAGS} -Wall -Wextra)
+# -Wno-psabi: the 8-lane packet helpers pass 32-byte vectors, but are always inlined (lanes.h).
+target_compile_options(sightline_kd PRIVATE ${SIGHTLINE_FLAGS} -Wall -Wextra -Wno-psabi)
 
 find_package(Threads REQUIRED)
 target_link_libraries(sightline_kd PRIVATE Threads::Threads)

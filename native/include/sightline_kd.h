@@ -93,6 +93,10 @@ SL_API int32_t sl_abi_version(void);
 SL_API const char* sl_version_string(void);
 SL_API const char* sl_last_error(void);
 SL_API void sl_build_options_default(SlBuildOptions* options);
+/* Rays per packet in TA_B's packet walk on this CPU: 8 where it has AVX2 (Linux and macOS
+ * x86-64 builds), else 4; SIGHTLINE_PACKET_LANES=4 in the environment keeps 4. The answers are
+ * the same bit for bit either way (and as SL_ALGORITHM_TA_B_SINGLE's). */
+SL_API int32_t sl_packet_lanes(void);
 
 SL_API SlStatus sl_tree_build(const float* vertices, int64_t vertex_count,
                               const int32_t* triangles, int64_t triangle_count,

@@ -2,6 +2,8 @@
 #include "batch.h"
 
 #include <algorithm>
+#include <cstdlib>
+#include <cstring>
 #include <atomic>
 #include <system_error>
 #include <thread>
@@ -75,26 +77,57 @@ unsigned setup_rays(const RayBatch& batch, int64_t first, int count, Ray* rays) 
   return valid;
 }
 
+// Traces one packet's rays with a fresh Query each and calls write(first + i, query).
+template <class Query, class L, class Write>
+SL_LANES_INLINE void trace_packet(const Tree& tree, const RayPacket<L>& p, int64_t first, Write& write) {
+  PacketQuery<Query, L> q;
+  for (int j = 0; j < L::kWidth; ++j) q.lane[j].set_limit(p.ray[j].tmax);
+  traverse_ta_b_packet(tree, p, q);
+  for (int j = 0; j < L::kWidth; ++j) write(first + j, q.lane[j]);
+}
+
+#if SL_EIGHT_LANES
+// Eight lanes in AVX2 registers: the packet walk is inlined here, so this function (and only
+// this one) holds AVX2 instructions, reached after eight_lanes() said the CPU has them.
+template <class Query, class Write>
+__attribute__((target("avx2"))) bool trace_eight(const Tree& tree, const Ray* rays, float spread, int64_t first,
+                                                 Write& write) {
+  RayPacket<Lanes8> p;
+  if (!make_packet(p, rays, spread)) return false;
+  trace_packet<Query>(tree, p, first, write);
+  return true;
+}
+#endif
+
 // Runs the rays [begin, end) with a fresh Query each and calls write(i, query) for every ray:
-// groups of four that make a packet walk together (TA_B), the others one at a time.
+// groups of eight, or of four, that make a packet walk together (TA_B), the others one at a
+// time.
 template <class Query, class Write>
 void run_rays(const Tree& tree, const RayBatch& batch, int64_t begin, int64_t end, float spread, Write write) {
   const bool packets = batch.algorithm == SL_ALGORITHM_TA_B;  // traverse() takes TA_B_SINGLE as TA_B
-  RayPacket p;
+  const int group = packets && packet_lanes() == 8 ? 8 : 4;
+  Ray rays[8];
   for (int64_t i = begin; i < end;) {
-    const int count = int(std::min<int64_t>(4, end - i));
-    const unsigned valid = setup_rays(batch, i, count, p.ray);
-    if (packets && count == 4 && valid == 15u && make_packet(p, spread)) {
-      PacketQuery<Query> q;
-      for (int j = 0; j < 4; ++j) q.lane[j].set_limit(p.ray[j].tmax);
-      traverse_ta_b_packet(tree, p, q);
-      for (int j = 0; j < 4; ++j) write(i + j, q.lane[j]);
-    } else {
-      for (int j = 0; j < count; ++j) {
+    const int count = int(std::min<int64_t>(group, end - i));
+    const unsigned valid = setup_rays(batch, i, count, rays);
+#if SL_EIGHT_LANES
+    if (count == 8 && valid == 255u && trace_eight<Query>(tree, rays, spread, i, write)) {
+      i += count;
+      continue;
+    }
+#endif
+    for (int h = 0; h < count; h += 4) {  // by fours
+      const int n = std::min(4, count - h);
+      RayPacket<Lanes4> p;
+      if (packets && n == 4 && ((valid >> h) & 15u) == 15u && make_packet(p, rays + h, spread)) {
+        trace_packet<Query>(tree, p, i + h, write);
+        continue;
+      }
+      for (int j = h; j < h + n; ++j) {
         Query q;
         if (valid & (1u << j)) {
-          q.set_limit(p.ray[j].tmax);
-          traverse(tree, p.ray[j], q, batch.algorithm);
+          q.set_limit(rays[j].tmax);
+          traverse(tree, rays[j], q, batch.algorithm);
         }
         write(i + j, q);
       }
@@ -104,6 +137,23 @@ void run_rays(const Tree& tree, const RayBatch& batch, int64_t begin, int64_t en
 }
 
 }  // namespace
+
+// 8 where the CPU has AVX2 and this build has the eight-lane entry points (lanes.h), else 4.
+// SIGHTLINE_PACKET_LANES=4 in the environment keeps four, so tests can compare both with the
+// single-ray walk on one machine.
+int packet_lanes() {
+  static const int lanes = [] {
+#if SL_EIGHT_LANES
+    __builtin_cpu_init();
+    const char* forced = std::getenv("SIGHTLINE_PACKET_LANES");
+    if (forced && std::strcmp(forced, "4") == 0) return 4;
+    return __builtin_cpu_supports("avx2") ? 8 : 4;
+#else
+    return 4;
+#endif
+  }();
+  return lanes;
+}
 
 bool run_intersect(const Tree& tree, const RayBatch& batch, const HitOutputs& out, int threads, SlProgress* progress) {
   const float spread = packet_spread(tree);

@@ -27,6 +27,9 @@ struct HitOutputs {
   float* v;  // may be null
 };
 
+// Rays per TA_B packet on this CPU, 8 or 4 (sl_packet_lanes); read once per process.
+int packet_lanes();
+
 // Both return false when cancelled. They throw std::bad_alloc / std::system_error only if
 // not even one thread can be had.
 bool run_intersect(const Tree& tree, const RayBatch& batch, const HitOutputs& out, int threads, SlProgress* progress);

@@ -109,6 +109,8 @@ const char* sl_version_string(void) { return "sightline_kd 0.1.0"; }
 
 const char* sl_last_error(void) { return g_last_error.c_str(); }
 
+int32_t sl_packet_lanes(void) { return sl::packet_lanes(); }
+
 void sl_build_options_default(SlBuildOptions* o) {
   if (!o) return;
   o->traversal_cost = 1.0f;

@@ -1,7 +1,8 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
-// TA_B for packets of four coherent rays: camera rays, shadow rays from neighbouring receivers.
+// TA_B for packets of coherent rays: camera rays, shadow rays from neighbouring receivers.
+// Four lanes (SSE), or eight (AVX2, where the CPU has it: lanes.h); the code is the same.
 //
-// The four rays walk the tree together, but each lane keeps its own TA_B state: exactly the
+// The rays walk the tree together, but each lane keeps its own TA_B state: exactly the
 // values the single-ray walk (traverse.h) computes for that ray, its entry and exit points
 // with their rounding boxes and its crossing points, made by the same float operations. At an
 // inner node each lane is left only, right only or both, decided as in the single-ray walk;
@@ -9,7 +10,7 @@
 // live in each subtree. So every lane visits exactly the leaves its own walk would, in the same
 // order, over the same segments, and its answer is the same bit for bit. What the packet
 // shares is the node fetches and decisions, and a triangle's first rejection test, done for
-// the four lanes at once.
+// all lanes at once.
 //
 // Rays form a packet only if they agree on the near child at every node and on the triangle
 // test's shear axes: no direction component is zero (a ray lying in a plane needs the
@@ -19,82 +20,95 @@
 #include <cmath>
 #include <cstdint>
 
+#include "lanes.h"
 #include "traverse.h"
 
 namespace sl {
 
+template <class L>
 struct RayPacket {
-  Ray ray[4];                   // each set up by setup_ray
-  Float4 o[3], d[3], inv_d[3];  // per axis, lane i from ray[i]
-  Float4 max_abs_o, max_abs_d;
-  Float4 ox, oy, oz, sx, sy;    // the origin in the shear's axes (kx, ky, kz) and the shear
+  using F = typename L::F;
+  const Ray* ray;          // L::kWidth rays, each set up by setup_ray
+  F o[3], d[3], inv_d[3];  // per axis, lane i from ray[i]
+  F max_abs_o, max_abs_d;
+  F ox, oy, oz, sx, sy;    // the origin in the shear's axes (kx, ky, kz) and the shear
   int kx, ky, kz;
-  bool left_first[3];           // d[k] > 0 in every lane: the left child is the near one
+  bool left_first[3];      // d[k] > 0 in every lane: the left child is the near one
 };
 
-// True when the four rays in p.ray can travel as a packet (then fills the rest of p): see the
-// conditions at the top. `spread` bounds how far apart the origins may be, per axis.
-inline bool make_packet(RayPacket& p, float spread) {
-  const Ray* r = p.ray;
+// True when the rays at `rays` can travel as a packet (then fills p): see the conditions at
+// the top. `spread` bounds how far apart the origins may be, per axis.
+template <class L>
+SL_LANES_INLINE bool make_packet(RayPacket<L>& p, const Ray* rays, float spread) {
+  constexpr int W = L::kWidth;
+  const Ray* r = rays;
   for (int k = 0; k < 3; ++k) {
     const bool positive = r[0].d[k] > 0.0f;
-    for (int i = 0; i < 4; ++i) {
+    for (int i = 0; i < W; ++i) {
       if (r[i].d[k] == 0.0f || (r[i].d[k] > 0.0f) != positive) return false;
       if (!(std::fabs(r[i].o[k] - r[0].o[k]) <= spread)) return false;
     }
     p.left_first[k] = positive;
   }
-  for (int i = 1; i < 4; ++i)
+  for (int i = 1; i < W; ++i)
     if (r[i].kz != r[0].kz) return false;  // kx and ky follow from kz and the sign of d[kz]
+  p.ray = rays;
   p.kx = r[0].kx;
   p.ky = r[0].ky;
   p.kz = r[0].kz;
-  auto lanes = [&](auto field) { return Float4{field(r[0]), field(r[1]), field(r[2]), field(r[3])}; };
-  for (int k = 0; k < 3; ++k) {
-    p.o[k] = lanes([k](const Ray& x) { return x.o[k]; });
-    p.d[k] = lanes([k](const Ray& x) { return x.d[k]; });
-    p.inv_d[k] = lanes([k](const Ray& x) { return x.inv_d[k]; });
+  for (int i = 0; i < W; ++i) {  // lane i from ray i
+    for (int k = 0; k < 3; ++k) {
+      p.o[k][i] = r[i].o[k];
+      p.d[k][i] = r[i].d[k];
+      p.inv_d[k][i] = r[i].inv_d[k];
+    }
+    p.max_abs_o[i] = r[i].max_abs_o;
+    p.max_abs_d[i] = r[i].max_abs_d;
+    p.sx[i] = r[i].sx;
+    p.sy[i] = r[i].sy;
   }
-  p.max_abs_o = lanes([](const Ray& x) { return x.max_abs_o; });
-  p.max_abs_d = lanes([](const Ray& x) { return x.max_abs_d; });
   p.ox = p.o[p.kx];
   p.oy = p.o[p.ky];
   p.oz = p.o[p.kz];
-  p.sx = lanes([](const Ray& x) { return x.sx; });
-  p.sy = lanes([](const Ray& x) { return x.sy; });
   return true;
 }
 
-// intersect_triangle's first rejection for the four lanes: bit i is clear only where lane i's
+// intersect_triangle's first rejection for every lane: bit i is clear only where lane i's
 // edge functions have opposite signs, so intersect_triangle would return false at once. The
 // lanes compute the scalar expressions, so a set bit is decided by intersect_triangle itself.
-inline unsigned may_hit4(const RayPacket& p, const float* p0, const float* p1, const float* p2) {
+template <class L>
+SL_LANES_INLINE unsigned may_hit(const RayPacket<L>& p, const float* p0, const float* p1, const float* p2) {
+  using F = typename L::F;
   const int kx = p.kx, ky = p.ky, kz = p.kz;
-  const Float4 az0 = splat(p0[kz]) - p.oz, az1 = splat(p1[kz]) - p.oz, az2 = splat(p2[kz]) - p.oz;
-  const Float4 Ax = (splat(p0[kx]) - p.ox) - p.sx * az0, Ay = (splat(p0[ky]) - p.oy) - p.sy * az0;
-  const Float4 Bx = (splat(p1[kx]) - p.ox) - p.sx * az1, By = (splat(p1[ky]) - p.oy) - p.sy * az1;
-  const Float4 Cx = (splat(p2[kx]) - p.ox) - p.sx * az2, Cy = (splat(p2[ky]) - p.oy) - p.sy * az2;
-  const Float4 U = Cx * By - Cy * Bx;
-  const Float4 V = Ax * Cy - Ay * Cx;
-  const Float4 W = Bx * Ay - By * Ax;
-  const Float4 zero{};
-  return ~lane_mask((min4(U, min4(V, W)) < zero) & (max4(U, max4(V, W)) > zero)) & 15u;
+  auto at = [](float x) { return splat_lanes<F>(x); };
+  const F az0 = at(p0[kz]) - p.oz, az1 = at(p1[kz]) - p.oz, az2 = at(p2[kz]) - p.oz;
+  const F Ax = (at(p0[kx]) - p.ox) - p.sx * az0, Ay = (at(p0[ky]) - p.oy) - p.sy * az0;
+  const F Bx = (at(p1[kx]) - p.ox) - p.sx * az1, By = (at(p1[ky]) - p.oy) - p.sy * az1;
+  const F Cx = (at(p2[kx]) - p.ox) - p.sx * az2, Cy = (at(p2[ky]) - p.oy) - p.sy * az2;
+  const F U = Cx * By - Cy * Bx;
+  const F V = Ax * Cy - Ay * Cx;
+  const F W = Bx * Ay - By * Ax;
+  const F zero{};
+  return ~L::mask((min_lanes(U, min_lanes(V, W)) < zero) & (max_lanes(U, max_lanes(V, W)) > zero)) & L::kAll;
 }
 
 // A point of the packet walk: lane i is the single-ray walk's TabPoint for ray i.
+template <class L>
 struct PacketPoint {
-  Float4 lo[3], hi[3];  // per axis: the rounding box of each lane's position
-  Float4 t;
-  uint32_t node;        // the far child to visit from here on; kNoNode ends the walk
-  unsigned mask;        // the lanes live on the segment from here to `prev`
+  typename L::F lo[3], hi[3];  // per axis: the rounding box of each lane's position
+  typename L::F t;
+  uint32_t node;               // the far child to visit from here on; kNoNode ends the walk
+  unsigned mask;               // the lanes live on the segment from here to `prev`
   int32_t prev;
 };
 
-// set_point for four lanes (a packet has no zero direction component, so moving is 1).
-inline void set_point4(PacketPoint& p, const RayPacket& r, Float4 t) {
-  const Float4 err = kPointError * (r.max_abs_o + fabs4(t) * r.max_abs_d);
+// set_point for every lane (a packet has no zero direction component, so moving is 1).
+template <class L>
+SL_LANES_INLINE void set_point_lanes(PacketPoint<L>& p, const RayPacket<L>& r, const typename L::F& t) {
+  using F = typename L::F;
+  const F err = kPointError * (r.max_abs_o + fabs_lanes(t) * r.max_abs_d);
   for (int k = 0; k < 3; ++k) {
-    const Float4 pos = r.o[k] + t * r.d[k];
+    const F pos = r.o[k] + t * r.d[k];
     p.lo[k] = pos - err;
     p.hi[k] = pos + err;
   }
@@ -103,13 +117,14 @@ inline void set_point4(PacketPoint& p, const RayPacket& r, Float4 t) {
 
 // Lanes in `from_mask` take their values from `from` (near-only lanes keep their exit as the
 // near segment's end, far-only lanes start the far segment at their entry).
-inline void take_lanes(PacketPoint& p, const PacketPoint& from, unsigned from_mask) {
-  const Int4 m = lanes_of(from_mask);
+template <class L>
+SL_LANES_INLINE void take_lanes(PacketPoint<L>& p, const PacketPoint<L>& from, unsigned from_mask) {
+  const typename L::I m = L::of(from_mask);
   for (int k = 0; k < 3; ++k) {
-    p.lo[k] = select4(m, from.lo[k], p.lo[k]);
-    p.hi[k] = select4(m, from.hi[k], p.hi[k]);
+    p.lo[k] = select_lanes(m, from.lo[k], p.lo[k]);
+    p.hi[k] = select_lanes(m, from.hi[k], p.hi[k]);
   }
-  p.t = select4(m, from.t, p.t);
+  p.t = select_lanes(m, from.t, p.t);
 }
 
 // The live points are the entry and the exit chain, at most one per level: depth + 2.
@@ -117,18 +132,19 @@ constexpr int kPacketStackSize = 100 + 8;
 
 // A single-ray query (ClosestHit, AnyHit) per lane. Query::test(tree, ray, id) returns true
 // when the lane is answered at once; Query::finished(t_exit) after a leaf.
-template <class Query>
+template <class Query, class L>
 struct PacketQuery {
-  Query lane[4];
+  Query lane[L::kWidth];
   unsigned done = 0;  // lanes whose answer is final
 
-  void leaf(const Tree& tree, const RayPacket& p, const KdNode& node, unsigned mask, const Float4& t_exit) {
+  SL_LANES_INLINE void leaf(const Tree& tree, const RayPacket<L>& p, const KdNode& node, unsigned mask,
+                            const typename L::F& t_exit) {
     const LeafList list = tree.leaf_list(node);
     for (uint32_t j = 0; j < list.count; ++j) {
       const int32_t id = int32_t(list.ids[j]);
       unsigned m = mask & ~done;
       if (!m) return;
-      m &= may_hit4(p, tree.vertex(id, 0), tree.vertex(id, 1), tree.vertex(id, 2));
+      m &= may_hit(p, tree.vertex(id, 0), tree.vertex(id, 1), tree.vertex(id, 2));
       for (; m; m &= m - 1) {
         const int i = __builtin_ctz(m);
         if (lane[i].test(tree, p.ray[i], id)) done |= 1u << i;
@@ -141,18 +157,24 @@ struct PacketQuery {
   }
 };
 
-template <class Query>
-inline void traverse_ta_b_packet(const Tree& tree, const RayPacket& p, PacketQuery<Query>& q) {
+template <class Query, class L>
+SL_LANES_INLINE void traverse_ta_b_packet(const Tree& tree, const RayPacket<L>& p, PacketQuery<Query, L>& q) {
+  using F = typename L::F;
+  constexpr int W = L::kWidth;
   if (tree.nodes.empty()) return;
-  float t0[4] = {0, 0, 0, 0}, t1[4] = {0, 0, 0, 0};
+  F t0{}, t1{};
   unsigned live = 0;
-  for (int i = 0; i < 4; ++i)
-    if (clip_to_box(p.ray[i], tree.bounds4, t0[i], t1[i])) live |= 1u << i;
-  q.done = 15u & ~live;
+  for (int i = 0; i < W; ++i) {
+    float a = 0.0f, b = 0.0f;
+    if (clip_to_box(p.ray[i], tree.bounds4, a, b)) live |= 1u << i;
+    t0[i] = a;
+    t1[i] = b;
+  }
+  q.done = L::kAll & ~live;
   if (!live) return;
-  PacketPoint stack[kPacketStackSize];
-  set_point4(stack[0], p, Float4{t0[0], t0[1], t0[2], t0[3]});
-  set_point4(stack[1], p, Float4{t1[0], t1[1], t1[2], t1[3]});
+  PacketPoint<L> stack[kPacketStackSize];
+  set_point_lanes(stack[0], p, t0);
+  set_point_lanes(stack[1], p, t1);
   stack[0].node = stack[1].node = kNoNode;
   stack[0].prev = stack[1].prev = -1;
   stack[0].mask = stack[1].mask = 0;
@@ -164,12 +186,12 @@ inline void traverse_ta_b_packet(const Tree& tree, const RayPacket& p, PacketQue
   for (;;) {
     while (!node->is_leaf()) {
       const int k = node->axis();
-      const Float4 s = splat(node->split);
-      const PacketPoint& E = stack[en];
-      const PacketPoint& X = stack[ex];
+      const F s = splat_lanes<F>(node->split);
+      const PacketPoint<L>& E = stack[en];
+      const PacketPoint<L>& X = stack[ex];
       // The single-ray tests, lane by lane: both ends left of the plane, or both right.
-      const unsigned left_only = lane_mask((X.hi[k] < s) & (E.hi[k] < s)) & mask;
-      const unsigned right_only = lane_mask(~(X.hi[k] < s) & (X.lo[k] > s) & (E.lo[k] > s)) & mask;
+      const unsigned left_only = L::mask((X.hi[k] < s) & (E.hi[k] < s)) & mask;
+      const unsigned right_only = L::mask(~(X.hi[k] < s) & (X.lo[k] > s) & (E.lo[k] > s)) & mask;
       const unsigned need_left = mask & ~right_only, need_right = mask & ~left_only;
       if (!need_right) {
         node = node + 1;
@@ -183,14 +205,14 @@ inline void traverse_ta_b_packet(const Tree& tree, const RayPacket& p, PacketQue
       const uint32_t left = uint32_t(node - nodes) + 1, right = node->above_child();
       const unsigned near_mask = left_first ? need_left : need_right;
       const unsigned far_mask = left_first ? need_right : need_left;
-      Float4 t = (s - p.o[k]) * p.inv_d[k];
-      t = select4(t >= E.t, t, E.t);
-      t = select4(t <= X.t, t, X.t);
+      F t = (s - p.o[k]) * p.inv_d[k];
+      t = select_lanes(t >= E.t, t, E.t);
+      t = select_lanes(t <= X.t, t, X.t);
       const int prev_exit = ex;
       ++ex;
       if (ex == en) ++ex;
-      PacketPoint& c = stack[ex];
-      set_point4(c, p, t);
+      PacketPoint<L>& c = stack[ex];
+      set_point_lanes(c, p, t);
       c.lo[k] = c.hi[k] = s;  // exact: the crossing lies in the plane
       if (const unsigned near_only = near_mask & ~far_mask) take_lanes(c, X, near_only);
       if (const unsigned far_only = far_mask & ~near_mask) take_lanes(c, E, far_only);
@@ -203,7 +225,7 @@ inline void traverse_ta_b_packet(const Tree& tree, const RayPacket& p, PacketQue
     q.leaf(tree, p, *node, mask, stack[ex].t);
     // On to the next far subtree that still has a live lane.
     do {
-      if (q.done == 15u) return;
+      if (q.done == L::kAll) return;
       en = ex;
       if (stack[en].node == kNoNode) return;
       node = nodes + stack[en].node;

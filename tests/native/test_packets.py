@@ -1,9 +1,16 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""TA_B's packets of four coherent rays (native/src/packet.h) must give, bit for bit, what TA_B
-gives one ray at a time ("ta_b_single"): every lane keeps its own exact TA_B state. These ray
-sets are built so that most groups of four meet the documented packet rule (checked here with
-numpy), so the packet walk is what runs; the rest go one at a time, and mixed batches must not
-care. The hard cases (origins exactly on split planes) are also scored against the exact oracle."""
+"""TA_B's packets of coherent rays (native/src/packet.h: eight lanes with AVX2, else four) must
+give, bit for bit, what TA_B gives one ray at a time ("ta_b_single"): every lane keeps its own
+exact TA_B state. These ray sets are built so that most groups meet the documented packet rule
+(checked here with numpy), so the packet walk is what runs; the rest go by fours or one at a
+time, and mixed batches must not care. The hard cases (origins exactly on split planes) are
+also scored against the exact oracle. This process runs with the CPU's lane count; the whole
+module runs again with four lanes forced (SIGHTLINE_PACKET_LANES=4) in a child process."""
+import os
+import subprocess
+import sys
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -15,12 +22,12 @@ import sightline_kd as sk
 F32 = np.float32
 
 
-def packet_groups(O, D, tree):
-    """Which groups of four consecutive rays meet the packet rule of native/src/packet.h:
+def packet_groups(O, D, tree, width=4):
+    """Which groups of `width` consecutive rays meet the packet rule of native/src/packet.h:
     no zero direction component, one sign per axis, one dominant axis, and origins within 1/8
     of the scene's largest extent of each other on every axis."""
-    n = len(O) // 4 * 4
-    O4, D4 = O[:n].reshape(-1, 4, 3), D[:n].reshape(-1, 4, 3)
+    n = len(O) // width * width
+    O4, D4 = O[:n].reshape(-1, width, 3), D[:n].reshape(-1, width, 3)
     st = tree.stats
     spread = F32(max(np.subtract(st["bounds_max"], st["bounds_min"], dtype=F32))) / F32(8)
     nonzero = (D4 != 0).all(axis=(1, 2))
@@ -64,8 +71,8 @@ def test_camera_packets_equal_single_rays(name, mesh, eye, target):
     V, T = mesh
     tree = sk.KDTree(V, T)
     O, D = nk_scenes.camera_rays(96, 72, eye, target)
-    groups = packet_groups(O, D, tree)
-    assert groups.mean() > 0.9, f"only {groups.mean():.0%} of the groups would be packets"
+    groups = packet_groups(O, D, tree, sk.packet_lanes())
+    assert groups.mean() > 0.8, f"only {groups.mean():.0%} of the groups would be packets"
     hits, occ = assert_same_as_single(tree, O, D)
     assert 0.05 < hits.hit.mean() < 1.0 and np.array_equal(occ, hits.hit)
     # Bounded segments end inside leaves; a shrinking tmax per lane must not leak between lanes.
@@ -126,8 +133,8 @@ def test_mixed_groups_fall_back_without_changing_answers():
     D[picks[kinds == 2], 2] *= F32(-1.0)
     O[picks[kinds == 3]] += F32(0.5)
     D[picks[kinds == 4]] = 0.0
-    groups = packet_groups(O, D, tree)
-    assert 0.5 < groups.mean() < 1.0
+    groups = packet_groups(O, D, tree, sk.packet_lanes())
+    assert 0.3 < groups.mean() < 1.0
     for threads in (1, 2):
         hits, _ = assert_same_as_single(tree, O, D, threads=threads)
         assert not hits.hit[picks[kinds == 0]].any() and not hits.hit[picks[kinds == 4]].any()
@@ -142,3 +149,45 @@ def test_camera_packets_against_the_float64_oracle():
     hits = tree.intersect(O, D)
     assert 0.2 < hits.hit.mean() < 0.9
     nk_oracle.check_against_oracle(V, T, O, D, hits)
+
+
+def cpu_has_avx2():
+    try:
+        return any(line.startswith("flags") and " avx2" in line for line in open("/proc/cpuinfo"))
+    except OSError:
+        return False
+
+
+def test_packet_lanes_follow_the_cpu():
+    """Eight lanes exactly where the CPU has AVX2 (x86-64 Linux), unless four are asked for."""
+    forced = os.environ.get("SIGHTLINE_PACKET_LANES") == "4"
+    expected = 8 if (cpu_has_avx2() and sys.platform == "linux" and not forced) else 4
+    assert sk.packet_lanes() == expected
+
+
+def test_eight_ray_groups_that_are_no_packet_go_by_fours():
+    """Groups of eight whose two halves differ (one half's rays head the other way on x) are no
+    eight-lane packet; each half is still a four-lane packet, and the answers stay the same."""
+    V, T = nk_scenes.uv_sphere(48, 96)
+    tree = sk.KDTree(V, T)
+    O, D = nk_scenes.camera_rays(64, 48, (0.3, -3.0, 0.4), (0, 0, 0))
+    D = D.reshape(-1, 8, 3).copy()
+    D[1::2, 4:, 0] = np.where(D[1::2, 4:, 0] == 0, F32(1e-3), D[1::2, 4:, 0])
+    D[1::2, 4:, 0] = -np.abs(D[1::2, 4:, 0]) * np.sign(D[1::2, :1, 0])
+    D = D.reshape(-1, 3)
+    eights = packet_groups(O, D, tree, 8)
+    fours = packet_groups(O, D, tree, 4)
+    assert eights[1::2].sum() == 0 and fours.mean() > 0.8
+    assert_same_as_single(tree, O, D)
+
+
+@pytest.mark.skipif(os.environ.get("SIGHTLINE_PACKET_LANES") == "4", reason="this is the four-lane run itself")
+def test_whole_module_with_four_lanes_forced():
+    """Every test above again, in a child process with SIGHTLINE_PACKET_LANES=4: on an AVX2 CPU
+    the four-lane packets would otherwise run only for groups that fail as eight."""
+    env = dict(os.environ, SIGHTLINE_PACKET_LANES="4")
+    here = Path(__file__)
+    run = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", str(here)],
+                         cwd=here.parents[2], env=env, capture_output=True, text=True, timeout=600)
+    assert run.returncode == 0, run.stdout[-4000:] + run.stderr[-2000:]
+    assert " passed" in run.stdout and " failed" not in run.stdout

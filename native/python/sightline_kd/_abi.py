@@ -103,6 +103,7 @@ def _declare(lib):
         "sl_version_string": (ctypes.c_char_p, []),
         "sl_last_error": (ctypes.c_char_p, []),
         "sl_build_options_default": (None, [ctypes.POINTER(BuildOptionsC)]),
+        "sl_packet_lanes": (i32, []),
         "sl_tree_build": (i32, [f32p, i64, i32p, i64, ctypes.POINTER(BuildOptionsC), progress_p,
                                 ctypes.POINTER(tree_p)]),
         "sl_tree_release": (None, [tree_p]),
