@@ -86,13 +86,19 @@ inline void set_point(TabPoint& p, const Ray& r, float t) {
 // below 3 * 100 (the builder's hard depth limit) + 8.
 constexpr int kTabStackSize = 3 * 100 + 8;
 
+template <class Query>
+bool ta_b_walk_in_plane(const Tree& tree, const Ray& r, Query& q, uint32_t start, TabPoint* stack,
+                        const TabPoint* entry, const TabPoint* exit);
+
 // Walks the subtree `start` over the segment stack[base] -> stack[base + 1], using slots from
-// `base` up. Returns true when its last leaf said the query may stop.
+// `base` up. Returns true when its last leaf said the query may stop. E and X point at the
+// current segment's entry and exit.
 template <class Query>
 inline bool ta_b_walk(const Tree& tree, const Ray& r, Query& q, uint32_t start, TabPoint* stack, int base) {
-  int en = base, ex = base + 1;
-  stack[ex].node = kNoNode;
-  stack[ex].prev = -1;
+  TabPoint* E = stack + base;
+  TabPoint* X = stack + base + 1;
+  X->node = kNoNode;
+  X->prev = -1;
 
   const KdNode* nodes = tree.nodes.data();
   uint32_t current = start;
@@ -101,15 +107,13 @@ inline bool ta_b_walk(const Tree& tree, const Ray& r, Query& q, uint32_t start, 
     while (!node->is_leaf()) {
       const int k = node->axis();
       const float s = node->split;
-      const TabPoint& E = stack[en];
-      const TabPoint& X = stack[ex];
-      if (X.hi[k] < s) {
-        if (E.hi[k] < s) {          // entirely left
+      if (X->hi[k] < s) {
+        if (E->hi[k] < s) {          // entirely left
           node = node + 1;
           continue;
         }
-      } else if (X.lo[k] > s) {
-        if (E.lo[k] > s) {          // entirely right
+      } else if (X->lo[k] > s) {
+        if (E->lo[k] > s) {          // entirely right
           node = nodes + node->above_child();
           continue;
         }
@@ -117,13 +121,8 @@ inline bool ta_b_walk(const Tree& tree, const Ray& r, Query& q, uint32_t start, 
       if (r.d[k] == 0.0f) {
         // Not on one side with d[k] = 0 (where both ends sit exactly at o[k]): the segment
         // lies in the plane. The right child by a nested walk over the same segment, then
-        // the left child. Live slots are en and the exit chain from ex, all <= max(en, ex),
-        // so the nested walk starts above them.
-        const int nb = (en > ex ? en : ex) + 1;
-        stack[nb] = stack[en];
-        stack[nb + 1] = stack[ex];
-        ta_b_walk(tree, r, q, node->above_child(), stack, nb);
-        if (q.done()) return true;
+        // the left child.
+        if (ta_b_walk_in_plane(tree, r, q, node->above_child(), stack, E, X)) return true;
         node = node + 1;
         continue;
       }
@@ -137,25 +136,37 @@ inline bool ta_b_walk(const Tree& tree, const Ray& r, Query& q, uint32_t start, 
       // Push the crossing point as the new exit; it must not overwrite the entry point.
       // t is kept on the segment: with an end within rounding of the plane it may not be.
       float t = (s - r.o[k]) * r.inv_d[k];
-      if (!(t >= E.t)) t = E.t;
-      if (!(t <= X.t)) t = X.t;
-      const int prev_exit = ex;
-      ++ex;
-      if (ex == en) ++ex;
-      TabPoint& p = stack[ex];
-      p.prev = prev_exit;
-      p.t = t;
-      p.node = far_child;
-      set_point(p, r, t);
-      p.lo[k] = p.hi[k] = s;  // exact: the crossing lies in the plane
+      if (!(t >= E->t)) t = E->t;
+      if (!(t <= X->t)) t = X->t;
+      TabPoint* p = X + 1;
+      if (p == E) ++p;
+      p->prev = int32_t(X - stack);
+      p->t = t;
+      p->node = far_child;
+      set_point(*p, r, t);
+      p->lo[k] = p->hi[k] = s;  // exact: the crossing lies in the plane
+      X = p;
       node = nodes + near_child;
     }
-    if (q.leaf(tree, r, *node, stack[ex].t)) return true;
-    en = ex;
-    current = stack[ex].node;
-    ex = stack[en].prev;
+    if (q.leaf(tree, r, *node, X->t)) return true;
+    E = X;
+    current = X->node;
+    if (current != kNoNode) X = stack + X->prev;
   }
   return false;
+}
+
+// The nested walk of a segment lying in a split plane, out of line: it is rare, and inlined
+// its recursion kept registers saved around the common path. Live slots are the entry and the
+// exit chain from the exit, all at or below the higher of the two, so it starts above them.
+template <class Query>
+__attribute__((noinline)) bool ta_b_walk_in_plane(const Tree& tree, const Ray& r, Query& q, uint32_t start,
+                                                  TabPoint* stack, const TabPoint* entry, const TabPoint* exit) {
+  TabPoint* base = stack + ((entry > exit ? entry : exit) - stack) + 1;
+  base[0] = *entry;
+  base[1] = *exit;
+  ta_b_walk(tree, r, q, start, stack, int(base - stack));
+  return q.done();
 }
 
 template <class Query>
