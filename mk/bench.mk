@@ -6,7 +6,7 @@ BENCH_CXX ?= g++
 BENCH_CXXFLAGS := -O2 -std=c++17 -Wall -Wextra -Wno-psabi
 MATPLOTLIB := matplotlib==3.9.2
 
-.PHONY: bench bench-quick bench-bake bench-probe bench-build-probe bench-deps bench-harness bench-clean
+.PHONY: bench bench-quick bench-bake bench-probe bench-build-probe bench-instructions bench-deps bench-harness bench-clean
 bench: setup extension bench-deps bench-harness
 	$(VPY) -m bench.run $(ARGS)
 
@@ -30,6 +30,17 @@ $(BENCH_BIN)/build_probe: bench/profile/build_probe.cpp $(NATIVE_SOURCES)
 	mkdir -p $(BENCH_BIN)
 	$(BENCH_CXX) -O2 -g -std=c++17 -fno-math-errno -fno-trapping-math -ffp-contract=off -Inative/include -Inative/src \
 		-o $@ bench/profile/build_probe.cpp $(wildcard native/src/*.cpp) -lpthread
+
+# Instructions per ray against Embree's C API, counted by callgrind (Debian's valgrind, installed
+# when missing): `make bench-instructions ARGS="--scenes balls:10000 --rays 5000"`.
+bench-instructions: setup bench-deps $(BENCH_BIN)/embree_bench $(BENCH_BIN)/trace
+	@command -v valgrind >/dev/null || { apt-get install -y valgrind || { apt-get update && apt-get install -y valgrind; }; }
+	$(VPY) -m bench.instructions $(ARGS)
+
+# One pass of the shipped library over a benchmark folder: the callgrind target above.
+$(BENCH_BIN)/trace: bench/profile/trace.cpp bench/embree_harness/rayio.h $(LIB)
+	mkdir -p $(BENCH_BIN)
+	$(BENCH_CXX) $(BENCH_CXXFLAGS) -Inative/include -o $@ $< -L$(LIBDIR) -lsightline_kd -Wl,-rpath,$(abspath $(LIBDIR))
 
 # Debian's Embree (the C API the harness links) and matplotlib for the plot; matplotlib goes
 # into the venv only, because the add-on and the tests do not need it.
