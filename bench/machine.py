@@ -38,6 +38,7 @@ def _versions():
     try:
         import sightline_kd
         out["sightline_kd"] = sightline_kd.version()
+        out["packet lanes"] = sightline_kd.packet_lanes()
     except Exception:
         out["sightline_kd"] = "not built"
     return out
