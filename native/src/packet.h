@@ -19,6 +19,7 @@
 #pragma once
 #include <cmath>
 #include <cstdint>
+#include <type_traits>
 
 #include "lanes.h"
 #include "traverse.h"
@@ -130,6 +131,28 @@ SL_LANES_INLINE void take_lanes(PacketPoint<L>& p, const PacketPoint<L>& from, u
 // The live points are the entry and the exit chain, at most one per level: depth + 2.
 constexpr int kPacketStackSize = 100 + 8;
 
+// Of the lanes in `live`, those whose query says after a leaf that its answer is final
+// (Query::finished(t_exit)). For closest hits one comparison over the lanes: the loop over a
+// varying set of lanes was a branch the predictor lost about twice per camera ray.
+// ClosestHit::finished is prim >= 0 && t <= t_exit, and t stays +inf until the lane has a
+// hit (whose t is finite).
+template <class L, class Query>
+SL_LANES_INLINE unsigned finished_lanes(const Query* lane, const typename L::F& t_exit, unsigned live) {
+  using F = typename L::F;
+  if constexpr (std::is_same<Query, ClosestHit>::value) {
+    F t;
+    for (int i = 0; i < L::kWidth; ++i) t[i] = lane[i].t;
+    return L::mask((t <= t_exit) & (t < splat_lanes<F>(kInf))) & live;
+  } else {
+    unsigned out = 0;
+    for (unsigned m = live; m; m &= m - 1) {
+      const int i = __builtin_ctz(m);
+      if (lane[i].finished(t_exit[i])) out |= 1u << i;
+    }
+    return out;
+  }
+}
+
 // A single-ray query (ClosestHit, AnyHit) per lane. Query::test(tree, ray, id) returns true
 // when the lane is answered at once; Query::finished(t_exit) after a leaf.
 template <class Query, class L>
@@ -150,10 +173,7 @@ struct PacketQuery {
         if (lane[i].test(tree, p.ray[i], id)) done |= 1u << i;
       }
     }
-    for (unsigned m = mask & ~done; m; m &= m - 1) {
-      const int i = __builtin_ctz(m);
-      if (lane[i].finished(t_exit[i])) done |= 1u << i;
-    }
+    done |= finished_lanes<L>(lane, t_exit, mask & ~done);
   }
 };
 
