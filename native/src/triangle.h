@@ -13,6 +13,7 @@
 
 #include "common.h"
 #include "compensated.h"
+#include "expansion.h"
 
 namespace sl {
 
@@ -151,6 +152,51 @@ __attribute__((noinline, cold)) inline void plane_terms_compensated(const Ray& r
   den = dot3_compensated(n_hi, n_lo, d, zero);
 }
 
+// The careful path's last resort, exact: num and den as expansions (expansion.h) from the
+// exact edges and base - o, each rounded once at the end. Taken where the compensated terms
+// could still be off by 2^-26 of themselves: a fuzzer finding, a triangle with corners 1e30
+// and 1e31 from a ray that runs nearly in its plane, got t = 0.99991 for a true 1.
+__attribute__((noinline, cold)) inline void plane_terms_exact(const Ray& r, const float* a, const float* b,
+                                                              const float* c, const float* base, double& num,
+                                                              double& den) {
+  TwoDoubles u[3], v[3], to_base[3];  // u = b - a, v = c - b, base - o: each exactly hi + lo
+  for (int k = 0; k < 3; ++k) {
+    u[k] = two_sum(double(b[k]), -double(a[k]));
+    v[k] = two_sum(double(c[k]), -double(b[k]));
+    to_base[k] = two_sum(double(base[k]), -double(r.o[k]));
+  }
+  Expansion n[3];  // u x v
+  auto add_product = [](Expansion& e, const TwoDoubles& x, const TwoDoubles& y, double sign) {
+    for (double xp : {x.hi, x.lo})
+      for (double yp : {y.hi, y.lo}) e.add_product(sign * xp, yp);
+  };
+  for (int k = 0; k < 3; ++k) {
+    const int i = (k + 1) % 3, j = (k + 2) % 3;
+    add_product(n[k], u[i], v[j], 1.0);
+    add_product(n[k], u[j], v[i], -1.0);
+  }
+  Expansion num_exact, den_exact;
+  for (int k = 0; k < 3; ++k) {
+    num_exact.add_scaled(n[k], to_base[k].hi);
+    num_exact.add_scaled(n[k], to_base[k].lo);
+    den_exact.add_scaled(n[k], double(r.d[k]));
+  }
+  num = num_exact.estimate();
+  den = den_exact.estimate();
+}
+
+// plane_t's careful path: num and den in twice double's precision, and exactly where even
+// that could leave 2^-26 of them in doubt. The test is plane_t's with twice the precision:
+// the compensated terms are off by less than about 2^-98 of plane_t's bound (d_bound or
+// tb_bound, squared) instead of 2^-50 (cross_compensated's 2^-106 of each product, Dot2's
+// 2^-104). One call out of line for both, so plane_t's common path stays as it was.
+__attribute__((noinline, cold)) inline void plane_terms_careful(const Ray& r, const float* a, const float* b,
+                                                                const float* c, const float* base, double d_bound,
+                                                                double tb_bound, double& num, double& den) {
+  plane_terms_compensated(r, a, b, c, base, num, den);
+  if (d_bound > 0x1p144 * (den * den) || tb_bound > 0x1p144 * (num * num)) plane_terms_exact(r, a, b, c, base, num, den);
+}
+
 // t where the ray meets the plane of triangle p0 p1 p2 through its corner `base`, in double,
 // or NaN when the ray is parallel to it in double. The plane's normal comes from the two shorter edges (they meet at
 // the corner opposite the longest), so a sliver with one far corner keeps its small side:
@@ -193,8 +239,9 @@ __attribute__((always_inline)) inline double plane_t(const Ray& r, const float* 
   // t = 0 for a true 1; a sliver with corners at 1e22, 4e24 and 4e34 got n.z = 0 for a true
   // 5.2e25, which against d.z = 4e34 moved t by 1.2e-4.
   const double ac2 = la * lc, max_d = r.max_abs_d;
-  if (36.0 * ac2 * (max_d * max_d) > 0x1p48 * (den * den) || 12.0 * ac2 * dot(tb, tb) > 0x1p48 * (num * num))
-    plane_terms_compensated(r, a_from, c_from, c_to, base, num, den);
+  const double d_bound = 36.0 * ac2 * (max_d * max_d), tb_bound = 12.0 * ac2 * dot(tb, tb);
+  if (d_bound > 0x1p48 * (den * den) || tb_bound > 0x1p48 * (num * num))
+    plane_terms_careful(r, a_from, c_from, c_to, base, d_bound, tb_bound, num, den);
   if (den == 0.0) return std::numeric_limits<double>::quiet_NaN();
   return num / den;
 }

@@ -260,3 +260,23 @@ def test_crossings_whose_t_underflows_do_not_skip_the_cell_between_them():
     for algorithm in ("ta_b", "ta_b_single", "ta_a"):
         hits = tree.intersect(origin, direction, tmin=-1.0, algorithm=algorithm)
         assert hits.prim[0] == 7 and abs(hits.t[0] + 6.782412e-39) < 1e-43, (algorithm, hits.t, hits.prim)
+
+
+def test_t_where_twice_double_precision_still_cancels():
+    # Corners at (-1e30, -1e30, -1e30), (-1e30, -0.875, 9e-39) and (-1.016e31, -13.125, -3);
+    # the ray from (12.625, 1, 12.625) along (-1.016e31, -14.125, -15.625) runs nearly in the
+    # triangle's plane and reaches its third corner at t = 1 (exact rational arithmetic).
+    # n . (base - o) sums terms of 1e91 down to about 1e61: 30 digits of cancellation, more
+    # than twice double's precision holds, so the compensated careful path gave t = 0.99991,
+    # outside the oracle's bound. Where the compensated terms could still be off by 2^-26 of
+    # themselves, num and den are now summed exactly (native/src/expansion.h). Older than this
+    # session's code: found by make test's fuzz-ci once other changes moved its path (corpus
+    # unit regress-t-twice-double-cancels).
+    vertices = np.array([[-1.00000002e+30, -1.00000002e+30, -1.00000002e+30], [-1.00000002e+30, -0.875, 8.87360341e-39],
+                         [-1.01625532e+31, -13.125, -3]], np.float32)
+    tree = sk.KDTree(vertices, np.array([[0, 1, 2]], np.int32), threads=1)
+    origin = np.array([[12.625, 1, 12.625]], np.float32)
+    direction = np.array([[-1.01625532e+31, -14.125, -15.625]], np.float32)
+    for algorithm in ("ta_b", "ta_b_single", "ta_a"):
+        hits = tree.intersect(origin, direction, algorithm=algorithm)
+        assert hits.hit[0] and abs(hits.t[0] - 1.0) < 1e-6, (algorithm, hits.t, hits.prim)
