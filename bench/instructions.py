@@ -2,7 +2,7 @@
 """`make bench-instructions`: instructions per ray, sightline against Embree's C API, on the
 same rays, counted by callgrind (exact and repeatable on a shared machine, where times move).
 
-    python -m bench.instructions [--scenes balls:10000,city:10000] [--rays 20000] [--out FILE]
+    python -m bench.instructions [--scenes balls:10000,city:10000] [--rays 20000] [--out FILE] [--keep DIR]
 
 For each scene and ray set of the benchmark (bench/rays.py) it counts the instructions inside
 sightline's sl_intersect / sl_occluded (the C API call on one thread: ray set-up, packets,
@@ -42,14 +42,16 @@ def count_instructions(command, collect):
     raise RuntimeError(f"no instruction count in callgrind's output for {' '.join(command)}")
 
 
-def measure(scene_specs, ray_count):
+def measure(scene_specs, ray_count, keep=None):
+    """One row per (scene, ray set). With `keep`, each set's folder stays there as
+    keep/<scene>-<rays> for callgrind runs by hand; else all is written to a temporary folder."""
     rows = []
-    with tempfile.TemporaryDirectory() as work:
+    with tempfile.TemporaryDirectory() as tmp:
         for name, size in scene_specs:
             scene = scenes.load(name, size)
-            folder = os.path.join(work, scene.label)
-            engines.write_scene(folder, scene.V, scene.T)
             for rs in rays.standard_sets(scene, ray_count):
+                folder = os.path.join(keep or tmp, f"{scene.label}-{rs.name}")
+                engines.write_scene(folder, scene.V, scene.T)
                 engines.write_rays(folder, rs)
                 query, n = rs.query, len(rs)
                 sl_collect = ["sl_intersect" if query == "intersect" else "sl_occluded"]
@@ -80,6 +82,7 @@ def main(argv=None):
     ap.add_argument("--scenes", default=DEFAULT_SCENES, help="name:triangles, comma-separated")
     ap.add_argument("--rays", type=int, default=20_000, help="rays per set")
     ap.add_argument("--out", help="also write the table here")
+    ap.add_argument("--keep", help="write the ray folders here (DIR/<scene>-<rays>) and keep them")
     args = ap.parse_args(argv)
     if not shutil.which("valgrind"):
         sys.exit("valgrind is not installed: `make bench-instructions` installs it (Debian's valgrind)")
@@ -94,7 +97,7 @@ def main(argv=None):
         specs.append((name, int(size)))
     import sightline_kd
     lanes = sightline_kd.packet_lanes()
-    rows = measure(specs, args.rays)
+    rows = measure(specs, args.rays, args.keep)
     text = (f"Instructions per ray (callgrind, {args.rays} rays per set, 1 thread, sightline with "
             f"{lanes}-lane packets):\n\n" + table(rows, lanes))
     print(text)
