@@ -151,20 +151,20 @@ bool walk(const Tree& tree, const Packed& pk, const Ray& r, Query& q, uint32_t s
       const float e = en->pos[k], x = ex->pos[k];
       uint32_t far_child;
       if (e <= s) {
-        if (x < s) { node = node + 1; continue; }
+        if (x < s) { node = node->below(nodes); continue; }
         if (e == s) {
-          if (x > s) { node = nodes + node->above_child(); continue; }
-          walk(tree, pk, r, q, node->above_child(), *en, *ex);
+          if (x > s) { node = node->above(nodes); continue; }
+          walk(tree, pk, r, q, uint32_t(node->above(nodes) - nodes), *en, *ex);
           if (q.done()) return true;
-          node = node + 1;
+          node = node->below(nodes);
           continue;
         }
-        far_child = node->above_child();
-        node = node + 1;
+        far_child = uint32_t(node->above(nodes) - nodes);
+        node = node->below(nodes);
       } else {
-        if (s < x) { node = nodes + node->above_child(); continue; }
-        far_child = uint32_t(node - nodes) + 1;
-        node = nodes + node->above_child();
+        if (s < x) { node = node->above(nodes); continue; }
+        far_child = uint32_t(node->below(nodes) - nodes);
+        node = node->above(nodes);
       }
       const float t = (s - r.o[k]) * r.inv_d[k];
       Point* p = ex + 1;
@@ -199,7 +199,7 @@ void traverse(const Tree& tree, const Packed& pk, const Ray& r, Query& q) {
   }
   entry.node = exit.node = kNoNode;
   entry.prev = exit.prev = -1;
-  walk(tree, pk, r, q, 0, entry, exit);
+  walk(tree, pk, r, q, Tree::kRoot, entry, exit);
 }
 
 }  // namespace proto
@@ -215,15 +215,15 @@ inline void traverse_ta_a_div(const Tree& tree, const Ray& r, Query& q) {
   TaaEntry stack[kStackSize];
   int top = 0;
   const KdNode* nodes = tree.nodes.data();
-  const KdNode* node = nodes;
+  const KdNode* node = nodes + Tree::kRoot;
   for (;;) {
     while (!node->is_leaf()) {
       const int k = node->axis();
       const float s = node->split;
       const float t = (s - r.o[k]) / r.d[k];
       const bool below_first = (r.o[k] < s) || (r.o[k] == s && r.d[k] <= 0.0f);
-      const KdNode* below = node + 1;
-      const KdNode* above = nodes + node->above_child();
+      const KdNode* below = node->below(nodes);
+      const KdNode* above = node->above(nodes);
       const KdNode* near_child = below_first ? below : above;
       const KdNode* far_child = below_first ? above : below;
       if (t < 0.0f || t > t1) {

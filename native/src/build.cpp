@@ -300,14 +300,22 @@ class Builder {
         worker.join();
         if (own) std::rethrow_exception(own);
         if (failure) std::rethrow_exception(failure);
-        out.nodes[index].set_above_child(uint32_t(out.nodes.size()));
+        const bool left_empty = drop_if_empty_leaf(out, index + 1);
+        if (!left_empty && right_tree.nodes.size() == 1 && right_tree.nodes[0].is_empty_leaf()) {
+          out.nodes[index].set_above_child(KdNode::kEmptyChild);
+          return;
+        }
+        out.nodes[index].set_above_child(left_empty ? KdNode::kLeftEmpty : uint32_t(out.nodes.size()));
         append(out, right_tree);
         return;
       }
     }
     build(scratch, out, left, left_voxel, depth + 1, left_count);
-    out.nodes[index].set_above_child(uint32_t(out.nodes.size()));
+    const bool left_empty = drop_if_empty_leaf(out, index + 1);
+    const uint32_t right_index = uint32_t(out.nodes.size());
+    out.nodes[index].set_above_child(left_empty ? KdNode::kLeftEmpty : right_index);
     build(scratch, out, right, right_voxel, depth + 1, right_count);
+    if (!left_empty && drop_if_empty_leaf(out, right_index)) out.nodes[index].set_above_child(KdNode::kEmptyChild);
   }
 
   // With a known number of rays to trace, a split must also repay building it: see
@@ -608,14 +616,26 @@ class Builder {
     for (EventList& list : events) scratch.pool.give(list);
   }
 
+  // Whether the subtree just built from node `start` on is one empty leaf; then it is removed
+  // (its parent's marker says so, kdtree.h). Never both children of a node: a split leaves
+  // some triangle on one side.
+  static bool drop_if_empty_leaf(Subtree& out, uint32_t start) {
+    if (out.nodes.size() != size_t(start) + 1 || !out.nodes[start].is_empty_leaf()) return false;
+    out.nodes.pop_back();
+    return true;
+  }
+
   static void append(Subtree& out, const Subtree& sub) {
     const uint32_t node_base = uint32_t(out.nodes.size());
     const uint32_t prim_base = uint32_t(out.prims.size());
     for (KdNode n : sub.nodes) {
-      if (!n.is_leaf()) n.set_above_child(n.above_child() + node_base);
-      // Every leaf but a one-triangle one holds an offset into the list, empty ones included
-      // (never read): shifted alike, a tree built on threads equals the serial one bit for bit.
-      else if (n.prim_count() != 1) n.word += prim_base;
+      if (!n.is_leaf()) {
+        if (n.above_field() > KdNode::kLeftEmpty) n.set_above_child(n.above_field() + node_base);  // 0, 1: markers
+      } else if (n.prim_count() != 1) {
+        // Every leaf but a one-triangle one holds an offset into the list, empty ones included
+        // (never read): shifted alike, a tree built on threads equals the serial one bit for bit.
+        n.word += prim_base;
+      }
       out.nodes.push_back(n);
     }
     out.prims.insert(out.prims.end(), sub.prims.begin(), sub.prims.end());
@@ -652,8 +672,9 @@ void collect_stats(const Tree& tree, uint32_t index, const Box& voxel, int depth
   Box l = voxel, r = voxel;
   l.hi[n.axis()] = n.split;
   r.lo[n.axis()] = n.split;
-  collect_stats(tree, index + 1, l, depth + 1, root_area, s);
-  collect_stats(tree, n.above_child(), r, depth + 1, root_area, s);
+  // An empty child counts as the leaf it stands for (nodes[0]).
+  collect_stats(tree, n.below_child(index), l, depth + 1, root_area, s);
+  collect_stats(tree, n.above_child(index), r, depth + 1, root_area, s);
 }
 
 }  // namespace
@@ -790,12 +811,19 @@ void build_tree(Tree& tree, SlProgress* progress) {
     builder.plan_for_rays(opt.expected_rays, bounds.surface_area());
     Scratch scratch(count);
     builder.build(scratch, out, events, bounds, 0, usable.size());
-    tree.nodes = std::move(out.nodes);
+    // The empty leaf goes first (kdtree.h): the subtree's child indices move up by one.
+    tree.nodes.reserve(out.nodes.size() + 1);
+    tree.nodes.push_back(KdNode::leaf(0, 0));
+    for (KdNode n : out.nodes) {
+      if (!n.is_leaf() && n.above_field() > KdNode::kLeftEmpty) n.set_above_child(n.above_field() + 1);
+      tree.nodes.push_back(n);
+    }
+    std::vector<KdNode>().swap(out.nodes);
     tree.leaf_prims = std::move(out.prims);
   }
 
-  if (!tree.nodes.empty()) collect_stats(tree, 0, bounds, 0, bounds.surface_area(), stats);
-  stats.nodes = int64_t(tree.nodes.size());
+  if (!tree.nodes.empty()) collect_stats(tree, Tree::kRoot, bounds, 0, bounds.surface_area(), stats);
+  stats.nodes = 2 * stats.leaves - (stats.leaves > 0 ? 1 : 0);  // as if every empty child were stored
   stats.bytes = int64_t(tree.nodes.size() * sizeof(KdNode) + tree.leaf_prims.size() * sizeof(uint32_t) +
                         tree.geometry_bytes());
   for (int k = 0; k < 3; ++k) {

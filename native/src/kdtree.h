@@ -15,10 +15,15 @@ namespace sl {
 //
 //   bits & 3        0, 1, 2: inner node splitting axis x, y, z;  3: leaf
 //   bits >> 2       inner: index of the above (right) child; the below (left) child is the
-//                   next node in the array.  leaf: number of triangles
+//                   next node in the array, except with the value 1 (no child can be the
+//                   root): then the left child is the empty leaf and the right child is the
+//                   next node.  leaf: number of triangles
 //   word            inner: split position (float);  leaf with one triangle: the triangle id;
 //                   other leaves: offset of its list in Tree::leaf_prims
 //
+// nodes[0] is an empty leaf that every empty child is (an SAH tree with an empty bonus has
+// as many empty leaves as full ones, 8 bytes each), so an empty right child is index 0 and
+// costs nothing to read; nodes[1] is the root.
 // Children of an inner node cover [lo, split] (left) and [split, hi] (right) on its axis.
 // Only triangles crossing the split plane are referenced by both children; see build.cpp for
 // where triangles touching or lying in the plane go, and traverse.h for why that is exact.
@@ -32,11 +37,19 @@ struct KdNode {
   static constexpr uint32_t kLeaf = 3;
   static constexpr uint32_t kMaxCount = (1u << 30) - 1;
 
-  bool is_leaf() const { return (bits & 3u) == kLeaf; }
-  int axis() const { return int(bits & 3u); }
-  uint32_t above_child() const { return bits >> 2; }
-  uint32_t prim_count() const { return bits >> 2; }
+  static constexpr uint32_t kEmptyChild = 0;  // above-child value: the right child is empty (nodes[0])
+  static constexpr uint32_t kLeftEmpty = 1;   // above-child value: the left child is empty, the right one next
 
+  bool is_leaf() const { return (bits & 3u) == kLeaf; }
+  bool is_empty_leaf() const { return bits == kLeaf; }  // a leaf of no triangles
+  int axis() const { return int(bits & 3u); }
+  uint32_t prim_count() const { return bits >> 2; }
+  uint32_t above_field() const { return bits >> 2; }  // the stored value, kLeftEmpty included
+  // The children of this inner node, which is nodes[self] (nodes[0] is the empty leaf).
+  uint32_t below_child(uint32_t self) const { return above_field() == kLeftEmpty ? 0 : self + 1; }
+  uint32_t above_child(uint32_t self) const { return above_field() == kLeftEmpty ? self + 1 : above_field(); }
+  const KdNode* below(const KdNode* nodes) const { return above_field() == kLeftEmpty ? nodes : this + 1; }
+  const KdNode* above(const KdNode* nodes) const { return above_field() == kLeftEmpty ? this + 1 : nodes + above_field(); }
   static KdNode inner(int axis, float split_pos) {
     KdNode n;
     n.split = split_pos;
@@ -60,7 +73,9 @@ struct LeafList {
 };
 
 struct Tree {
-  std::vector<KdNode> nodes;        // nodes[0] is the root
+  static constexpr uint32_t kRoot = 1;
+
+  std::vector<KdNode> nodes;        // nodes[0]: the empty leaf, nodes[1]: the root (kdtree.h)
   std::vector<uint32_t> leaf_prims; // leaf triangle lists
   // The geometry, indexed: each vertex some triangle uses, once (x, y, z floats, in the
   // caller's order), and three indices into it per triangle, in input order. A copy of the

@@ -202,7 +202,7 @@ SL_LANES_INLINE void traverse_ta_b_packet(const Tree& tree, const RayPacket<L>& 
   const KdNode* nodes = tree.nodes.data();
   int en = 0, ex = 1;
   unsigned mask = live;
-  const KdNode* node = nodes;
+  const KdNode* node = nodes + Tree::kRoot;
   for (;;) {
     while (!node->is_leaf()) {
       const int k = node->axis();
@@ -214,15 +214,15 @@ SL_LANES_INLINE void traverse_ta_b_packet(const Tree& tree, const RayPacket<L>& 
       const unsigned right_only = L::mask(~(X.hi[k] < s) & (X.lo[k] > s) & (E.lo[k] > s)) & mask;
       const unsigned need_left = mask & ~right_only, need_right = mask & ~left_only;
       if (!need_right) {
-        node = node + 1;
+        node = node->below(nodes);
         continue;
       }
       if (!need_left) {
-        node = nodes + node->above_child();
+        node = node->above(nodes);
         continue;
       }
       const bool left_first = p.left_first[k];
-      const uint32_t left = uint32_t(node - nodes) + 1, right = node->above_child();
+      const uint32_t left = uint32_t(node->below(nodes) - nodes), right = uint32_t(node->above(nodes) - nodes);
       const unsigned near_mask = left_first ? need_left : need_right;
       const unsigned far_mask = left_first ? need_right : need_left;
       F t = (s - p.o[k]) * p.inv_d[k];

@@ -109,12 +109,12 @@ inline bool ta_b_walk(const Tree& tree, const Ray& r, Query& q, uint32_t start, 
       const float s = node->split;
       if (X->hi[k] < s) {
         if (E->hi[k] < s) {          // entirely left
-          node = node + 1;
+          node = node->below(nodes);
           continue;
         }
       } else if (X->lo[k] > s) {
         if (E->lo[k] > s) {          // entirely right
-          node = nodes + node->above_child();
+          node = node->above(nodes);
           continue;
         }
       }
@@ -122,8 +122,8 @@ inline bool ta_b_walk(const Tree& tree, const Ray& r, Query& q, uint32_t start, 
         // Not on one side with d[k] = 0 (where both ends sit exactly at o[k]): the segment
         // lies in the plane. The right child by a nested walk over the same segment, then
         // the left child.
-        if (ta_b_walk_in_plane(tree, r, q, node->above_child(), stack, E, X)) return true;
-        node = node + 1;
+        if (ta_b_walk_in_plane(tree, r, q, uint32_t(node->above(nodes) - nodes), stack, E, X)) return true;
+        node = node->below(nodes);
         continue;
       }
       // It crosses or touches the plane: the side it comes from is given by the direction,
@@ -131,7 +131,7 @@ inline bool ta_b_walk(const Tree& tree, const Ray& r, Query& q, uint32_t start, 
       // ray has a wide box); the crossing t, kept on the segment, then gives each child its
       // part, possibly a single point.
       const bool left_first = r.d[k] > 0.0f;
-      const uint32_t left = uint32_t(node - nodes) + 1, right = node->above_child();
+      const uint32_t left = uint32_t(node->below(nodes) - nodes), right = uint32_t(node->above(nodes) - nodes);
       const uint32_t near_child = left_first ? left : right, far_child = left_first ? right : left;
       // Push the crossing point as the new exit; it must not overwrite the entry point.
       // t is kept on the segment: with an end within rounding of the plane it may not be.
@@ -182,7 +182,7 @@ inline void traverse_ta_b(const Tree& tree, const Ray& r, Query& q) {
   set_point(exit, r, b);
   entry.node = kNoNode;
   entry.prev = -1;
-  ta_b_walk(tree, r, q, 0, stack, 0);
+  ta_b_walk(tree, r, q, Tree::kRoot, stack, 0);
 }
 
 // ---------------------------------------------------------------------------------------
@@ -204,15 +204,15 @@ inline void traverse_ta_a(const Tree& tree, const Ray& r, Query& q) {
   TaaEntry stack[kStackSize];
   int top = 0;
   const KdNode* nodes = tree.nodes.data();
-  const KdNode* node = nodes;
+  const KdNode* node = nodes + Tree::kRoot;
   for (;;) {
     while (!node->is_leaf()) {
       const int k = node->axis();
       const float s = node->split;
       const float t = (s - r.o[k]) * r.inv_d[k];
       const bool below_first = (r.o[k] < s) || (r.o[k] == s && r.d[k] <= 0.0f);
-      const KdNode* below = node + 1;
-      const KdNode* above = nodes + node->above_child();
+      const KdNode* below = node->below(nodes);
+      const KdNode* above = node->above(nodes);
       const KdNode* near_child = below_first ? below : above;
       const KdNode* far_child = below_first ? above : below;
       if (t < 0.0f || t > t1) {
