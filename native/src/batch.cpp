@@ -2,9 +2,9 @@
 #include "batch.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cstdlib>
 #include <cstring>
-#include <atomic>
 #include <system_error>
 #include <thread>
 #include <vector>
@@ -88,7 +88,7 @@ SL_LANES_INLINE void trace_packet(const Tree& tree, const RayPacket<L>& p, int64
 
 #if SL_EIGHT_LANES
 // Eight lanes in AVX2 registers: the packet walk is inlined here, so this function (and only
-// this one) holds AVX2 instructions, reached after eight_lanes() said the CPU has them.
+// this one) holds AVX2 instructions, reached only when packet_lanes() said the CPU has them.
 template <class Query, class Write>
 __attribute__((target("avx2"))) bool trace_eight(const Tree& tree, const Ray* rays, float spread, int64_t first,
                                                  Write& write) {
