@@ -228,6 +228,24 @@ struct Subtree {
   std::vector<uint32_t> prims;
 };
 
+// Appends `sub`, a subtree built on its own, to `out`: its child indices and leaf-list offsets
+// move by what `out` already holds (the markers 0 and 1 of empty children stay, kdtree.h).
+void append(Subtree& out, const Subtree& sub) {
+  const uint32_t node_base = uint32_t(out.nodes.size());
+  const uint32_t prim_base = uint32_t(out.prims.size());
+  for (KdNode n : sub.nodes) {
+    if (!n.is_leaf()) {
+      if (n.above_field() > KdNode::kLeftEmpty) n.set_above_child(n.above_field() + node_base);  // 0, 1: markers
+    } else if (n.prim_count() != 1) {
+      // Every leaf but a one-triangle one holds an offset into the list, empty ones included
+      // (never read): shifted alike, a tree built on threads equals the serial one bit for bit.
+      n.word += prim_base;
+    }
+    out.nodes.push_back(n);
+  }
+  out.prims.insert(out.prims.end(), sub.prims.begin(), sub.prims.end());
+}
+
 struct Split {
   int axis = -1;
   float pos = 0.0f;
@@ -301,11 +319,10 @@ class Builder {
         if (own) std::rethrow_exception(own);
         if (failure) std::rethrow_exception(failure);
         const bool left_empty = drop_if_empty_leaf(out, index + 1);
-        if (!left_empty && right_tree.nodes.size() == 1 && right_tree.nodes[0].is_empty_leaf()) {
-          out.nodes[index].set_above_child(KdNode::kEmptyChild);
-          return;
-        }
-        out.nodes[index].set_above_child(left_empty ? KdNode::kLeftEmpty : uint32_t(out.nodes.size()));
+        const bool right_empty = !left_empty && drop_if_empty_leaf(right_tree, 0);
+        out.nodes[index].set_above_child(left_empty    ? KdNode::kLeftEmpty
+                                         : right_empty ? KdNode::kEmptyChild
+                                                       : uint32_t(out.nodes.size()));
         append(out, right_tree);
         return;
       }
@@ -624,22 +641,6 @@ class Builder {
     out.nodes.pop_back();
     return true;
   }
-
-  static void append(Subtree& out, const Subtree& sub) {
-    const uint32_t node_base = uint32_t(out.nodes.size());
-    const uint32_t prim_base = uint32_t(out.prims.size());
-    for (KdNode n : sub.nodes) {
-      if (!n.is_leaf()) {
-        if (n.above_field() > KdNode::kLeftEmpty) n.set_above_child(n.above_field() + node_base);  // 0, 1: markers
-      } else if (n.prim_count() != 1) {
-        // Every leaf but a one-triangle one holds an offset into the list, empty ones included
-        // (never read): shifted alike, a tree built on threads equals the serial one bit for bit.
-        n.word += prim_base;
-      }
-      out.nodes.push_back(n);
-    }
-    out.prims.insert(out.prims.end(), sub.prims.begin(), sub.prims.end());
-  }
 };
 
 bool degenerate(const float* a, const float* b, const float* c) {
@@ -673,8 +674,9 @@ void collect_stats(const Tree& tree, uint32_t index, const Box& voxel, int depth
   l.hi[n.axis()] = n.split;
   r.lo[n.axis()] = n.split;
   // An empty child counts as the leaf it stands for (nodes[0]).
-  collect_stats(tree, n.below_child(index), l, depth + 1, root_area, s);
-  collect_stats(tree, n.above_child(index), r, depth + 1, root_area, s);
+  const KdNode* nodes = tree.nodes.data();
+  collect_stats(tree, uint32_t(n.below(nodes) - nodes), l, depth + 1, root_area, s);
+  collect_stats(tree, uint32_t(n.above(nodes) - nodes), r, depth + 1, root_area, s);
 }
 
 }  // namespace
@@ -811,15 +813,13 @@ void build_tree(Tree& tree, SlProgress* progress) {
     builder.plan_for_rays(opt.expected_rays, bounds.surface_area());
     Scratch scratch(count);
     builder.build(scratch, out, events, bounds, 0, usable.size());
-    // The empty leaf goes first (kdtree.h): the subtree's child indices move up by one.
-    tree.nodes.reserve(out.nodes.size() + 1);
-    tree.nodes.push_back(KdNode::leaf(0, 0));
-    for (KdNode n : out.nodes) {
-      if (!n.is_leaf() && n.above_field() > KdNode::kLeftEmpty) n.set_above_child(n.above_field() + 1);
-      tree.nodes.push_back(n);
-    }
-    std::vector<KdNode>().swap(out.nodes);
-    tree.leaf_prims = std::move(out.prims);
+    // The empty leaf goes first (kdtree.h), the tree after it.
+    Subtree whole;
+    whole.nodes.reserve(out.nodes.size() + 1);
+    whole.nodes.push_back(KdNode::leaf(0, 0));
+    append(whole, out);
+    tree.nodes = std::move(whole.nodes);
+    tree.leaf_prims = std::move(whole.prims);
   }
 
   if (!tree.nodes.empty()) collect_stats(tree, Tree::kRoot, bounds, 0, bounds.surface_area(), stats);

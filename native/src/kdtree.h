@@ -45,9 +45,7 @@ struct KdNode {
   int axis() const { return int(bits & 3u); }
   uint32_t prim_count() const { return bits >> 2; }
   uint32_t above_field() const { return bits >> 2; }  // the stored value, kLeftEmpty included
-  // The children of this inner node, which is nodes[self] (nodes[0] is the empty leaf).
-  uint32_t below_child(uint32_t self) const { return above_field() == kLeftEmpty ? 0 : self + 1; }
-  uint32_t above_child(uint32_t self) const { return above_field() == kLeftEmpty ? self + 1 : above_field(); }
+  // The children of this inner node, an element of `nodes` (nodes[0] is the empty leaf).
   const KdNode* below(const KdNode* nodes) const { return above_field() == kLeftEmpty ? nodes : this + 1; }
   const KdNode* above(const KdNode* nodes) const { return above_field() == kLeftEmpty ? this + 1 : nodes + above_field(); }
   static KdNode inner(int axis, float split_pos) {
