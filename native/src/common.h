@@ -44,12 +44,44 @@ struct Box {
 typedef float Float4 __attribute__((vector_size(16)));
 typedef int32_t Int4 __attribute__((vector_size(16)));  // a lane comparison: -1 true, 0 false
 
-inline Float4 select4(Int4 mask, Float4 if_true, Float4 if_false) {
-  return Float4((Int4(if_true) & mask) | (Int4(if_false) & ~mask));
+// Always inlined: the packets' eight-lane instances are compiled only inside AVX2 functions
+// (lanes.h), never as calls.
+#define SL_LANES_INLINE __attribute__((always_inline)) inline
+
+// Lane by lane helpers for any of these vector types (Float4 here, lanes.h's Float8).
+// A loop for eight lanes and an initializer list for four: each the cheaper form, by
+// callgrind (the list cost 5 % more instructions per camera ray in eight-lane packets, the
+// loop 9 more per ray in the four-lane ray set-up).
+template <class F>
+SL_LANES_INLINE F splat_lanes(float x) {
+  F v;
+  for (unsigned i = 0; i < sizeof(F) / sizeof(float); ++i) v[i] = x;
+  return v;
 }
-// Lane by lane min_f / max_f below (b < a ? b : a), with the same answer for NaN.
-inline Float4 min4(Float4 a, Float4 b) { return select4(b < a, b, a); }
-inline Float4 max4(Float4 a, Float4 b) { return select4(b > a, b, a); }
+template <>
+SL_LANES_INLINE Float4 splat_lanes<Float4>(float x) {
+  return Float4{x, x, x, x};
+}
+inline Float4 splat(float x) { return splat_lanes<Float4>(x); }
+template <class F, class I>
+SL_LANES_INLINE F select_lanes(const I& mask, const F& if_true, const F& if_false) {
+  return F((I(if_true) & mask) | (I(if_false) & ~mask));
+}
+// min_f / max_f below (b < a ? b : a), with the same answer for NaN.
+template <class F>
+SL_LANES_INLINE F min_lanes(const F& a, const F& b) {
+  return select_lanes(b < a, b, a);
+}
+template <class F>
+SL_LANES_INLINE F max_lanes(const F& a, const F& b) {
+  return select_lanes(b > a, b, a);
+}
+template <class F>
+SL_LANES_INLINE F fabs_lanes(const F& x) {
+  using I = decltype(x < x);    // the signed integer vector of the same lanes
+  return F(I(x) & 0x7fffffff);  // all but the sign bit
+}
+
 inline unsigned lane_mask(Int4 m) {  // bit i set where lane i is true
 #if defined(__SSE__)
   return unsigned(_mm_movemask_ps(__m128(m)));  // one instruction: the lanes' sign bits
@@ -60,12 +92,6 @@ inline unsigned lane_mask(Int4 m) {  // bit i set where lane i is true
 // The lanes of a 4-bit mask as a comparison result.
 inline Int4 lanes_of(unsigned mask) {
   return Int4{-int32_t(mask & 1u), -int32_t((mask >> 1) & 1u), -int32_t((mask >> 2) & 1u), -int32_t((mask >> 3) & 1u)};
-}
-
-inline Float4 splat(float x) { return Float4{x, x, x, x}; }
-inline Float4 fabs4(Float4 x) {
-  const int32_t m = 0x7fffffff;  // all but the sign bit
-  return Float4(Int4(x) & Int4{m, m, m, m});
 }
 
 // A Box as two registers (lane 3 is 0), for clipping rays against it.

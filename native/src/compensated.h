@@ -54,14 +54,17 @@ inline double dot3_compensated(const double* a_hi, const double* a_lo, const dou
   return sum + err;
 }
 
-// (b - a) x (c - b) for float corners, from the exact edges (two_sum of the corners), each
-// component as hi + lo to about 2^-106 of its two products (lo * lo terms left out).
+// b - a per axis for float points, exactly as hi + lo (two_sum).
+inline void exact_sub3(const float* b, const float* a, TwoDoubles out[3]) {
+  for (int k = 0; k < 3; ++k) out[k] = two_sum(double(b[k]), -double(a[k]));
+}
+
+// (b - a) x (c - b) for float corners, from the exact edges (exact_sub3), each component as
+// hi + lo to about 2^-106 of its two products (lo * lo terms left out).
 inline void cross_compensated(const float* a, const float* b, const float* c, double n_hi[3], double n_lo[3]) {
   TwoDoubles u[3], v[3];  // u = b - a, v = c - b, exactly
-  for (int k = 0; k < 3; ++k) {
-    u[k] = two_sum(double(b[k]), -double(a[k]));
-    v[k] = two_sum(double(c[k]), -double(b[k]));
-  }
+  exact_sub3(b, a, u);
+  exact_sub3(c, b, v);
   auto component = [&](int i, int j, int out) {  // u_i v_j - u_j v_i
     const TwoDoubles p = two_product(u[i].hi, v[j].hi), q = two_product(u[j].hi, v[i].hi);
     const TwoDoubles s = two_sum(p.hi, -q.hi);

@@ -49,7 +49,6 @@ class Expansion {
     for (int i = 0; i < size_; ++i) s += c_[i];
     return s;
   }
-  int size() const { return size_; }
 
  private:
   double c_[kCapacity + 1];  // one more: a full expansion plus the carry of one add

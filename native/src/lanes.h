@@ -24,8 +24,6 @@
 #define SL_EIGHT_LANES 0
 #endif
 
-#define SL_LANES_INLINE __attribute__((always_inline)) inline
-
 namespace sl {
 
 struct Lanes4 {
@@ -59,30 +57,5 @@ struct Lanes8 {
     return (I{b, b, b, b, b, b, b, b} & bit) != I{};
   }
 };
-
-// Lane-generic forms of common.h's four-lane helpers, with the same answers lane by lane.
-template <class F>
-SL_LANES_INLINE F splat_lanes(float x) {
-  F v;
-  for (unsigned i = 0; i < sizeof(F) / sizeof(float); ++i) v[i] = x;
-  return v;
-}
-template <class F, class I>
-SL_LANES_INLINE F select_lanes(const I& mask, const F& if_true, const F& if_false) {
-  return F((I(if_true) & mask) | (I(if_false) & ~mask));
-}
-template <class F>
-SL_LANES_INLINE F min_lanes(const F& a, const F& b) {
-  return select_lanes(b < a, b, a);
-}
-template <class F>
-SL_LANES_INLINE F max_lanes(const F& a, const F& b) {
-  return select_lanes(b > a, b, a);
-}
-template <class F>
-SL_LANES_INLINE F fabs_lanes(const F& x) {
-  using I = decltype(x < x);  // the signed integer vector of the same lanes
-  return F(I(x) & 0x7fffffff);  // all but the sign bit
-}
 
 }  // namespace sl

@@ -26,11 +26,11 @@ inline bool clip_to_box(const Ray& r, const Box4& b, float& t0, float& t1) {
   if (lane_mask(still & ((r.o4 < b.lo) | (r.o4 > b.hi)))) return false;
   const Float4 tn = (b.lo - r.o4) * r.inv_d4, tf = (b.hi - r.o4) * r.inv_d4;
   const Int4 swap = tn > tf;
-  Float4 t_near = select4(swap, tf, tn), t_far = select4(swap, tn, tf);
-  t_near -= fabs4(t_near) * splat(1e-6f);
-  t_far += fabs4(t_far) * splat(1e-6f);
-  t_near = select4(still, splat(-kInf), t_near);  // no bound from a still axis (NaN is none either)
-  t_far = select4(still, splat(kInf), t_far);
+  Float4 t_near = select_lanes(swap, tf, tn), t_far = select_lanes(swap, tn, tf);
+  t_near -= fabs_lanes(t_near) * splat(1e-6f);
+  t_far += fabs_lanes(t_far) * splat(1e-6f);
+  t_near = select_lanes(still, splat(-kInf), t_near);  // no bound from a still axis (NaN is none either)
+  t_far = select_lanes(still, splat(kInf), t_far);
   const float a = max_f(max_f(max_f(r.tmin, t_near[0]), t_near[1]), t_near[2]);
   const float c = min_f(min_f(min_f(r.tmax, t_far[0]), t_far[1]), t_far[2]);
   if (!(a <= c)) return false;
@@ -88,7 +88,7 @@ constexpr int kTabStackSize = 3 * 100 + 8;
 
 template <class Query>
 bool ta_b_walk_in_plane(const Tree& tree, const Ray& r, Query& q, uint32_t start, TabPoint* stack,
-                        const TabPoint* entry, const TabPoint* exit);
+                        TabPoint* entry, TabPoint* exit);
 
 // Walks the subtree `start` over the segment stack[base] -> stack[base + 1], using slots from
 // `base` up. Returns true when its last leaf said the query may stop. E and X point at the
@@ -161,8 +161,8 @@ inline bool ta_b_walk(const Tree& tree, const Ray& r, Query& q, uint32_t start, 
 // exit chain from the exit, all at or below the higher of the two, so it starts above them.
 template <class Query>
 __attribute__((noinline)) bool ta_b_walk_in_plane(const Tree& tree, const Ray& r, Query& q, uint32_t start,
-                                                  TabPoint* stack, const TabPoint* entry, const TabPoint* exit) {
-  TabPoint* base = stack + ((entry > exit ? entry : exit) - stack) + 1;
+                                                  TabPoint* stack, TabPoint* entry, TabPoint* exit) {
+  TabPoint* base = (entry > exit ? entry : exit) + 1;
   base[0] = *entry;
   base[1] = *exit;
   ta_b_walk(tree, r, q, start, stack, int(base - stack));

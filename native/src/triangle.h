@@ -79,7 +79,7 @@ inline bool setup_ray(Ray& r, const float* o, const float* d_in, float tmin, flo
   const Float4 o4{o[0], o[1], o[2], 0.0f}, d_in4{d_in[0], d_in[1], d_in[2], 0.0f};
   // x - x is 0 exactly for finite x, NaN for an infinity or NaN.
   if (lane_mask((o4 - o4 == Float4{}) & (d_in4 - d_in4 == Float4{})) != 15u || !(tmin <= tmax)) return false;
-  const Float4 abs_d_in = fabs4(d_in4);
+  const Float4 abs_d_in = fabs_lanes(d_in4);
   const float m = max_f(abs_d_in[0], max_f(abs_d_in[1], abs_d_in[2]));
   if (m == 0.0f) return false;
   const int e = 64 - frexp_exponent(m);  // in [-64, 213]
@@ -102,7 +102,7 @@ inline bool setup_ray(Ray& r, const float* o, const float* d_in, float tmin, flo
   if (double(r.tmin) > lo) r.tmin = std::nextafter(r.tmin, -kInf);
   r.tmax = float(hi);
   if (double(r.tmax) < hi) r.tmax = std::nextafter(r.tmax, kInf);
-  const Float4 abs_d = fabs4(d4), abs_o = fabs4(o4);
+  const Float4 abs_d = fabs_lanes(d4), abs_o = fabs_lanes(o4);
   r.max_abs_d = max_f(abs_d[0], max_f(abs_d[1], abs_d[2]));
   // A t that underflows (below float's normal range in the ray's scaled units) is off by up to
   // 2^-150 absolute, not relative, and o + t d by up to 2^-149 max|d|: TA_B's rounding bound
@@ -142,10 +142,11 @@ __attribute__((noinline, cold)) inline void plane_terms_compensated(const Ray& r
                                                                     double& den) {
   double n_hi[3], n_lo[3], to_base_hi[3], to_base_lo[3];
   cross_compensated(a, b, c, n_hi, n_lo);
+  TwoDoubles to_base[3];
+  exact_sub3(base, r.o, to_base);
   for (int k = 0; k < 3; ++k) {
-    const TwoDoubles diff = two_sum(double(base[k]), -double(r.o[k]));
-    to_base_hi[k] = diff.hi;
-    to_base_lo[k] = diff.lo;
+    to_base_hi[k] = to_base[k].hi;
+    to_base_lo[k] = to_base[k].lo;
   }
   const double d[3] = {r.d[0], r.d[1], r.d[2]}, zero[3] = {0.0, 0.0, 0.0};
   num = dot3_compensated(n_hi, n_lo, to_base_hi, to_base_lo);
@@ -160,11 +161,9 @@ __attribute__((noinline, cold)) inline void plane_terms_exact(const Ray& r, cons
                                                               const float* c, const float* base, double& num,
                                                               double& den) {
   TwoDoubles u[3], v[3], to_base[3];  // u = b - a, v = c - b, base - o: each exactly hi + lo
-  for (int k = 0; k < 3; ++k) {
-    u[k] = two_sum(double(b[k]), -double(a[k]));
-    v[k] = two_sum(double(c[k]), -double(b[k]));
-    to_base[k] = two_sum(double(base[k]), -double(r.o[k]));
-  }
+  exact_sub3(b, a, u);
+  exact_sub3(c, b, v);
+  exact_sub3(base, r.o, to_base);
   Expansion n[3];  // u x v
   auto add_product = [](Expansion& e, const TwoDoubles& x, const TwoDoubles& y, double sign) {
     for (double xp : {x.hi, x.lo})
