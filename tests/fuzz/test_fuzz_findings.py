@@ -20,6 +20,13 @@ def box_and_fan(top):
                     + [[fan, fan, fan]] * 4, np.float32)
 
 
+def assert_hit_at_t(tree, origin, direction, t, tolerance, **bounds):
+    """The one ray hits at t, within tolerance, with TA_B, TA_B one ray at a time and TA_A."""
+    for algorithm in ("ta_b", "ta_b_single", "ta_a"):
+        hits = tree.intersect(origin, direction, algorithm=algorithm, **bounds)
+        assert hits.hit[0] and abs(hits.t[0] - t) < tolerance, (algorithm, hits.t, hits.prim)
+
+
 def test_overflowing_t_is_not_a_hit_for_occluded_only():
     # A tetrahedron with one vertex at x = -1.7e38 and a ray with a tiny direction: the true
     # hit on triangle 3 is at t = 1.0423 (float64). The watertight test computed
@@ -139,9 +146,7 @@ def test_t_from_the_plane_through_the_corner_nearest_the_origin():
     direction = np.array([[4.73324217e-29, 9.24103648e-38, 2.49999971e-07]], np.float32)
     options = dict(threads=1, intersection_cost=15.0, empty_bonus=0.9, max_depth=100)
     tree = sk.KDTree(vertices, triangles, **options)
-    for algorithm in ("ta_b", "ta_b_single", "ta_a"):
-        hits = tree.intersect(origin, direction, algorithm=algorithm)
-        assert hits.hit[0] and abs(hits.t[0] - 1.0) < 1e-4, (algorithm, hits.t, hits.prim)
+    assert_hit_at_t(tree, origin, direction, 1.0, 1e-4)
 
 
 def test_t_when_base_minus_origin_loses_the_offset_in_double():
@@ -156,9 +161,7 @@ def test_t_when_base_minus_origin_loses_the_offset_in_double():
     origin = np.array([[-4.73324217e-29, 0, 9.99999997e-07]], np.float32)
     direction = np.array([[4.73324217e-29, 9.24103648e-38, -7.7499999e-06]], np.float32)
     tree = sk.KDTree(vertices, triangles, threads=1)
-    for algorithm in ("ta_b", "ta_b_single", "ta_a"):
-        hits = tree.intersect(origin, direction, algorithm=algorithm)
-        assert hits.hit[0] and abs(hits.t[0] - 1.0) < 1e-4, (algorithm, hits.t, hits.prim)
+    assert_hit_at_t(tree, origin, direction, 1.0, 1e-4)
 
 
 def test_t_of_a_sliver_whose_normal_cancels_in_double():
@@ -177,9 +180,7 @@ def test_t_of_a_sliver_whose_normal_cancels_in_double():
     direction = np.array([[99999, 100003, 4.03981033e+34]], np.float32)
     options = dict(threads=1, intersection_cost=1000.0, empty_bonus=0.5, max_leaf_size=8, max_depth=100)
     tree = sk.KDTree(vertices, triangles, **options)
-    for algorithm in ("ta_b", "ta_b_single", "ta_a"):
-        hits = tree.intersect(origin, direction, tmin=1e-30, tmax=1.00000002e+30, algorithm=algorithm)
-        assert hits.hit[0] and abs(hits.t[0] - 1.0) < 1e-5, (algorithm, hits.t, hits.prim)
+    assert_hit_at_t(tree, origin, direction, 1.0, 1e-5, tmin=1e-30, tmax=1.00000002e+30)
 
 
 def test_t_of_a_sliver_with_a_corner_at_5e19():
@@ -195,9 +196,7 @@ def test_t_of_a_sliver_with_a_corner_at_5e19():
     direction = np.array([[1.5598041e-06, 1.22704189e+19, 2.59166609e-06]], np.float32)
     options = dict(threads=1, intersection_cost=15.0, empty_bonus=0.0, max_leaf_size=1)
     tree = sk.KDTree(vertices, triangles, **options)
-    for algorithm in ("ta_b", "ta_b_single", "ta_a"):
-        hits = tree.intersect(origin, direction, algorithm=algorithm)
-        assert hits.hit[0] and abs(hits.t[0] - 0.999999837) < 1e-6, (algorithm, hits.t, hits.prim)
+    assert_hit_at_t(tree, origin, direction, 0.999999837, 1e-6)
 
 
 def test_t_when_the_normal_rounded_to_double_cancels_against_a_far_base():
@@ -213,9 +212,7 @@ def test_t_when_the_normal_rounded_to_double_cancels_against_a_far_base():
     tree = sk.KDTree(vertices, np.array([[0, 1, 2]], np.int32), threads=1)
     origin = np.array([[-1.00000002e+30, -14, -14]], np.float32)
     direction = np.array([[1.00000002e+30, 14, 15]], np.float32)
-    for algorithm in ("ta_b", "ta_b_single", "ta_a"):
-        hits = tree.intersect(origin, direction, algorithm=algorithm)
-        assert hits.hit[0] and abs(hits.t[0] - 1.0) < 1e-4, (algorithm, hits.t, hits.prim)
+    assert_hit_at_t(tree, origin, direction, 1.0, 1e-4)
 
 
 def test_a_plane_met_beyond_float_range_is_no_hit_for_either_query():
@@ -277,6 +274,4 @@ def test_t_where_twice_double_precision_still_cancels():
     tree = sk.KDTree(vertices, np.array([[0, 1, 2]], np.int32), threads=1)
     origin = np.array([[12.625, 1, 12.625]], np.float32)
     direction = np.array([[-1.01625532e+31, -14.125, -15.625]], np.float32)
-    for algorithm in ("ta_b", "ta_b_single", "ta_a"):
-        hits = tree.intersect(origin, direction, algorithm=algorithm)
-        assert hits.hit[0] and abs(hits.t[0] - 1.0) < 1e-6, (algorithm, hits.t, hits.prim)
+    assert_hit_at_t(tree, origin, direction, 1.0, 1e-6)
