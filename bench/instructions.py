@@ -84,6 +84,8 @@ def main(argv=None):
     ap.add_argument("--out", help="also write the table here")
     ap.add_argument("--keep", help="write the ray folders here (DIR/<scene>-<rays>) and keep them")
     args = ap.parse_args(argv)
+    if args.rays < 1:
+        sys.exit(f"--rays must be at least 1, got {args.rays}")
     if not shutil.which("valgrind"):
         sys.exit("valgrind is not installed: `make bench-instructions` installs it (Debian's valgrind)")
     for exe in ("trace", "embree_bench"):
