@@ -68,9 +68,11 @@ def sweep_settings(kind):
     base = [("default", {})]
     if kind == "short":
         return base + [("Ci=6", dict(intersection_cost=6.0)), ("no perfect splits", dict(perfect_splits=False))]
-    # the defaults are traversal 1, intersection 1.5, empty bonus 0.5, leaf size 1
+    # the defaults are traversal 1, intersection 0.4, empty bonus 0.5, leaf size 1
     return base + [
+        ("Ci=0.3", dict(intersection_cost=0.3)),
         ("Ci=0.75", dict(intersection_cost=0.75)),
+        ("Ci=1.5", dict(intersection_cost=1.5)),
         ("Ci=3", dict(intersection_cost=3.0)),
         ("Ci=6", dict(intersection_cost=6.0)),
         ("Ci=20", dict(intersection_cost=20.0)),

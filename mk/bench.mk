@@ -6,7 +6,7 @@ BENCH_CXX ?= g++
 BENCH_CXXFLAGS := -O2 -std=c++17 -Wall -Wextra -Wno-psabi
 MATPLOTLIB := matplotlib==3.9.2
 
-.PHONY: bench bench-quick bench-bake bench-probe bench-build-probe bench-instructions bench-deps bench-harness bench-clean
+.PHONY: bench bench-quick bench-bake bench-settings bench-probe bench-build-probe bench-instructions bench-deps bench-harness bench-clean
 bench: setup extension bench-deps bench-harness
 	$(VPY) -m bench.run $(ARGS)
 
@@ -16,6 +16,11 @@ bench-quick:
 # End to end: light visibility into a 100k-vertex color attribute, against Cycles' SHADOW bake.
 bench-bake: setup extension bench-deps
 	$(VPY) -m bench.bake $(ARGS)
+
+# Build settings side by side, runs interleaved (bench/settings_ab.py):
+# `make bench-settings ARGS='--settings {"Ci=0.75":{"intersection_cost":0.75}} --scenes gears:100000'`.
+bench-settings: setup extension
+	$(VPY) -m bench.settings_ab $(ARGS)
 
 # Counting probe and callgrind target over the native sources, built with -g (see bench/README.md).
 bench-probe: $(BENCH_BIN)/probe
