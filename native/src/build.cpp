@@ -182,40 +182,38 @@ inline void put_events(Event** out, uint32_t tri, const Box& b) {
   }
 }
 
-// radix_key packed for `tri_bits`-bit triangle ids: position, type, triangle in 34 +
-// tri_bits bits, in the same order.
-inline uint64_t packed_key(const Event& e, int tri_bits) {
-  const uint64_t key = radix_key(e);
-  return (key >> 32) << (tri_bits + 2) | uint64_t(e.type()) << tri_bits | e.tri();
-}
+// radix_key without the triangle: position and type in 34 bits, in the same order.
+inline uint64_t position_type_key(const Event& e) { return radix_key(e) >> 30; }
 
 // Sorts `in` by event_less into `out` (of the same size), using `in` as scratch: an LSD radix
-// sort on packed keys, 11 bits at a time, skipping digits that all events share. No two
-// events of a list compare equal (one per triangle and type), so this is the order std::sort
-// gives. Does not allocate (the root's sorting threads must not throw).
-void radix_sort(std::vector<Event>& in, EventList& out, int tri_bits) {
-  constexpr int kDigit = 11, kBuckets = 1 << kDigit;
-  const int passes = (34 + tri_bits + kDigit - 1) / kDigit;  // at most 6
+// sort, 12 bits at a time, skipping digits that all events share. `in` lists its triangles in
+// ascending order (each triangle's events together), and the sort is stable, so sorting on
+// position and type alone leaves equal ones by triangle: three passes, not the five or six
+// that the triangle's bits would add. No two events of a list compare equal (one per triangle
+// and type), so this is the order std::sort gives. Does not allocate (the root's sorting
+// threads must not throw).
+void radix_sort(std::vector<Event>& in, EventList& out) {
+  constexpr int kDigit = 12, kBuckets = 1 << kDigit, kPasses = 3;  // 36 >= 34 bits
   const size_t n = in.size();
-  static_assert(sizeof(uint32_t) * 6 * kBuckets <= 64 * 1024, "the counts stay on the stack");
-  uint32_t count[6][kBuckets] = {};  // n < 2^31
+  static_assert(sizeof(uint32_t) * kPasses * kBuckets <= 64 * 1024, "the counts stay on the stack");
+  uint32_t count[kPasses][kBuckets] = {};  // n < 2^31
   for (const Event& e : in) {
-    const uint64_t key = packed_key(e, tri_bits);
-    for (int d = 0; d < passes; ++d) ++count[d][(key >> (kDigit * d)) & (kBuckets - 1)];
+    const uint64_t key = position_type_key(e);
+    for (int d = 0; d < kPasses; ++d) ++count[d][(key >> (kDigit * d)) & (kBuckets - 1)];
   }
   Event* src = in.data();
   Event* dst = out.data();
-  for (int d = 0; d < passes; ++d) {
+  for (int d = 0; d < kPasses; ++d) {
     uint32_t* c = count[d];
     const int shift = kDigit * d;
-    if (n == 0 || c[(packed_key(src[0], tri_bits) >> shift) & (kBuckets - 1)] == n) continue;  // order stays
+    if (n == 0 || c[(position_type_key(src[0]) >> shift) & (kBuckets - 1)] == n) continue;  // order stays
     uint32_t sum = 0;
     for (int v = 0; v < kBuckets; ++v) {
       const uint32_t here = c[v];
       c[v] = sum;
       sum += here;
     }
-    for (size_t i = 0; i < n; ++i) dst[c[(packed_key(src[i], tri_bits) >> shift) & (kBuckets - 1)]++] = src[i];
+    for (size_t i = 0; i < n; ++i) dst[c[(position_type_key(src[i]) >> shift) & (kBuckets - 1)]++] = src[i];
     std::swap(src, dst);
   }
   if (src != out.data()) std::copy(src, src + n, out.data());
@@ -778,8 +776,6 @@ void build_tree(Tree& tree, SlProgress* progress) {
     int threads = opt.threads > 0 ? opt.threads : int(hw);
     EventLists events;
     for (int k = 0; k < 3; ++k) events[k].resize_discard(initial[k].size());
-    int tri_bits = 1;  // enough for every triangle id
-    while ((size_t(1) << tri_bits) < count) ++tri_bits;
     // Axes 1 and 2 sort on their own threads where one can be started (under a memory limit
     // it may not: that axis is then sorted here). Nothing below throws while one runs.
     std::thread sorters[2];
@@ -787,14 +783,14 @@ void build_tree(Tree& tree, SlProgress* progress) {
       bool started = false;
       if (threads > 1) {
         try {
-          sorters[k - 1] = std::thread([&initial, &events, k, tri_bits] { radix_sort(initial[k], events[k], tri_bits); });
+          sorters[k - 1] = std::thread([&initial, &events, k] { radix_sort(initial[k], events[k]); });
           started = true;
         } catch (...) {
         }
       }
-      if (!started) radix_sort(initial[k], events[k], tri_bits);
+      if (!started) radix_sort(initial[k], events[k]);
     }
-    radix_sort(initial[0], events[0], tri_bits);
+    radix_sort(initial[0], events[0]);
     for (auto& th : sorters)
       if (th.joinable()) th.join();
     for (auto& list : initial) std::vector<Event>().swap(list);
