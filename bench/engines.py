@@ -8,6 +8,7 @@ The Embree C harness runs in its own process and times itself (warm-up plus medi
 import json
 import os
 import subprocess
+import statistics
 import time
 from dataclasses import dataclass
 
@@ -55,10 +56,15 @@ class Sightline:
         # build_cpu_s: CPU seconds of all threads (independent of the machine's load)
         self.build_info = dict(build_s=st["build_seconds"], build_wall_s=wall, build_cpu_s=cpu, bytes=st["bytes"], stats=st)
         if self.options.get("threads") is None:
-            # the same tree on one core: its thread-CPU time is the build target's measure
-            c0 = time.thread_time()
-            sk.KDTree(V, T, **{**self.options, "threads": 1}).close()
-            self.build_info["build_1core_s"] = time.thread_time() - c0
+            # the same tree on one core: its thread-CPU time is the build target's measure, the
+            # median of three builds like every other time here (a process's first builds run
+            # slower: the first of three took up to 1.4x the others' time on room-97k)
+            times = []
+            for _ in range(3):
+                c0 = time.thread_time()
+                sk.KDTree(V, T, **{**self.options, "threads": 1}).close()
+                times.append(time.thread_time() - c0)
+            self.build_info["build_1core_s"] = statistics.median(times)
         return self.build_info
 
     def run(self, rays):
