@@ -30,7 +30,7 @@ def parse_setting(text):
     return text, options
 
 
-def measure(scene, settings, n_rays, rounds):
+def measure(scene, settings, n_rays, rounds, algorithm="ta_b"):
     import sightline_kd as sk
     sets = rays.standard_sets(scene, n_rays)
     trees, builds = [], []
@@ -45,9 +45,9 @@ def measure(scene, settings, n_rays, rounds):
             for i, tree in enumerate(trees):
                 c0 = time.thread_time()
                 if rs.query == "intersect":
-                    tree.intersect(rs.O, rs.D, tmin=rs.tmin, tmax=rs.tmax, threads=1)
+                    tree.intersect(rs.O, rs.D, tmin=rs.tmin, tmax=rs.tmax, algorithm=algorithm, threads=1)
                 else:
-                    tree.occluded(rs.O, rs.D, tmin=rs.tmin, tmax=rs.tmax, threads=1)
+                    tree.occluded(rs.O, rs.D, tmin=rs.tmin, tmax=rs.tmax, algorithm=algorithm, threads=1)
                 if r:
                     seconds[i, j, r - 1] = time.thread_time() - c0
     for tree in trees:
@@ -62,13 +62,14 @@ def main(argv=None):
     ap.add_argument("--scenes", required=True, help="comma-separated name:triangles, e.g. balls:10000,room:100000")
     ap.add_argument("--rays", type=int, default=50_000, help="rays per set")
     ap.add_argument("--rounds", type=int, default=7)
+    ap.add_argument("--algorithm", default="ta_b", help="ta_b (packets where rays allow), ta_b_single or ta_a")
     args = ap.parse_args(argv)
     settings = [("default", {})] + args.set
     geomeans = {label: [] for label, _ in settings}
     for item in args.scenes.split(","):
         name, _, size = item.partition(":")
         scene = scenes.load(name, int(size or 10_000))
-        sets, builds, med = measure(scene, settings, args.rays, args.rounds)
+        sets, builds, med = measure(scene, settings, args.rays, args.rounds, args.algorithm)
         n = len(scene.T)
         for i, (label, _) in enumerate(settings):
             speed = med[0] / med[i]
