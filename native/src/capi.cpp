@@ -116,7 +116,7 @@ void sl_build_options_default(SlBuildOptions* o) {
   o->traversal_cost = 1.0f;
   // A triangle test costs less than an inner-node step, whose left-or-right branch the CPU
   // mispredicts about every other time: 0.4 traced as fast as 0.75 or faster on 19 of 22
-  // bench scenes (3 % on the geomean; at worst 3 % slower), in up to half the bytes, and
+  // bench scenes (2.6 % on the geomean; at worst 3 % slower), in up to half the bytes, and
   // builds up to 45 % faster (`python -m bench.settings_ab`, bench/README.md).
   o->intersection_cost = 0.4f;
   o->empty_bonus = 0.5f;
