@@ -8,7 +8,8 @@ Every tree traces the bench's four ray sets in turn, round after round, so the m
 falls on all of them alike; each set's time is the median over the rounds (thread-CPU time, 1
 thread). The first setting is the defaults; the others are reported as speed relative to it.
 make bench's "Build settings" table runs each setting once, after the other; this is the
-measurement to choose a default by.
+measurement to choose a default by. With --end-to-end each round builds a tree for each set's
+rays (`expected_rays`) and traces them, both on one thread: the trade the lean build weighs.
 """
 import argparse
 import json
@@ -30,7 +31,16 @@ def parse_setting(text):
     return text, options
 
 
-def measure(scene, settings, n_rays, rounds, algorithm="ta_b"):
+def trace(tree, rs, algorithm):
+    if rs.query == "intersect":
+        tree.intersect(rs.O, rs.D, tmin=rs.tmin, tmax=rs.tmax, algorithm=algorithm, threads=1)
+    else:
+        tree.occluded(rs.O, rs.D, tmin=rs.tmin, tmax=rs.tmax, algorithm=algorithm, threads=1)
+
+
+def measure(scene, settings, n_rays, rounds, algorithm="ta_b", end_to_end=False):
+    """Seconds per (setting, ray set), the median over rounds. With end_to_end each round builds
+    the tree for the set's rays (expected_rays) and traces them, build and rays on one thread."""
     import sightline_kd as sk
     sets = rays.standard_sets(scene, n_rays)
     trees, builds = [], []
@@ -44,10 +54,11 @@ def measure(scene, settings, n_rays, rounds, algorithm="ta_b"):
         for j, rs in enumerate(sets):
             for i, tree in enumerate(trees):
                 c0 = time.thread_time()
-                if rs.query == "intersect":
-                    tree.intersect(rs.O, rs.D, tmin=rs.tmin, tmax=rs.tmax, algorithm=algorithm, threads=1)
+                if end_to_end:
+                    with sk.KDTree(scene.V, scene.T, threads=1, expected_rays=len(rs), **settings[i][1]) as lean:
+                        trace(lean, rs, algorithm)
                 else:
-                    tree.occluded(rs.O, rs.D, tmin=rs.tmin, tmax=rs.tmax, algorithm=algorithm, threads=1)
+                    trace(tree, rs, algorithm)
                 if r:
                     seconds[i, j, r - 1] = time.thread_time() - c0
     for tree in trees:
@@ -63,19 +74,24 @@ def main(argv=None):
     ap.add_argument("--rays", type=int, default=50_000, help="rays per set")
     ap.add_argument("--rounds", type=int, default=7)
     ap.add_argument("--algorithm", default="ta_b", help="ta_b (packets where rays allow), ta_b_single or ta_a")
+    ap.add_argument("--end-to-end", action="store_true",
+                    help="time a tree built for each set's rays (expected_rays) plus the rays, both on one thread")
     args = ap.parse_args(argv)
     settings = [("default", {})] + args.set
     geomeans = {label: [] for label, _ in settings}
     for item in args.scenes.split(","):
         name, _, size = item.partition(":")
         scene = scenes.load(name, int(size or 10_000))
-        sets, builds, med = measure(scene, settings, args.rays, args.rounds, args.algorithm)
+        sets, builds, med = measure(scene, settings, args.rays, args.rounds, args.algorithm, args.end_to_end)
         n = len(scene.T)
         for i, (label, _) in enumerate(settings):
             speed = med[0] / med[i]
             geomeans[label].append(float(np.exp(np.mean(np.log(speed)))))
-            cells = "  ".join(f"{rs.name} {len(rs) / med[i, j] / 1e6:.2f} Mrays/s ({speed[j]:.2f})"
-                              for j, rs in enumerate(sets))
+            if args.end_to_end:
+                cells = "  ".join(f"{rs.name} {med[i, j] * 1e3:.1f} ms ({speed[j]:.2f})" for j, rs in enumerate(sets))
+            else:
+                cells = "  ".join(f"{rs.name} {len(rs) / med[i, j] / 1e6:.2f} Mrays/s ({speed[j]:.2f})"
+                                  for j, rs in enumerate(sets))
             print(f"{scene.label:12s} {label:24s} build {builds[i][0] / n * 1e6:5.2f} s/M  "
                   f"{builds[i][1] / n:6.1f} B/tri  {cells}  geomean {geomeans[label][-1]:.3f}", flush=True)
     for label, values in geomeans.items():
