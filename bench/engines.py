@@ -57,8 +57,8 @@ class Sightline:
         self.build_info = dict(build_s=st["build_seconds"], build_wall_s=wall, build_cpu_s=cpu, bytes=st["bytes"], stats=st)
         if self.options.get("threads") is None:
             # the same tree on one core: its thread-CPU time is the build target's measure, the
-            # median of three builds like every other time here (a process's first builds run
-            # slower: the first of three took up to 1.4x the others' time on room-97k)
+            # median of three builds like every other time here (one build's time varies by up
+            # to 1.4x between runs: 2.99, 2.40 and 2.20 s per million on room-97k)
             times = []
             for _ in range(3):
                 c0 = time.thread_time()
