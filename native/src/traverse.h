@@ -242,7 +242,7 @@ inline void traverse_ta_a(const Tree& tree, const Ray& r, Query& q) {
 // own interval: a triangle clipped into a neighbour leaf by rounding is still found, and the
 // traversal stops only once the best hit lies before the leaf's exit.
 
-// The last four triangles a ray tested (a mailbox, after Amanatides and Woo). A triangle that
+// The last eight triangles a ray tested (a mailbox, after Amanatides and Woo). A triangle that
 // straddles split planes sits in several leaves, and a ray walking through them tested it
 // again with the same result: a repeat cannot change an answer (the limit only shrinks, and a
 // hit is already kept), so it is skipped. Repeats were 8 to 20 % of the tests on balls and
@@ -250,14 +250,21 @@ inline void traverse_ta_a(const Tree& tree, const Ray& r, Query& q) {
 // every leaf it is in), 2 to 3 % on room. Callgrind: -17 % instructions per ray on grass
 // camera rays, -8 % on balls shadow rays, +1 to 2 % on room and city, where repeats are rare
 // (marking the triangles that are in several leaves, to look only at those, saved nothing).
+// Eight since the leaves grew to about six triangles (intersection cost 0.4): -3 to -4.5 % of
+// the instructions on balls and grass camera rays, +0 to +3 % in time (in-process A/B);
+// sixteen was no faster than eight.
 struct RecentTriangles {
-  Int4 ids = Int4{-1, -1, -1, -1};
+  union {
+    Int4 lanes[2] = {Int4{-1, -1, -1, -1}, Int4{-1, -1, -1, -1}};
+    int32_t ids[8];
+  };
   unsigned next = 0;
   // True when `id` was tested just before; else remembers it.
   bool seen(int32_t id) {
-    if (lane_mask(ids == Int4{id, id, id, id})) return true;
+    const Int4 x = Int4{id, id, id, id};
+    if (lane_mask((lanes[0] == x) | (lanes[1] == x))) return true;
     ids[next] = id;
-    next = (next + 1) & 3u;
+    next = (next + 1) & 7u;
     return false;
   }
 };
