@@ -68,12 +68,16 @@ class Sightline:
         return self.build_info
 
     def run(self, rays):
-        if rays.query == "intersect":
-            h = self.tree.intersect(rays.O, rays.D, tmin=rays.tmin, tmax=rays.tmax, algorithm=self.algorithm,
-                                    threads=self.threads)
-            return Result(t=h.t, prim=h.prim)
-        return Result(occ=self.tree.occluded(rays.O, rays.D, tmin=rays.tmin, tmax=rays.tmax,
-                                             algorithm=self.algorithm, threads=self.threads))
+        return trace(self.tree, rays, self.algorithm, self.threads)
+
+
+def trace(tree, rays, algorithm, threads):
+    """One ray set through a sightline_kd tree, by the set's query."""
+    if rays.query == "intersect":
+        h = tree.intersect(rays.O, rays.D, tmin=rays.tmin, tmax=rays.tmax, algorithm=algorithm, threads=threads)
+        return Result(t=h.t, prim=h.prim)
+    return Result(occ=tree.occluded(rays.O, rays.D, tmin=rays.tmin, tmax=rays.tmax, algorithm=algorithm,
+                                    threads=threads))
 
 
 class Embreex:

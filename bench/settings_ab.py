@@ -18,6 +18,7 @@ import time
 import numpy as np
 
 from . import rays, scenes
+from .engines import trace
 
 
 def parse_setting(text):
@@ -29,13 +30,6 @@ def parse_setting(text):
             raise argparse.ArgumentTypeError(f"{item!r} is not KEY=VALUE")
         options[key.strip()] = json.loads(value.strip().lower())
     return text, options
-
-
-def trace(tree, rs, algorithm):
-    if rs.query == "intersect":
-        tree.intersect(rs.O, rs.D, tmin=rs.tmin, tmax=rs.tmax, algorithm=algorithm, threads=1)
-    else:
-        tree.occluded(rs.O, rs.D, tmin=rs.tmin, tmax=rs.tmax, algorithm=algorithm, threads=1)
 
 
 def measure(scene, settings, n_rays, rounds, algorithm="ta_b", end_to_end=False):
@@ -56,9 +50,9 @@ def measure(scene, settings, n_rays, rounds, algorithm="ta_b", end_to_end=False)
                 c0 = time.thread_time()
                 if end_to_end:
                     with sk.KDTree(scene.V, scene.T, threads=1, expected_rays=len(rs), **settings[i][1]) as lean:
-                        trace(lean, rs, algorithm)
+                        trace(lean, rs, algorithm, threads=1)
                 else:
-                    trace(tree, rs, algorithm)
+                    trace(tree, rs, algorithm, threads=1)
                 if r:
                     seconds[i, j, r - 1] = time.thread_time() - c0
     for tree in trees:

@@ -18,7 +18,7 @@ bench-bake: setup extension bench-deps
 	$(VPY) -m bench.bake $(ARGS)
 
 # Build settings side by side, runs interleaved (bench/settings_ab.py):
-# `make bench-settings ARGS='--settings {"Ci=0.75":{"intersection_cost":0.75}} --scenes gears:100000'`.
+# `make bench-settings ARGS="--set intersection_cost=0.75 --scenes gears:100000"`.
 bench-settings: setup extension
 	$(VPY) -m bench.settings_ab $(ARGS)
 
