@@ -28,7 +28,10 @@ def parse_setting(text):
         key, sep, value = item.partition("=")
         if not sep:
             raise argparse.ArgumentTypeError(f"{item!r} is not KEY=VALUE")
-        options[key.strip()] = json.loads(value.strip().lower())
+        try:
+            options[key.strip()] = json.loads(value.strip().lower())
+        except json.JSONDecodeError:
+            raise argparse.ArgumentTypeError(f"{item!r}: the value is not a number, true or false") from None
     return text, options
 
 
