@@ -115,9 +115,10 @@ void sl_build_options_default(SlBuildOptions* o) {
   if (!o) return;
   o->traversal_cost = 1.0f;
   // A triangle test costs less than an inner-node step, whose left-or-right branch the CPU
-  // mispredicts about every other time: 0.4 traced as fast as 0.75 or faster on 19 of 22
-  // bench scenes (2.6 % on the geomean; at worst 3 % slower), in up to half the bytes, and
-  // builds up to 45 % faster (`python -m bench.settings_ab`, bench/README.md).
+  // mispredicts about every other time: 0.4 traced 1.01x and 1.03x as fast as 0.75 on the
+  // geomean of 22 bench scenes in two interleaved runs (at worst 3 % slower, up to 1.18x
+  // faster on gears-104k), in up to half the bytes, and builds up to 45 % faster
+  // (`make bench-settings`, bench/README.md).
   o->intersection_cost = 0.4f;
   o->empty_bonus = 0.5f;
   o->max_leaf_size = 1;
