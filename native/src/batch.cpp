@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "packet.h"
+#include "ray_order.h"
 #include "traverse.h"
 
 namespace sl {
@@ -64,12 +65,12 @@ float packet_spread(const Tree& tree) {
   return extent / 8.0f;
 }
 
-// Sets up rays first .. first + count of the batch; bit i of the result says ray first + i is
-// valid (setup_ray: it can hit something).
-unsigned setup_rays(const RayBatch& batch, int64_t first, int count, Ray* rays) {
+// Sets up the batch's rays ids[0 .. count); bit j of the result says ray ids[j] is valid
+// (setup_ray: it can hit something).
+unsigned setup_rays(const RayBatch& batch, const int64_t* ids, int count, Ray* rays) {
   unsigned valid = 0;
   for (int j = 0; j < count; ++j) {
-    const int64_t i = first + j;
+    const int64_t i = ids[j];
     if (setup_ray(rays[j], batch.origins + 3 * i, batch.directions + 3 * i, bound(batch.tmin, batch.tmin_stride, i),
                   bound(batch.tmax, batch.tmax_stride, i)))
       valid |= 1u << j;
@@ -77,41 +78,44 @@ unsigned setup_rays(const RayBatch& batch, int64_t first, int count, Ray* rays) 
   return valid;
 }
 
-// Traces one packet's rays with a fresh Query each and calls write(first + i, query).
+// Traces one packet's rays with a fresh Query each and calls write(ids[i], query).
 template <class Query, class L, class Write>
-SL_LANES_INLINE void trace_packet(const Tree& tree, const RayPacket<L>& p, int64_t first, Write& write) {
+SL_LANES_INLINE void trace_packet(const Tree& tree, const RayPacket<L>& p, const int64_t* ids, Write& write) {
   PacketQuery<Query, L> q;
   for (int j = 0; j < L::kWidth; ++j) q.lane[j].set_limit(p.ray[j].tmax);
   traverse_ta_b_packet(tree, p, q);
-  for (int j = 0; j < L::kWidth; ++j) write(first + j, q.lane[j]);
+  for (int j = 0; j < L::kWidth; ++j) write(ids[j], q.lane[j]);
 }
 
 #if SL_EIGHT_LANES
 // Eight lanes in AVX2 registers: the packet walk is inlined here, so this function (and only
 // this one) holds AVX2 instructions, reached only when packet_lanes() said the CPU has them.
 template <class Query, class Write>
-__attribute__((target("avx2"))) bool trace_eight(const Tree& tree, const Ray* rays, float spread, int64_t first,
+__attribute__((target("avx2"))) bool trace_eight(const Tree& tree, const Ray* rays, float spread, const int64_t* ids,
                                                  Write& write) {
   RayPacket<Lanes8> p;
   if (!make_packet(p, rays, spread)) return false;
-  trace_packet<Query>(tree, p, first, write);
+  trace_packet<Query>(tree, p, ids, write);
   return true;
 }
 #endif
 
-// Runs the rays [begin, end) with a fresh Query each and calls write(i, query) for every ray:
-// groups of eight, or of four, that make a packet walk together (TA_B), the others one at a
-// time.
+// Runs the rays at positions [begin, end) of `order` (the batch's own order where it is
+// null) with a fresh Query each and calls write(i, query) for every ray i: groups of eight,
+// or of four, that make a packet walk together (TA_B), the others one at a time.
 template <class Query, class Write>
-void run_rays(const Tree& tree, const RayBatch& batch, int64_t begin, int64_t end, float spread, Write write) {
+void run_rays(const Tree& tree, const RayBatch& batch, const uint32_t* order, int64_t begin, int64_t end, float spread,
+              Write write) {
   const bool packets = batch.algorithm == SL_ALGORITHM_TA_B;  // traverse() takes TA_B_SINGLE as TA_B
   const int group = packets && packet_lanes() == 8 ? 8 : 4;
   Ray rays[8];
+  int64_t ids[8];
   for (int64_t i = begin; i < end;) {
     const int count = int(std::min<int64_t>(group, end - i));
-    const unsigned valid = setup_rays(batch, i, count, rays);
+    for (int j = 0; j < count; ++j) ids[j] = order ? int64_t(order[i + j]) : i + j;
+    const unsigned valid = setup_rays(batch, ids, count, rays);
 #if SL_EIGHT_LANES
-    if (count == 8 && valid == 255u && trace_eight<Query>(tree, rays, spread, i, write)) {
+    if (count == 8 && valid == 255u && trace_eight<Query>(tree, rays, spread, ids, write)) {
       i += count;
       continue;
     }
@@ -120,7 +124,7 @@ void run_rays(const Tree& tree, const RayBatch& batch, int64_t begin, int64_t en
       const int n = std::min(4, count - h);
       RayPacket<Lanes4> p;
       if (packets && n == 4 && ((valid >> h) & 15u) == 15u && make_packet(p, rays + h, spread)) {
-        trace_packet<Query>(tree, p, i + h, write);
+        trace_packet<Query>(tree, p, ids + h, write);
         continue;
       }
       for (int j = h; j < h + n; ++j) {
@@ -129,7 +133,7 @@ void run_rays(const Tree& tree, const RayBatch& batch, int64_t begin, int64_t en
           q.set_limit(rays[j].tmax);
           traverse(tree, rays[j], q, batch.algorithm);
         }
-        write(i + j, q);
+        write(ids[j], q);
       }
     }
     i += count;
@@ -157,8 +161,10 @@ int packet_lanes() {
 
 bool run_intersect(const Tree& tree, const RayBatch& batch, const HitOutputs& out, int threads, SlProgress* progress) {
   const float spread = packet_spread(tree);
+  const std::vector<uint32_t> order = coherent_order(batch, tree.bounds, spread);
+  const uint32_t* o = order.empty() ? nullptr : order.data();
   return parallel_chunks(batch.count, threads, progress, [&](int64_t begin, int64_t end) {
-    run_rays<ClosestHit>(tree, batch, begin, end, spread, [&](int64_t i, const ClosestHit& q) {
+    run_rays<ClosestHit>(tree, batch, o, begin, end, spread, [&](int64_t i, const ClosestHit& q) {
       out.t[i] = q.prim >= 0 ? q.t_user : kInf;
       out.prim[i] = q.prim;
       if (out.u) out.u[i] = q.prim >= 0 ? q.u : 0.0f;
@@ -169,8 +175,10 @@ bool run_intersect(const Tree& tree, const RayBatch& batch, const HitOutputs& ou
 
 bool run_occluded(const Tree& tree, const RayBatch& batch, uint8_t* out, int threads, SlProgress* progress) {
   const float spread = packet_spread(tree);
+  const std::vector<uint32_t> order = coherent_order(batch, tree.bounds, spread);
+  const uint32_t* o = order.empty() ? nullptr : order.data();
   return parallel_chunks(batch.count, threads, progress, [&](int64_t begin, int64_t end) {
-    run_rays<AnyHit>(tree, batch, begin, end, spread, [&](int64_t i, const AnyHit& q) { out[i] = q.hit ? 1 : 0; });
+    run_rays<AnyHit>(tree, batch, o, begin, end, spread, [&](int64_t i, const AnyHit& q) { out[i] = q.hit ? 1 : 0; });
   });
 }
 

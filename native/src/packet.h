@@ -15,7 +15,8 @@
 // Rays form a packet only if they agree on the near child at every node and on the triangle
 // test's shear axes: no direction component is zero (a ray lying in a plane needs the
 // single-ray walk's nested walk), every axis has one sign in all lanes, and the dominant axis
-// is the same. Their origins must also lie close together, or they would share little.
+// is the same. Their origins and directions must also lie close together, or they would share
+// little.
 #pragma once
 #include <cmath>
 #include <cstdint>
@@ -37,6 +38,12 @@ struct RayPacket {
   bool left_first[3];      // d[k] > 0 in every lane: the left child is the near one
 };
 
+// How far the lanes' directions may differ, as the slopes d[kx] / d[kz] and d[ky] / d[kz]
+// (the shear, about 14 degrees at 0.25). Rays from one region heading every way (random rays
+// sorted by origin, ray_order.h) would walk the union of their paths and lose to single rays:
+// -9 % on balls-10k random; camera rays and shadow rays to one light differ far less.
+constexpr float kPacketSlopeSpread = 0.25f;
+
 // True when the rays at `rays` can travel as a packet (then fills p): see the conditions at
 // the top. `spread` bounds how far apart the origins may be, per axis.
 template <class L>
@@ -51,8 +58,11 @@ SL_LANES_INLINE bool make_packet(RayPacket<L>& p, const Ray* rays, float spread)
     }
     p.left_first[k] = positive;
   }
-  for (int i = 1; i < W; ++i)
+  for (int i = 1; i < W; ++i) {
     if (r[i].kz != r[0].kz) return false;  // kx and ky follow from kz and the sign of d[kz]
+    if (!(std::fabs(r[i].sx - r[0].sx) <= kPacketSlopeSpread && std::fabs(r[i].sy - r[0].sy) <= kPacketSlopeSpread))
+      return false;
+  }
   p.ray = rays;
   p.kx = r[0].kx;
   p.ky = r[0].ky;

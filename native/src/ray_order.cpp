@@ -1,0 +1,149 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#include "ray_order.h"
+
+#include "packet.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <cstring>
+
+namespace sl {
+namespace {
+
+constexpr int64_t kFewestRays = 256;  // below this few packets form whatever the order
+constexpr int64_t kSample = 1024;     // rays looked at to choose the order
+
+// True when two rays could share a packet (make_packet): no zero direction component, one
+// sign per axis, one dominant axis, slopes and origins close.
+bool could_share_packet(const float* oa, const float* da, const float* ob, const float* db, float spread) {
+  int major[2];
+  const float* d[2] = {da, db};
+  for (int r = 0; r < 2; ++r) {
+    const float ax = std::fabs(d[r][0]), ay = std::fabs(d[r][1]), az = std::fabs(d[r][2]);
+    major[r] = ax > ay ? (ax > az ? 0 : 2) : (ay > az ? 1 : 2);
+  }
+  if (major[0] != major[1]) return false;
+  const int kz = major[0];
+  for (int k = 0; k < 3; ++k) {
+    if (da[k] == 0.0f || db[k] == 0.0f || (da[k] > 0.0f) != (db[k] > 0.0f)) return false;
+    if (!(std::fabs(oa[k] - ob[k]) <= spread)) return false;
+    if (k != kz && !(std::fabs(da[k] / da[kz] - db[k] / db[kz]) <= kPacketSlopeSpread)) return false;
+  }
+  return true;
+}
+
+// True when at least half of the pairs of batch rays (first(i), second(i)), i < pairs, could
+// share a packet.
+template <class First, class Second>
+bool mostly_coherent(const RayBatch& b, int64_t pairs, First first, Second second, float spread) {
+  int64_t coherent = 0;
+  for (int64_t i = 0; i < pairs; ++i) {
+    const int64_t x = first(i), y = second(i);
+    coherent += could_share_packet(b.origins + 3 * x, b.directions + 3 * x, b.origins + 3 * y, b.directions + 3 * y,
+                                   spread);
+  }
+  return 2 * coherent >= pairs;
+}
+
+// Bit i of a cell index moved to bit 3 i: one axis of a Morton code.
+struct MortonTable {
+  uint32_t spread[1024];
+  MortonTable() {
+    for (uint32_t x = 0; x < 1024; ++x) {
+      uint32_t m = 0;
+      for (int b = 0; b < 10; ++b) m |= ((x >> b) & 1u) << (3 * b);
+      spread[x] = m;
+    }
+  }
+};
+
+// The sort key (30 bits): the direction's signs and dominant axis on top (rays of a packet
+// agree on them), then the origin's Morton code on a 256^3 grid over the scene box, finer
+// than packets need (origins within 1/8 of the box) and enough to keep neighbours in cache.
+// Not-a-number and far-off origins are clamped into the grid; they only lose coherence.
+struct RayKey {
+  float lo[3], scale[3];
+  MortonTable morton;
+
+  explicit RayKey(const Box& bounds) {
+    for (int k = 0; k < 3; ++k) {
+      const float extent = bounds.hi[k] - bounds.lo[k];
+      lo[k] = bounds.lo[k];
+      scale[k] = extent > 0.0f ? 256.0f / extent : 0.0f;
+    }
+  }
+  uint32_t operator()(const float* o, const float* d) const {
+    uint32_t code = 0;
+    for (int k = 0; k < 3; ++k) {
+      const float x = (o[k] - lo[k]) * scale[k];
+      const uint32_t cell = x > 0.0f ? (x < 255.0f ? uint32_t(x) : 255u) : 0u;
+      code |= morton.spread[cell] << k;
+    }
+    const float ax = std::fabs(d[0]), ay = std::fabs(d[1]), az = std::fabs(d[2]);
+    const uint32_t major = ax > ay ? (ax > az ? 0u : 2u) : (ay > az ? 1u : 2u);
+    const uint32_t signs = uint32_t(d[0] > 0.0f) | uint32_t(d[1] > 0.0f) << 1 | uint32_t(d[2] > 0.0f) << 2;
+    return signs << 27 | major << 24 | code;
+  }
+};
+
+// Stable LSD radix sort of 64-bit words on their top 30 bits (a key above a ray's position):
+// three passes of 10 bits; a pass whose digit is the same in every word is skipped.
+void radix_sort(std::vector<uint64_t>& words) {
+  const size_t n = words.size();
+  std::vector<uint64_t> other(n);
+  for (int shift = 32; shift < 62; shift += 10) {
+    uint32_t count[1024] = {};
+    for (uint64_t w : words) ++count[(w >> shift) & 1023u];
+    if (count[(words[0] >> shift) & 1023u] == n) continue;
+    uint32_t sum = 0;
+    for (uint32_t& c : count) {
+      const uint32_t here = c;
+      c = sum;
+      sum += here;
+    }
+    for (uint64_t w : words) other[count[(w >> shift) & 1023u]++] = w;
+    words.swap(other);
+  }
+}
+
+bool keep_input_order() {
+  static const bool keep = [] {
+    const char* v = std::getenv("SIGHTLINE_RAY_ORDER");
+    return v && std::strcmp(v, "input") == 0;
+  }();
+  return keep;
+}
+
+}  // namespace
+
+std::vector<uint32_t> coherent_order(const RayBatch& batch, const Box& bounds, float spread) {
+  const int64_t n = batch.count;
+  if (n < kFewestRays || n > int64_t(UINT32_MAX) || keep_input_order()) return {};
+  // Already coherent, as camera rays in scanline order are? Neighbours at evenly spaced places.
+  const int64_t step = std::max<int64_t>(2, n / kSample);
+  const int64_t samples = std::min(n / step, kSample);
+  auto spaced = [&](int64_t i) { return i * step; };
+  if (mostly_coherent(batch, samples, spaced, [&](int64_t i) { return i * step + 1; }, spread)) return {};
+  // Would sorting make them coherent? Rays from receivers all over a scene to one light do
+  // (neighbours head the same way), random rays do not (-9 % on balls-10k: a sort is 20 ns a
+  // ray, and a small scene is in cache anyway): sort an even sample and look at its neighbours.
+  const RayKey key(bounds);
+  std::vector<uint64_t> words(static_cast<size_t>(samples));
+  for (int64_t i = 0; i < samples; ++i) {
+    const int64_t j = spaced(i);
+    words[size_t(i)] = uint64_t(key(batch.origins + 3 * j, batch.directions + 3 * j)) << 32 | uint64_t(j);
+  }
+  std::sort(words.begin(), words.end());
+  auto sorted = [&](int64_t i) { return int64_t(uint32_t(words[size_t(i)])); };
+  if (!mostly_coherent(batch, samples - 1, sorted, [&](int64_t i) { return sorted(i + 1); }, spread)) return {};
+  words.resize(static_cast<size_t>(n));
+  for (int64_t i = 0; i < n; ++i)
+    words[size_t(i)] = uint64_t(key(batch.origins + 3 * i, batch.directions + 3 * i)) << 32 | uint64_t(i);
+  radix_sort(words);
+  std::vector<uint32_t> order(static_cast<size_t>(n));
+  for (int64_t i = 0; i < n; ++i) order[size_t(i)] = uint32_t(words[size_t(i)]);
+  return order;
+}
+
+}  // namespace sl

@@ -1,0 +1,21 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// The order a batch's rays are traced in. Rays handed over in random order (shadow rays from
+// area-weighted surface samples, a bake's receivers in vertex order) are traced in an order
+// where neighbours start close together and head the same way: they then share cached nodes
+// and triangles, and form packets (packet.h). Every ray's answer is its own whatever the
+// order, so the caller sees no difference but the time.
+#pragma once
+#include <cstdint>
+#include <vector>
+
+#include "batch.h"
+
+namespace sl {
+
+// The positions of the batch's rays in the order they should be traced, or an empty vector
+// where the given order is already coherent (most groups of consecutive rays would make a
+// packet, as camera rays in scanline order do) or the batch is too small to gain.
+// SIGHTLINE_RAY_ORDER=input in the environment keeps the given order, for tests and A/B runs.
+std::vector<uint32_t> coherent_order(const RayBatch& batch, const Box& bounds, float spread);
+
+}  // namespace sl
