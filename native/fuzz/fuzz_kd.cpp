@@ -281,6 +281,35 @@ void check_stats(const Case& c, const SlTree* tree) {
   if (!why.empty()) fail(c, "tree stats: " + why);
 }
 
+// The case's rays repeated and scrambled into a batch of at least 256, which the library
+// sorts (the fuzzer runs with SIGHTLINE_RAY_ORDER=sorted, set in LLVMFuzzerInitialize):
+// every copy must answer bit for bit as its ray did in the case's own small batch.
+void check_sorted_batch(const Case& c, const SlTree* tree, const Batch reference[2]) {
+  const size_t rays = c.ray_count();
+  const size_t total = (256 + rays - 1) / rays * rays;
+  std::vector<size_t> from(total);  // slot j holds a copy of ray from[j]
+  for (size_t j = 0; j < total; ++j) from[j] = (j * 7 + j / rays) % rays;
+  Case tiled;
+  for (size_t j = 0; j < total; ++j) {
+    const size_t i = from[j];
+    tiled.origins.insert(tiled.origins.end(), &c.origins[3 * i], &c.origins[3 * i] + 3);
+    tiled.directions.insert(tiled.directions.end(), &c.directions[3 * i], &c.directions[3 * i] + 3);
+    tiled.tmin.push_back(c.tmin[c.per_ray_bounds ? i : 0]);
+    tiled.tmax.push_back(c.tmax[c.per_ray_bounds ? i : 0]);
+  }
+  for (int alg : {SL_ALGORITHM_TA_B, SL_ALGORITHM_TA_A}) {
+    const Batch& a = reference[alg];
+    const Batch b = run(tiled, tree, tiled.origins, 0, total, alg, 1, false);
+    for (size_t j = 0; j < total; ++j) {
+      const size_t i = from[j];
+      if (std::memcmp(&a.t[i], &b.t[j], 4) || a.prim[i] != b.prim[j] || std::memcmp(&a.u[i], &b.u[j], 4) ||
+          std::memcmp(&a.v[i], &b.v[j], 4) || a.occluded[i] != b.occluded[j])
+        fail(c, std::string(kAlgorithmName[alg]) + ": ray " + std::to_string(i) +
+                    " answers differently in a sorted batch of " + std::to_string(total) + "\n" + ray_text(c, i));
+    }
+  }
+}
+
 void check_case(const Case& c) {
   Counters& n = counters();
   ++n.cases;
@@ -385,6 +414,7 @@ void check_case(const Case& c) {
         a.occluded != b.occluded)
       fail(c, "ta_b: packets answer differently from single rays");
   }
+  check_sorted_batch(c, tree, reference);
   if (c.probe_invalid) probe_invalid_arguments(c, tree);
   if (c.probe_cancel) probe_cancel(c, tree);
   sl_tree_release(tree);
@@ -392,6 +422,11 @@ void check_case(const Case& c) {
 
 }  // namespace
 }  // namespace fuzz
+
+extern "C" int LLVMFuzzerInitialize(int*, char***) {
+  setenv("SIGHTLINE_RAY_ORDER", "sorted", 1);  // before the library's first batch reads it
+  return 0;
+}
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   fuzz::check_case(fuzz::decode(data, size));

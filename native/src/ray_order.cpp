@@ -107,28 +107,18 @@ void radix_sort(std::vector<uint64_t>& words) {
   }
 }
 
-bool keep_input_order() {
-  static const bool keep = [] {
-    const char* v = std::getenv("SIGHTLINE_RAY_ORDER");
-    return v && std::strcmp(v, "input") == 0;
-  }();
-  return keep;
-}
-
-}  // namespace
-
-std::vector<uint32_t> coherent_order(const RayBatch& batch, const Box& bounds, float spread) {
+// Whether the batch should be sorted: not when it is coherent already, as camera rays in
+// scanline order are, nor when sorting would not make it so.
+bool sorting_pays(const RayBatch& batch, const RayKey& key, float spread) {
   const int64_t n = batch.count;
-  if (n < kFewestRays || n > int64_t(UINT32_MAX) || keep_input_order()) return {};
   // Already coherent, as camera rays in scanline order are? Neighbours at evenly spaced places.
   const int64_t step = std::max<int64_t>(2, n / kSample);
   const int64_t samples = std::min(n / step, kSample);
   auto spaced = [&](int64_t i) { return i * step; };
-  if (mostly_coherent(batch, samples, spaced, [&](int64_t i) { return i * step + 1; }, spread)) return {};
+  if (mostly_coherent(batch, samples, spaced, [&](int64_t i) { return i * step + 1; }, spread)) return false;
   // Would sorting make them coherent? Rays from receivers all over a scene to one light do
   // (neighbours head the same way), random rays do not (-9 % on balls-10k: a sort is 20 ns a
   // ray, and a small scene is in cache anyway): sort an even sample and look at its neighbours.
-  const RayKey key(bounds);
   std::vector<uint64_t> words(static_cast<size_t>(samples));
   for (int64_t i = 0; i < samples; ++i) {
     const int64_t j = spaced(i);
@@ -136,8 +126,31 @@ std::vector<uint32_t> coherent_order(const RayBatch& batch, const Box& bounds, f
   }
   std::sort(words.begin(), words.end());
   auto sorted = [&](int64_t i) { return int64_t(uint32_t(words[size_t(i)])); };
-  if (!mostly_coherent(batch, samples - 1, sorted, [&](int64_t i) { return sorted(i + 1); }, spread)) return {};
-  words.resize(static_cast<size_t>(n));
+  return mostly_coherent(batch, samples - 1, sorted, [&](int64_t i) { return sorted(i + 1); }, spread);
+}
+
+// SIGHTLINE_RAY_ORDER: "input" keeps the given order, "sorted" sorts every batch big enough
+// (the fuzzer's setting, so that odd rays meet the sort), anything else lets the sample decide.
+enum class OrderMode { kAuto, kInput, kSorted };
+OrderMode order_mode() {
+  static const OrderMode mode = [] {
+    const char* v = std::getenv("SIGHTLINE_RAY_ORDER");
+    if (v && std::strcmp(v, "input") == 0) return OrderMode::kInput;
+    if (v && std::strcmp(v, "sorted") == 0) return OrderMode::kSorted;
+    return OrderMode::kAuto;
+  }();
+  return mode;
+}
+
+}  // namespace
+
+std::vector<uint32_t> coherent_order(const RayBatch& batch, const Box& bounds, float spread) {
+  const int64_t n = batch.count;
+  const OrderMode mode = order_mode();
+  if (n < kFewestRays || n > int64_t(UINT32_MAX) || mode == OrderMode::kInput) return {};
+  const RayKey key(bounds);
+  if (mode == OrderMode::kAuto && !sorting_pays(batch, key, spread)) return {};
+  std::vector<uint64_t> words(static_cast<size_t>(n));
   for (int64_t i = 0; i < n; ++i)
     words[size_t(i)] = uint64_t(key(batch.origins + 3 * i, batch.directions + 3 * i)) << 32 | uint64_t(i);
   radix_sort(words);

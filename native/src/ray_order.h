@@ -15,7 +15,8 @@ namespace sl {
 // The positions of the batch's rays in the order they should be traced, or an empty vector
 // where the given order is already coherent (most groups of consecutive rays would make a
 // packet, as camera rays in scanline order do) or the batch is too small to gain.
-// SIGHTLINE_RAY_ORDER=input in the environment keeps the given order, for tests and A/B runs.
+// SIGHTLINE_RAY_ORDER=input in the environment keeps the given order (for A/B runs), =sorted
+// sorts every batch of 256 rays or more (for the fuzzer).
 std::vector<uint32_t> coherent_order(const RayBatch& batch, const Box& bounds, float spread);
 
 }  // namespace sl
