@@ -87,6 +87,9 @@ class Embreex:
     def __init__(self, robust=True):
         self.robust = robust
 
+    def applies(self, rays):
+        return True
+
     def build(self, V, T, share_with=None):
         from embreex import rtcore_scene
         from embreex.mesh_construction import TriangleMesh
@@ -109,6 +112,43 @@ class Embreex:
             return Result(t=t, prim=prim)
         occ = self.scene.run(rays.O, rays.D, dists=dists, query="OCCLUDED")
         return Result(occ=np.asarray(occ) == 0)
+
+
+class EmbreexInSightlineOrder(Embreex):
+    """embreex on shadow rays handed over in the order sightline_kd sorts such a batch into
+    (rays.sightline_order), sorted once outside the timing; the answers are put back in the
+    set's order, which the timing includes (a fancy index, about 1 % of a run)."""
+    name = "embreex, Sightline's order"
+
+    def __init__(self, robust=True):
+        super().__init__(robust)
+        self._sorted = {}
+
+    def build(self, V, T, share_with=None):
+        self.lo, self.hi = V.min(0), V.max(0)
+        return super().build(V, T, share_with)
+
+    def applies(self, rays):
+        return rays.query == "occluded"  # camera and random rays keep their order in sightline_kd
+
+    def run(self, rays):
+        key = id(rays)
+        if key not in self._sorted:
+            import copy
+            order = _sightline_order(rays, self.lo, self.hi)
+            moved = copy.copy(rays)
+            moved.O, moved.D = np.ascontiguousarray(rays.O[order]), np.ascontiguousarray(rays.D[order])
+            self._sorted = {key: (order, moved)}
+        order, moved = self._sorted[key]
+        res = super().run(moved)
+        occ = np.empty_like(res.occ)
+        occ[order] = res.occ
+        return Result(occ=occ)
+
+
+def _sightline_order(rays, lo, hi):
+    from .rays import sightline_order
+    return sightline_order(rays, lo, hi)
 
 
 def write_scene(folder, V, T):

@@ -72,6 +72,18 @@ def ratio_table(rows, engine, threads, against, against_threads, title_cols=RAYS
     return out
 
 
+SORTED_EMBREEX = "embreex, Sightline's order"
+
+
+def order_table(rows):
+    """Per scene, on the shadow sets: embreex on Sightline's order against embreex on the set's
+    own order, and TA_B against embreex on Sightline's order (thread-CPU time)."""
+    sets = ("shadow_point", "shadow_area")
+    gain = {r[0]: r[1:3] for r in ratio_table(rows, SORTED_EMBREEX, 1, "embreex", 1, title_cols=sets)}
+    ours = {r[0]: r[1:3] for r in ratio_table(rows, "sightline TAB", 1, SORTED_EMBREEX, 1, title_cols=sets)}
+    return [[s, *gain[s], *ours.get(s, [None, None])] for s in _scenes(rows) if s in gain]
+
+
 def work_efficiency(rows, engine, threads):
     idx = _index(rows)
     out = []
@@ -224,6 +236,16 @@ def markdown(rows, offset_rows, info, png, bake=None):
     if have_sl:
         L += ["## TA_B against embreex (1 thread; target >= 1.0)", "",
               _table(["scene", *RAYSETS, "geomean"], ratio_table(rows, "sightline TAB", 1, "embreex", 1)), ""]
+        order = order_table(rows)
+        if order:
+            L += ["## Ray order on shadow rays (1 thread)", "",
+                  "sightline_kd traces a scattered batch in an order of its own (by direction class, then "
+                  "the origin's Morton code: native/src/ray_order.cpp), timed as part of its call; the table "
+                  "above gives embreex the set's own order, as a caller would. Here embreex also gets "
+                  "Sightline's order, sorted outside its timing: what the order alone is worth to it, and "
+                  "TA_B against it on equal terms.", "",
+                  _table(["scene", "embreex sorted / given, point", "area", "TA_B / embreex sorted, point", "area"],
+                         order), ""]
         L += ["## TA_B against Embree's C API per thread (target >= 0.5)", "",
               _table(["scene", *RAYSETS, "geomean"], ratio_table(rows, "sightline TAB", 1, "Embree C API", 1)), ""]
         tab_taa = ratio_table(rows, "sightline TAB", 1, "sightline TAA", 1,

@@ -117,6 +117,7 @@ class Bench:
             # A tree built for the number of rays each set has (expected_rays)
             eng.append(engines.Sightline("ta_b", threads=1, label=LEAN, expected_rays=float(self.cfg["rays"])))
         eng.append(engines.Embreex())
+        eng.append(engines.EmbreexInSightlineOrder())
         return eng
 
     def scene(self, name, size):
@@ -145,6 +146,7 @@ class Bench:
 
     def ray_set(self, scene, folder, rs, eng, builds, mu):
         engines.write_rays(folder, rs)
+        eng = [e for e in eng if not hasattr(e, "applies") or e.applies(rs)]
         timing = timed(eng, rs, self.cfg["runs"])
         n = len(rs)
         sample = np.arange(n) if n <= self.cfg["oracle_sample"] else np.sort(
@@ -168,7 +170,7 @@ class Bench:
                 nearest[ok] = np.minimum(nearest[ok], t64[ok])
         ref = ref_cpu = None
         for e in eng:
-            if isinstance(e, engines.Embreex):
+            if type(e) is engines.Embreex:
                 ref, ref_cpu = n / timing[e][0] / 1e6, n / timing[e][1] / 1e6
         for e in eng:
             mrays = n / timing[e][0] / 1e6
@@ -247,7 +249,7 @@ class Bench:
             folder = os.path.join(self.work, scene.label)
             engines.write_scene(folder, scene.V, scene.T)
             eng = self.engines_for(scene)
-            eng = [e for e in eng if e.threads == 1]
+            eng = [e for e in eng if e.threads == 1 and not isinstance(e, engines.EmbreexInSightlineOrder)]
             first = None
             for e in eng:
                 e.build(scene.V, scene.T, share_with=first if isinstance(e, engines.Sightline) else None)
