@@ -13,6 +13,13 @@ namespace {
 
 constexpr int64_t kFewestRays = 256;  // below this few packets form whatever the order
 constexpr int64_t kSample = 1024;     // rays looked at to choose the order
+// The origin's grid, 256^3: a coarser one (64^3, two sort passes instead of three) traced
+// 1 to 3 % slower (neighbours share less cache), for a sort that is about 8 % of a shadow
+// ray's instructions.
+constexpr int kGridBits = 8;
+constexpr uint32_t kCells = 1u << kGridBits;
+constexpr int kKeyBits = 5 + 3 * kGridBits;
+constexpr int kDigitBits = (kKeyBits + 2) / 3;  // three passes
 
 // True when two rays could share a packet (make_packet): no zero direction component, one
 // sign per axis, one dominant axis, slopes and origins close.
@@ -48,19 +55,19 @@ bool mostly_coherent(const RayBatch& b, int64_t pairs, First first, Second secon
 
 // Bit i of a cell index moved to bit 3 i: one axis of a Morton code.
 struct MortonTable {
-  uint32_t spread[1024];
+  uint32_t spread[kCells];
   MortonTable() {
-    for (uint32_t x = 0; x < 1024; ++x) {
+    for (uint32_t x = 0; x < kCells; ++x) {
       uint32_t m = 0;
-      for (int b = 0; b < 10; ++b) m |= ((x >> b) & 1u) << (3 * b);
+      for (int b = 0; b < kGridBits; ++b) m |= ((x >> b) & 1u) << (3 * b);
       spread[x] = m;
     }
   }
 };
 
-// The sort key (30 bits): the direction's signs and dominant axis on top (rays of a packet
-// agree on them), then the origin's Morton code on a 256^3 grid over the scene box, finer
-// than packets need (origins within 1/8 of the box) and enough to keep neighbours in cache.
+// The sort key (5 + 3 kGridBits bits): the direction's signs and dominant axis on top (rays of
+// a packet agree on them), then the origin's Morton code on a 2^kGridBits grid per axis over
+// the scene box, finer than packets need (origins within 1/8 of the box).
 // Not-a-number and far-off origins are clamped into the grid; they only lose coherence.
 struct RayKey {
   float lo[3], scale[3];
@@ -70,39 +77,40 @@ struct RayKey {
     for (int k = 0; k < 3; ++k) {
       const float extent = bounds.hi[k] - bounds.lo[k];
       lo[k] = bounds.lo[k];
-      scale[k] = extent > 0.0f ? 256.0f / extent : 0.0f;
+      scale[k] = extent > 0.0f ? float(kCells) / extent : 0.0f;
     }
   }
   uint32_t operator()(const float* o, const float* d) const {
     uint32_t code = 0;
     for (int k = 0; k < 3; ++k) {
       const float x = (o[k] - lo[k]) * scale[k];
-      const uint32_t cell = x > 0.0f ? (x < 255.0f ? uint32_t(x) : 255u) : 0u;
+      const uint32_t cell = x > 0.0f ? (x < float(kCells - 1) ? uint32_t(x) : kCells - 1) : 0u;
       code |= morton.spread[cell] << k;
     }
     const float ax = std::fabs(d[0]), ay = std::fabs(d[1]), az = std::fabs(d[2]);
     const uint32_t major = ax > ay ? (ax > az ? 0u : 2u) : (ay > az ? 1u : 2u);
     const uint32_t signs = uint32_t(d[0] > 0.0f) | uint32_t(d[1] > 0.0f) << 1 | uint32_t(d[2] > 0.0f) << 2;
-    return signs << 27 | major << 24 | code;
+    return signs << (3 * kGridBits + 2) | major << (3 * kGridBits) | code;
   }
 };
 
-// Stable LSD radix sort of 64-bit words on their top 30 bits (a key above a ray's position):
-// three passes of 10 bits; a pass whose digit is the same in every word is skipped.
+// Stable LSD radix sort of 64-bit words on their key (the high half; the low half is a ray's
+// position): passes of kDigitBits; a pass whose digit is the same in every word is skipped.
 void radix_sort(std::vector<uint64_t>& words) {
   const size_t n = words.size();
   std::vector<uint64_t> other(n);
-  for (int shift = 32; shift < 62; shift += 10) {
-    uint32_t count[1024] = {};
-    for (uint64_t w : words) ++count[(w >> shift) & 1023u];
-    if (count[(words[0] >> shift) & 1023u] == n) continue;
+  constexpr uint32_t kDigits = 1u << kDigitBits, kMask = kDigits - 1;
+  for (int shift = 32; shift < 32 + kKeyBits; shift += kDigitBits) {
+    uint32_t count[kDigits] = {};
+    for (uint64_t w : words) ++count[(w >> shift) & kMask];
+    if (count[(words[0] >> shift) & kMask] == n) continue;
     uint32_t sum = 0;
     for (uint32_t& c : count) {
       const uint32_t here = c;
       c = sum;
       sum += here;
     }
-    for (uint64_t w : words) other[count[(w >> shift) & 1023u]++] = w;
+    for (uint64_t w : words) other[count[(w >> shift) & kMask]++] = w;
     words.swap(other);
   }
 }
