@@ -149,7 +149,7 @@ def build_table(rows):
 
 
 def error_table(rows):
-    agg = defaultdict(lambda: dict(rays=0, oracle=0, amb=0, dis=0, fh=0, lk=0, p99=0.0, mx=0.0))
+    agg = defaultdict(lambda: dict(rays=0, oracle=0, amb=0, dis=0, fh=0, lk=0, p99=None, mx=None))
     for r in _main_rows(rows):
         a = agg[(r["engine"], r["threads"])]
         a["rays"] += r["n_rays"]
@@ -160,8 +160,8 @@ def error_table(rows):
         a["lk"] += r.get("leaks") or 0
         for k, key in (("p99", "t_err_p99"), ("mx", "t_err_max")):
             v = r.get(key)
-            if v is not None and not math.isnan(v):
-                a[k] = max(a[k], v)
+            if v is not None and not math.isnan(v):  # none on occlusion-only engines: "-"
+                a[k] = v if a[k] is None else max(a[k], v)
     return [[e, t, a["rays"], a["oracle"], a["amb"], a["dis"], a["fh"], a["lk"], a["p99"], a["mx"]]
             for (e, t), a in agg.items()]
 
