@@ -115,9 +115,10 @@ class Embreex:
 
 
 class EmbreexInSightlineOrder(Embreex):
-    """embreex on shadow rays handed over in the order sightline_kd sorts such a batch into
-    (rays.sightline_order), sorted once outside the timing; the answers are put back in the
-    set's order, which the timing includes (a fancy index, about 1 % of a run)."""
+    """embreex on shadow rays handed over in the order sightline_kd traces such a batch in
+    (KDTree.trace_order on the scene's sightline tree), sorted once outside the timing; the
+    answers are put back in the set's order, which the timing includes (a fancy index, about
+    1 % of a run)."""
     name = "embreex, Sightline's order"
 
     def __init__(self, robust=True):
@@ -125,8 +126,10 @@ class EmbreexInSightlineOrder(Embreex):
         self._sorted = {}
 
     def build(self, V, T, share_with=None):
-        self.lo, self.hi = V.min(0), V.max(0)
-        return super().build(V, T, share_with)
+        if share_with is None or share_with.tree is None:
+            raise ValueError("needs the scene's sightline tree (share_with) for its ray order")
+        self.order_tree = share_with.tree
+        return super().build(V, T)
 
     def applies(self, rays):
         return rays.query == "occluded"  # camera and random rays keep their order in sightline_kd
@@ -135,7 +138,7 @@ class EmbreexInSightlineOrder(Embreex):
         key = id(rays)
         if key not in self._sorted:
             import copy
-            order = _sightline_order(rays, self.lo, self.hi)
+            order = self.order_tree.trace_order(rays.O, rays.D)
             moved = copy.copy(rays)
             moved.O, moved.D = np.ascontiguousarray(rays.O[order]), np.ascontiguousarray(rays.D[order])
             self._sorted = {key: (order, moved)}
@@ -144,11 +147,6 @@ class EmbreexInSightlineOrder(Embreex):
         occ = np.empty_like(res.occ)
         occ[order] = res.occ
         return Result(occ=occ)
-
-
-def _sightline_order(rays, lo, hi):
-    from .rays import sightline_order
-    return sightline_order(rays, lo, hi)
 
 
 def write_scene(folder, V, T):

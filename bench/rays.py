@@ -114,23 +114,6 @@ def shadow(V, T, view, count, light="point", offset="rtg", seed=3):
                   meta={"offset": offset})
 
 
-def sightline_order(rs, lo, hi):
-    """The order sightline_kd traces a scattered batch in (native/src/ray_order.cpp): direction
-    signs and dominant axis, then the origin's Morton code on a 256^3 grid over [lo, hi]. The
-    bench hands it to embreex too, to show what the order alone is worth."""
-    with np.errstate(invalid="ignore", divide="ignore"):
-        x = np.nan_to_num((rs.O - lo) * (256 / (hi - lo)), nan=0.0, posinf=255.0, neginf=0.0)
-    cell = np.clip(x, 0, 255).astype(np.int64)
-    code = np.zeros(len(rs), np.int64)
-    for bit in range(8):
-        for k in range(3):
-            code |= ((cell[:, k] >> bit) & 1) << (3 * bit + k)
-    D = rs.D
-    signs = (D[:, 0] > 0) | (D[:, 1] > 0) << 1 | (D[:, 2] > 0) << 2
-    key = signs.astype(np.int64) << 27 | np.abs(D).argmax(1).astype(np.int64) << 24 | code
-    return np.argsort(key, kind="stable")
-
-
 def standard_sets(scene, count, offset="rtg"):
     """The four ray sets of the benchmark for one scene."""
     return [camera(scene.view, count),

@@ -117,7 +117,8 @@ class Bench:
             # A tree built for the number of rays each set has (expected_rays)
             eng.append(engines.Sightline("ta_b", threads=1, label=LEAN, expected_rays=float(self.cfg["rays"])))
         eng.append(engines.Embreex())
-        eng.append(engines.EmbreexInSightlineOrder())
+        if self.have_sightline:
+            eng.append(engines.EmbreexInSightlineOrder())
         return eng
 
     def scene(self, name, size):
@@ -130,7 +131,8 @@ class Bench:
         first = None
         for e in eng:
             try:
-                builds[e] = e.build(scene.V, scene.T, share_with=first if isinstance(e, engines.Sightline) else None)
+                shares = isinstance(e, (engines.Sightline, engines.EmbreexInSightlineOrder))
+                builds[e] = e.build(scene.V, scene.T, share_with=first if shares else None)
                 if isinstance(e, engines.Sightline) and first is None:
                     first = e
             except Exception as exc:  # a failing engine is reported, not fatal

@@ -297,6 +297,14 @@ void check_sorted_batch(const Case& c, const SlTree* tree, const Batch reference
     tiled.tmin.push_back(c.tmin[c.per_ray_bounds ? i : 0]);
     tiled.tmax.push_back(c.tmax[c.per_ray_bounds ? i : 0]);
   }
+  std::vector<int64_t> order(total);
+  const SlStatus s = sl_ray_order(tree, int64_t(total), tiled.origins.data(), tiled.directions.data(), order.data());
+  if (s != SL_OK) fail(c, "sl_ray_order failed on valid input: " + status_text(s));
+  std::vector<uint8_t> seen(total);
+  for (int64_t i : order) {
+    if (i < 0 || size_t(i) >= total || seen[size_t(i)]) fail(c, "sl_ray_order: not a permutation");
+    seen[size_t(i)] = 1;
+  }
   for (int alg : {SL_ALGORITHM_TA_B, SL_ALGORITHM_TA_A}) {
     const Batch& a = reference[alg];
     const Batch b = run(tiled, tree, tiled.origins, 0, total, alg, 1, false);

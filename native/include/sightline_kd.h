@@ -27,7 +27,7 @@
 extern "C" {
 #endif
 
-#define SL_ABI_VERSION 2
+#define SL_ABI_VERSION 3
 
 typedef enum SlStatus {
   SL_OK = 0,
@@ -122,6 +122,15 @@ SL_API SlStatus sl_occluded(const SlTree* tree, int64_t ray_count,
                             const float* tmax, int64_t tmax_stride,
                             int32_t algorithm, int32_t threads,
                             uint8_t* out_occluded, SlProgress* progress);
+
+/* The order sl_intersect and sl_occluded trace this batch in: out_order[i] (ray_count values)
+ * is the batch position of the i-th ray traced; 0, 1, 2, ... where the batch keeps its order.
+ * A batch whose neighbouring rays could not share a packet is traced in an order of its own
+ * when sorting makes them coherent (rays from scattered surface points to one light); the
+ * answers do not depend on the order. For measurement and tests. */
+SL_API SlStatus sl_ray_order(const SlTree* tree, int64_t ray_count,
+                             const float* origins, const float* directions,
+                             int64_t* out_order);
 
 #ifdef __cplusplus
 }

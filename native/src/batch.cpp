@@ -159,9 +159,13 @@ int packet_lanes() {
   return lanes;
 }
 
+std::vector<uint32_t> trace_order(const Tree& tree, const RayBatch& batch) {
+  return coherent_order(batch, tree.bounds, packet_spread(tree));
+}
+
 bool run_intersect(const Tree& tree, const RayBatch& batch, const HitOutputs& out, int threads, SlProgress* progress) {
   const float spread = packet_spread(tree);
-  const std::vector<uint32_t> order = coherent_order(batch, tree.bounds, spread);
+  const std::vector<uint32_t> order = trace_order(tree, batch);
   const uint32_t* o = order.empty() ? nullptr : order.data();
   return parallel_chunks(batch.count, threads, progress, [&](int64_t begin, int64_t end) {
     run_rays<ClosestHit>(tree, batch, o, begin, end, spread, [&](int64_t i, const ClosestHit& q) {
@@ -175,7 +179,7 @@ bool run_intersect(const Tree& tree, const RayBatch& batch, const HitOutputs& ou
 
 bool run_occluded(const Tree& tree, const RayBatch& batch, uint8_t* out, int threads, SlProgress* progress) {
   const float spread = packet_spread(tree);
-  const std::vector<uint32_t> order = coherent_order(batch, tree.bounds, spread);
+  const std::vector<uint32_t> order = trace_order(tree, batch);
   const uint32_t* o = order.empty() ? nullptr : order.data();
   return parallel_chunks(batch.count, threads, progress, [&](int64_t begin, int64_t end) {
     run_rays<AnyHit>(tree, batch, o, begin, end, spread, [&](int64_t i, const AnyHit& q) { out[i] = q.hit ? 1 : 0; });

@@ -2,9 +2,9 @@
 """A batch of rays in random order (shadow rays from scattered receivers) is traced in an order
 of its own (native/src/ray_order.cpp): rays sorted by direction class and origin, so that
 neighbours share packets and cached nodes. Every ray must still get its own answer, bit for
-bit what it gets in any other batch. These sets are built so the reordering is what runs
-(checked with numpy against the documented rule); small batches (under 256 rays) keep their
-order, so tracing in chunks of 200 is the reference."""
+bit what it gets in any other batch. The tests check that the reordering is what runs
+(KDTree.trace_order, sl_ray_order); small batches (under 256 rays) keep their order, so
+tracing in chunks of 200 is the reference."""
 import numpy as np
 import pytest
 
@@ -14,34 +14,6 @@ import sightline_kd as sk
 
 F32 = np.float32
 CHUNK = 200  # below the batch size that is reordered
-
-
-def could_share_packet(Oa, Da, Ob, Db, spread):
-    """ray_order.cpp's pair rule: no zero direction component, one sign per axis, one dominant
-    axis, slopes d[k] / d[kz] within 0.25 and origins within `spread` on every axis."""
-    ka, kb = np.abs(Da).argmax(1), np.abs(Db).argmax(1)
-    ok = (ka == kb) & (Da != 0).all(1) & (Db != 0).all(1) & ((Da > 0) == (Db > 0)).all(1)
-    ok &= (np.abs(Oa - Ob) <= spread).all(1)
-    rows = np.arange(len(Da))
-    with np.errstate(invalid="ignore", divide="ignore"):  # zero and not-a-number rays fail anyway
-        slope_a = Da / Da[rows, ka][:, None]
-        slope_b = Db / Db[rows, kb][:, None]
-    return ok & (np.abs(slope_a - slope_b) <= 0.25).all(1)
-
-
-def morton_order(O, D, lo, hi):
-    """The sort of ray_order.cpp in numpy: direction signs and dominant axis, then the origin's
-    Morton code on a 256^3 grid."""
-    with np.errstate(invalid="ignore"):  # not-a-number origins: cell 0, as in ray_order.cpp
-        x = np.nan_to_num((O - lo) * (256 / (hi - lo)), nan=0.0, posinf=255.0, neginf=0.0)
-    cell = np.clip(x, 0, 255).astype(np.int64)
-    code = np.zeros(len(O), np.int64)
-    for bit in range(8):
-        for k in range(3):
-            code |= ((cell[:, k] >> bit) & 1) << (3 * bit + k)
-    signs = (D[:, 0] > 0) | (D[:, 1] > 0) << 1 | (D[:, 2] > 0) << 2
-    key = signs.astype(np.int64) << 27 | np.abs(D).argmax(1).astype(np.int64) << 24 | code
-    return np.argsort(key, kind="stable")
 
 
 def shadow_batch(n, seed):
@@ -60,6 +32,26 @@ def shadow_batch(n, seed):
     return boxes, V, T, O, D
 
 
+def test_coherent_and_small_batches_keep_their_order():
+    """Camera rays in scanline order are coherent as given, random rays would not become so,
+    and a batch under 256 rays is too small to gain: all keep their order."""
+    boxes, V, T, O, D = shadow_batch(1000, seed=14)
+    tree = sk.KDTree(V, T)
+    identity = np.arange(len(O))
+    assert np.array_equal(tree.trace_order(O[:CHUNK], D[:CHUNK]), identity[:CHUNK])
+    eye = np.array([-3.0, -2.5, 6.0], F32)
+    gx, gy = np.meshgrid(np.linspace(-0.4, 0.4, 60), np.linspace(-0.3, 0.3, 45))
+    cam_d = np.stack([0.7 + gx, 0.6 + gy, np.full(gx.shape, -0.5)], -1).reshape(-1, 3).astype(F32)
+    cam_o = np.broadcast_to(eye, cam_d.shape)
+    assert np.array_equal(tree.trace_order(cam_o, cam_d), np.arange(len(cam_d)))
+    rng = np.random.default_rng(5)
+    rnd_o = rng.uniform(-1, 9, (3000, 3)).astype(F32)
+    rnd_d = rng.standard_normal((3000, 3)).astype(F32)
+    assert np.array_equal(tree.trace_order(rnd_o, rnd_d), np.arange(3000))
+    with pytest.raises(ValueError, match="rays"):
+        tree.trace_order(O[:10], D[:9])
+
+
 def chunked(fn, O, D, **kw):
     parts = [fn(O[i:i + CHUNK], D[i:i + CHUNK], **kw) for i in range(0, len(O), CHUNK)]
     if isinstance(parts[0], np.ndarray):
@@ -68,14 +60,11 @@ def chunked(fn, O, D, **kw):
 
 
 def assert_reordered(tree, O, D):
-    """The batch meets the rule for reordering: incoherent as given, coherent once sorted."""
-    st = tree.stats
-    lo, hi = np.array(st["bounds_min"], F32), np.array(st["bounds_max"], F32)
-    spread = F32(max(hi - lo)) / F32(8)
-    given = could_share_packet(O[:-1], D[:-1], O[1:], D[1:], spread).mean()
-    s = morton_order(O, D, lo, hi)
-    ordered = could_share_packet(O[s][:-1], D[s][:-1], O[s][1:], D[s][1:], spread).mean()
-    assert given < 0.3 and ordered > 0.7, f"pairs that could share a packet: {given:.0%} given, {ordered:.0%} sorted"
+    """The library traces the batch in an order of its own (sl_ray_order)."""
+    order = tree.trace_order(O, D)
+    assert np.array_equal(np.sort(order), np.arange(len(O))), "not a permutation"
+    assert not np.array_equal(order, np.arange(len(O))), "the batch kept its order"
+    return order
 
 
 @pytest.mark.parametrize("algorithm", ["ta_b", "ta_b_single", "ta_a"])
