@@ -5,6 +5,11 @@ neighbours share packets and cached nodes. Every ray must still get its own answ
 bit what it gets in any other batch. The tests check that the reordering is what runs
 (KDTree.trace_order, sl_ray_order); small batches (under 256 rays) keep their order, so
 tracing in chunks of 200 is the reference."""
+import os
+import subprocess
+import sys
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -121,3 +126,20 @@ def test_odd_rays_in_a_reordered_batch():
         for name in ("t", "prim"):
             assert getattr(hits, name).tobytes() == ref[name].tobytes(), f"{name} differs ({algorithm})"
         assert np.array_equal(tree.occluded(O, D, algorithm=algorithm), chunked(tree.occluded, O, D, algorithm=algorithm))
+
+
+EXACTNESS_MODULES = ("test_packets.py", "test_hard_cases.py", "test_leaks.py", "test_oracle.py", "test_regressions.py")
+
+
+@pytest.mark.skipif(os.environ.get("SIGHTLINE_RAY_ORDER") == "sorted", reason="this is the sorted run itself")
+def test_exactness_modules_with_every_batch_sorted():
+    """The packet, hard-case, leak, oracle and regression tests again in a child process with
+    SIGHTLINE_RAY_ORDER=sorted, so that every batch of 256 rays or more, coherent or not, is
+    traced in sorted order: the split-plane origins and the rest must not care."""
+    env = dict(os.environ, SIGHTLINE_RAY_ORDER="sorted")
+    here = Path(__file__).parent
+    run = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", "-k", "not four_lanes",
+                          *[str(here / m) for m in EXACTNESS_MODULES]],
+                         cwd=here.parents[1], env=env, capture_output=True, text=True, timeout=900)
+    assert run.returncode == 0, run.stdout[-4000:] + run.stderr[-2000:]
+    assert " passed" in run.stdout and " failed" not in run.stdout
