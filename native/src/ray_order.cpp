@@ -115,18 +115,73 @@ void radix_sort(std::vector<uint64_t>& words) {
   }
 }
 
-// Whether the batch should be sorted: not when it is coherent already, as camera rays in
-// scanline order are, nor when sorting would not make it so.
-bool sorting_pays(const RayBatch& batch, const RayKey& key, float spread) {
+// The L1 distance between rays i and i + 1 of the batch, origins and directions together.
+float ray_step(const RayBatch& b, int64_t i) {
+  float sum = 0.0f;
+  for (int k = 0; k < 3; ++k)
+    sum += std::fabs(b.origins[3 * i + 3 + k] - b.origins[3 * i + k]) +
+           std::fabs(b.directions[3 * i + 3 + k] - b.directions[3 * i + k]);
+  return sum;
+}
+
+// The row length of a batch that is an image in row order (a camera's rays, one per pixel, or
+// a grid of receivers), else 0: along a row the rays step evenly, between rows they jump.
+// Found from the first row and checked on up to eight more, so other coherent batches keep
+// their order.
+int64_t image_width(const RayBatch& b) {
+  const int64_t n = b.count;
+  const float step = ray_step(b, 0);
+  if (!(step > 0.0f) || !(step < kInf)) return 0;
+  auto even = [&](int64_t i) { return ray_step(b, i) <= 1.5f * step; };
+  auto jump = [&](int64_t i) { return ray_step(b, i) > 3.0f * step; };
+  int64_t w = 1;
+  const int64_t limit = std::min<int64_t>(n / 8, int64_t(1) << 16);  // at least 8 rows
+  while (w < limit && even(w - 1)) ++w;
+  if (w < 8 || w >= limit || !jump(w - 1)) return 0;
+  for (int64_t row = 1; row < 9 && (row + 1) * w <= n; ++row) {
+    const int64_t first = row * w;
+    if (!jump(first - 1) || !even(first) || !even(first + w / 2) || !even(first + w - 2)) return 0;
+  }
+  return w;
+}
+
+// Tile order for an image `w` rays wide: 8x8 tiles in row order, each in Morton order, so a
+// packet of eight covers a 4x2 block of pixels, not a strip of one row; then the right margin
+// (w mod 8 columns) and the last rows (and a partial one) in row order.
+std::vector<uint32_t> image_tile_order(int64_t n, int64_t w) {
+  std::vector<uint32_t> order;
+  order.reserve(size_t(n));
+  const int64_t rows = n / w, tiles_x = w / 8, tiles_y = rows / 8;
+  for (int64_t ty = 0; ty < tiles_y; ++ty)
+    for (int64_t tx = 0; tx < tiles_x; ++tx)
+      for (uint32_t t = 0; t < 64; ++t) {  // x in the even bits of t, y in the odd ones
+        const uint32_t x = (t & 1u) | ((t >> 1) & 2u) | ((t >> 2) & 4u);
+        const uint32_t y = ((t >> 1) & 1u) | ((t >> 2) & 2u) | ((t >> 3) & 4u);
+        order.push_back(uint32_t((8 * ty + y) * w + 8 * tx + x));
+      }
+  for (int64_t y = 0; y < 8 * tiles_y; ++y)
+    for (int64_t x = 8 * tiles_x; x < w; ++x) order.push_back(uint32_t(y * w + x));
+  for (int64_t i = 8 * tiles_y * w; i < n; ++i) order.push_back(uint32_t(i));
+  return order;
+}
+
+// How a batch is ordered, from an even sample:
+//  - a coherent batch (camera rays in scanline order) keeps its order, unless it is an image in
+//    row order: then by tiles (image_tile_order: 1.04x to 1.23x on the bench's camera rays,
+//    in Python with the rays pre-ordered);
+//  - otherwise it is sorted when a sorted sample becomes coherent: rays from receivers all
+//    over a scene to one light do (neighbours head the same way), random rays do not (-9 % on
+//    balls-10k: a sort is about 20 ns a ray, and a small scene is in cache anyway).
+enum class Plan { kKeep, kImageTiles, kSort };
+Plan plan_order(const RayBatch& batch, const RayKey& key, float spread, int64_t& width) {
   const int64_t n = batch.count;
-  // Already coherent, as camera rays in scanline order are? Neighbours at evenly spaced places.
   const int64_t step = std::max<int64_t>(2, n / kSample);
   const int64_t samples = std::min(n / step, kSample);
   auto spaced = [&](int64_t i) { return i * step; };
-  if (mostly_coherent(batch, samples, spaced, [&](int64_t i) { return i * step + 1; }, spread)) return false;
-  // Would sorting make them coherent? Rays from receivers all over a scene to one light do
-  // (neighbours head the same way), random rays do not (-9 % on balls-10k: a sort is 20 ns a
-  // ray, and a small scene is in cache anyway): sort an even sample and look at its neighbours.
+  if (mostly_coherent(batch, samples, spaced, [&](int64_t i) { return i * step + 1; }, spread)) {
+    width = image_width(batch);
+    return width ? Plan::kImageTiles : Plan::kKeep;
+  }
   std::vector<uint64_t> words(static_cast<size_t>(samples));
   for (int64_t i = 0; i < samples; ++i) {
     const int64_t j = spaced(i);
@@ -134,7 +189,8 @@ bool sorting_pays(const RayBatch& batch, const RayKey& key, float spread) {
   }
   std::sort(words.begin(), words.end());
   auto sorted = [&](int64_t i) { return int64_t(uint32_t(words[size_t(i)])); };
-  return mostly_coherent(batch, samples - 1, sorted, [&](int64_t i) { return sorted(i + 1); }, spread);
+  return mostly_coherent(batch, samples - 1, sorted, [&](int64_t i) { return sorted(i + 1); }, spread) ? Plan::kSort
+                                                                                                          : Plan::kKeep;
 }
 
 // SIGHTLINE_RAY_ORDER: "input" keeps the given order, "sorted" sorts every batch big enough
@@ -157,7 +213,10 @@ std::vector<uint32_t> coherent_order(const RayBatch& batch, const Box& bounds, f
   const OrderMode mode = order_mode();
   if (n < kFewestRays || n > int64_t(UINT32_MAX) || mode == OrderMode::kInput) return {};
   const RayKey key(bounds);
-  if (mode == OrderMode::kAuto && !sorting_pays(batch, key, spread)) return {};
+  int64_t width = 0;
+  const Plan plan = mode == OrderMode::kSorted ? Plan::kSort : plan_order(batch, key, spread, width);
+  if (plan == Plan::kKeep) return {};
+  if (plan == Plan::kImageTiles) return image_tile_order(n, width);
   std::vector<uint64_t> words(static_cast<size_t>(n));
   for (int64_t i = 0; i < n; ++i)
     words[size_t(i)] = uint64_t(key(batch.origins + 3 * i, batch.directions + 3 * i)) << 32 | uint64_t(i);

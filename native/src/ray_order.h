@@ -2,8 +2,10 @@
 // The order a batch's rays are traced in. Rays handed over in random order (shadow rays from
 // area-weighted surface samples, a bake's receivers in vertex order) are traced in an order
 // where neighbours start close together and head the same way: they then share cached nodes
-// and triangles, and form packets (packet.h). Every ray's answer is its own whatever the
-// order, so the caller sees no difference but the time.
+// and triangles, and form packets (packet.h). An image's rays in row order (a camera's, one
+// per pixel) are traced by 8x8 tiles, so a packet covers a block of pixels rather than a strip
+// of a row. Every ray's answer is its own whatever the order, so the caller sees no difference
+// but the time.
 #pragma once
 #include <cstdint>
 #include <vector>
@@ -13,8 +15,8 @@
 namespace sl {
 
 // The positions of the batch's rays in the order they should be traced, or an empty vector
-// where the given order is already coherent (most groups of consecutive rays would make a
-// packet, as camera rays in scanline order do) or the batch is too small to gain.
+// where the given order is kept: coherent already (most neighbours could share a packet) and
+// no image in row order, incoherent in any order (random rays), or too small to gain.
 // SIGHTLINE_RAY_ORDER=input in the environment keeps the given order (for A/B runs), =sorted
 // sorts every batch of 256 rays or more (for the fuzzer).
 std::vector<uint32_t> coherent_order(const RayBatch& batch, const Box& bounds, float spread);

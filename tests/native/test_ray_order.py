@@ -37,24 +37,55 @@ def shadow_batch(n, seed):
     return boxes, V, T, O, D
 
 
-def test_coherent_and_small_batches_keep_their_order():
-    """Camera rays in scanline order are coherent as given, random rays would not become so,
-    and a batch under 256 rays is too small to gain: all keep their order."""
+def camera(width, height):
+    eye = np.array([-3.0, -2.5, 6.0], F32)
+    gx, gy = np.meshgrid(np.linspace(-0.4, 0.4, width), np.linspace(-0.3, 0.3, height))
+    D = np.stack([0.7 + gx, 0.6 + gy, np.full(gx.shape, -0.5)], -1).reshape(-1, 3).astype(F32)
+    return np.ascontiguousarray(np.broadcast_to(eye, D.shape)), D
+
+
+def test_small_random_and_unimagelike_batches_keep_their_order():
+    """A batch under 256 rays is too small to gain, random rays would not become coherent, and
+    a coherent batch that is no image in row order (one long sweep) has no tiles: all keep
+    their order."""
     boxes, V, T, O, D = shadow_batch(1000, seed=14)
     tree = sk.KDTree(V, T)
-    identity = np.arange(len(O))
-    assert np.array_equal(tree.trace_order(O[:CHUNK], D[:CHUNK]), identity[:CHUNK])
-    eye = np.array([-3.0, -2.5, 6.0], F32)
-    gx, gy = np.meshgrid(np.linspace(-0.4, 0.4, 60), np.linspace(-0.3, 0.3, 45))
-    cam_d = np.stack([0.7 + gx, 0.6 + gy, np.full(gx.shape, -0.5)], -1).reshape(-1, 3).astype(F32)
-    cam_o = np.broadcast_to(eye, cam_d.shape)
-    assert np.array_equal(tree.trace_order(cam_o, cam_d), np.arange(len(cam_d)))
+    assert np.array_equal(tree.trace_order(O[:CHUNK], D[:CHUNK]), np.arange(CHUNK))
     rng = np.random.default_rng(5)
     rnd_o = rng.uniform(-1, 9, (3000, 3)).astype(F32)
     rnd_d = rng.standard_normal((3000, 3)).astype(F32)
     assert np.array_equal(tree.trace_order(rnd_o, rnd_d), np.arange(3000))
+    sweep = np.linspace(0.0, 1.0, 3000, dtype=F32)
+    sweep_d = np.stack([0.7 + 0.3 * sweep, 0.6 - 0.2 * sweep, np.full(3000, -0.5, F32)], -1).astype(F32)
+    assert np.array_equal(tree.trace_order(np.broadcast_to(O[0], sweep_d.shape), sweep_d), np.arange(3000))
     with pytest.raises(ValueError, match="rays"):
         tree.trace_order(O[:10], D[:9])
+
+
+@pytest.mark.parametrize("width, height", [(64, 48), (61, 45)])
+def test_camera_rays_in_rows_are_traced_by_tiles_and_answer_by_rows(width, height):
+    """An image in row order is traced in 8x8 tiles (each in Morton order, so a packet of eight
+    is a 4x2 block of pixels), then its margins in row order; every pixel still gets its own
+    answer, bit for bit as in small batches."""
+    boxes, V, T = nk_city.city()
+    tree = sk.KDTree(V, T)
+    O, D = camera(width, height)
+    order = assert_reordered(tree, O, D)
+    py, px = np.divmod(order, width)
+    tiles = (width // 8) * (height // 8) * 64
+    assert tiles > 0
+    for first in range(0, tiles, 8):
+        xs, ys = px[first:first + 8], py[first:first + 8]
+        assert xs.max() - xs.min() == 3 and ys.max() - ys.min() == 1, (first, xs, ys)
+    for first in range(0, tiles, 64):
+        assert px[first:first + 64].max() - px[first:first + 64].min() == 7
+    hits = tree.intersect(O, D)
+    ref = chunked(tree.intersect, O, D)
+    for name in ("t", "prim", "u", "v"):
+        assert getattr(hits, name).tobytes() == ref[name].tobytes(), f"{name} differs from the chunked batch"
+    assert len(np.unique(hits.prim)) > 50  # buildings and ground, not one triangle
+    occ = tree.occluded(O, D, tmax=8.0)
+    assert 0.05 < occ.mean() < 0.95 and np.array_equal(occ, chunked(tree.occluded, O, D, tmax=8.0))
 
 
 def chunked(fn, O, D, **kw):
