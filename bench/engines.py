@@ -115,15 +115,15 @@ class Embreex:
 
 
 class EmbreexInSightlineOrder(Embreex):
-    """embreex on shadow rays handed over in the order sightline_kd traces such a batch in
-    (KDTree.trace_order on the scene's sightline tree), sorted once outside the timing; the
-    answers are put back in the set's order, which the timing includes (a fancy index, about
-    1 % of a run)."""
+    """embreex on the ray sets that sightline_kd traces in an order of its own (camera rays by
+    tiles, shadow rays sorted: KDTree.trace_order on the scene's sightline tree), handed over
+    in that order, arranged once outside the timing; the answers are put back in the set's
+    order, which the timing includes (a fancy index, about 1 % of a run)."""
     name = "embreex, Sightline's order"
 
     def __init__(self, robust=True):
         super().__init__(robust)
-        self._sorted = {}
+        self._moved = {}
 
     def build(self, V, T, share_with=None):
         if share_with is None or share_with.tree is None:
@@ -131,22 +131,31 @@ class EmbreexInSightlineOrder(Embreex):
         self.order_tree = share_with.tree
         return super().build(V, T)
 
-    def applies(self, rays):
-        return rays.query == "occluded"  # camera and random rays keep their order in sightline_kd
-
-    def run(self, rays):
+    def _order(self, rays):
         key = id(rays)
-        if key not in self._sorted:
+        if key not in self._moved:
             import copy
             order = self.order_tree.trace_order(rays.O, rays.D)
-            moved = copy.copy(rays)
-            moved.O, moved.D = np.ascontiguousarray(rays.O[order]), np.ascontiguousarray(rays.D[order])
-            self._sorted = {key: (order, moved)}
-        order, moved = self._sorted[key]
+            moved = None
+            if not np.array_equal(order, np.arange(len(order))):
+                moved = copy.copy(rays)
+                moved.O, moved.D = np.ascontiguousarray(rays.O[order]), np.ascontiguousarray(rays.D[order])
+            self._moved = {key: (order, moved)}
+        return self._moved[key]
+
+    def applies(self, rays):
+        return self._order(rays)[1] is not None  # random rays keep their order
+
+    def run(self, rays):
+        order, moved = self._order(rays)
         res = super().run(moved)
-        occ = np.empty_like(res.occ)
-        occ[order] = res.occ
-        return Result(occ=occ)
+        if res.occ is not None:
+            occ = np.empty_like(res.occ)
+            occ[order] = res.occ
+            return Result(occ=occ)
+        t, prim = np.empty_like(res.t), np.empty_like(res.prim)
+        t[order], prim[order] = res.t, res.prim
+        return Result(t=t, prim=prim)
 
 
 def write_scene(folder, V, T):

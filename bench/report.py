@@ -76,12 +76,13 @@ SORTED_EMBREEX = "embreex, Sightline's order"
 
 
 def order_table(rows):
-    """Per scene, on the shadow sets: embreex on Sightline's order against embreex on the set's
-    own order, and TA_B against embreex on Sightline's order (thread-CPU time)."""
-    sets = ("shadow_point", "shadow_area")
-    gain = {r[0]: r[1:3] for r in ratio_table(rows, SORTED_EMBREEX, 1, "embreex", 1, title_cols=sets)}
-    ours = {r[0]: r[1:3] for r in ratio_table(rows, "sightline TAB", 1, SORTED_EMBREEX, 1, title_cols=sets)}
-    return [[s, *gain[s], *ours.get(s, [None, None])] for s in _scenes(rows) if s in gain]
+    """Per scene, on the sets sightline_kd reorders (camera rays by tiles, shadow rays sorted):
+    embreex on Sightline's order against embreex on the set's own order, and TA_B against
+    embreex on Sightline's order (thread-CPU time)."""
+    sets = ("camera", "shadow_point", "shadow_area")
+    gain = {r[0]: r[1:4] for r in ratio_table(rows, SORTED_EMBREEX, 1, "embreex", 1, title_cols=sets)}
+    ours = {r[0]: r[1:4] for r in ratio_table(rows, "sightline TAB", 1, SORTED_EMBREEX, 1, title_cols=sets)}
+    return [[s, *gain[s], *ours.get(s, [None] * 3)] for s in _scenes(rows) if s in gain]
 
 
 def work_efficiency(rows, engine, threads):
@@ -238,14 +239,14 @@ def markdown(rows, offset_rows, info, png, bake=None):
               _table(["scene", *RAYSETS, "geomean"], ratio_table(rows, "sightline TAB", 1, "embreex", 1)), ""]
         order = order_table(rows)
         if order:
-            L += ["## Ray order on shadow rays (1 thread)", "",
-                  "sightline_kd traces a scattered batch in an order of its own (by direction class, then "
-                  "the origin's Morton code: native/src/ray_order.cpp), timed as part of its call; the table "
-                  "above gives embreex the set's own order, as a caller would. Here embreex also gets "
-                  "Sightline's order, sorted outside its timing: what the order alone is worth to it, and "
-                  "TA_B against it on equal terms.", "",
-                  _table(["scene", "embreex sorted / given, point", "area", "TA_B / embreex sorted, point", "area"],
-                         order), ""]
+            L += ["## Ray order (1 thread)", "",
+                  "sightline_kd traces camera rays in row order by 8x8 tiles and sorts scattered shadow rays "
+                  "(by direction class, then the origin's Morton code: native/src/ray_order.cpp), timed as "
+                  "part of its call; the table above gives embreex the set's own order, as a caller would. "
+                  "Here embreex also gets Sightline's order, arranged outside its timing: what the order "
+                  "alone is worth to it, and TA_B against it on equal terms.", "",
+                  _table(["scene", "embreex reordered / given, camera", "point", "area",
+                          "TA_B / embreex reordered, camera", "point", "area"], order), ""]
         L += ["## TA_B against Embree's C API per thread (target >= 0.5)", "",
               _table(["scene", *RAYSETS, "geomean"], ratio_table(rows, "sightline TAB", 1, "Embree C API", 1)), ""]
         tab_taa = ratio_table(rows, "sightline TAB", 1, "sightline TAA", 1,
