@@ -10,7 +10,6 @@
 #include <vector>
 
 #include "packet.h"
-#include "ray_order.h"
 #include "traverse.h"
 
 namespace sl {
@@ -100,13 +99,16 @@ __attribute__((target("avx2"))) bool trace_eight(const Tree& tree, const Ray* ra
 }
 #endif
 
-// Runs the rays at positions [begin, end) of `order` (the batch's own order where it is
-// null) with a fresh Query each and calls write(i, query) for every ray i: groups of eight,
-// or of four, that make a packet walk together (TA_B), the others one at a time.
+// Runs the rays at positions [begin, end) of the trace order (the batch's own order where it
+// has no positions) with a fresh Query each and calls write(i, query) for every ray i: groups
+// of eight, or of four, that make a packet walk together (TA_B, where the order expects
+// packets), the others one at a time.
 template <class Query, class Write>
-void run_rays(const Tree& tree, const RayBatch& batch, const uint32_t* order, int64_t begin, int64_t end, float spread,
-              Write write) {
-  const bool packets = batch.algorithm == SL_ALGORITHM_TA_B;  // traverse() takes TA_B_SINGLE as TA_B
+void run_rays(const Tree& tree, const RayBatch& batch, const TraceOrder& trace, int64_t begin, int64_t end,
+              float spread, Write write) {
+  // traverse() takes TA_B_SINGLE as TA_B
+  const bool packets = batch.algorithm == SL_ALGORITHM_TA_B && trace.packets;
+  const uint32_t* order = trace.positions.empty() ? nullptr : trace.positions.data();
   const int group = packets && packet_lanes() == 8 ? 8 : 4;
   Ray rays[8];
   int64_t ids[8];
@@ -159,16 +161,15 @@ int packet_lanes() {
   return lanes;
 }
 
-std::vector<uint32_t> trace_order(const Tree& tree, const RayBatch& batch) {
+TraceOrder trace_order(const Tree& tree, const RayBatch& batch) {
   return coherent_order(batch, tree.bounds, packet_spread(tree));
 }
 
 bool run_intersect(const Tree& tree, const RayBatch& batch, const HitOutputs& out, int threads, SlProgress* progress) {
   const float spread = packet_spread(tree);
-  const std::vector<uint32_t> order = trace_order(tree, batch);
-  const uint32_t* o = order.empty() ? nullptr : order.data();
+  const TraceOrder order = trace_order(tree, batch);
   return parallel_chunks(batch.count, threads, progress, [&](int64_t begin, int64_t end) {
-    run_rays<ClosestHit>(tree, batch, o, begin, end, spread, [&](int64_t i, const ClosestHit& q) {
+    run_rays<ClosestHit>(tree, batch, order, begin, end, spread, [&](int64_t i, const ClosestHit& q) {
       out.t[i] = q.prim >= 0 ? q.t_user : kInf;
       out.prim[i] = q.prim;
       if (out.u) out.u[i] = q.prim >= 0 ? q.u : 0.0f;
@@ -179,10 +180,9 @@ bool run_intersect(const Tree& tree, const RayBatch& batch, const HitOutputs& ou
 
 bool run_occluded(const Tree& tree, const RayBatch& batch, uint8_t* out, int threads, SlProgress* progress) {
   const float spread = packet_spread(tree);
-  const std::vector<uint32_t> order = trace_order(tree, batch);
-  const uint32_t* o = order.empty() ? nullptr : order.data();
+  const TraceOrder order = trace_order(tree, batch);
   return parallel_chunks(batch.count, threads, progress, [&](int64_t begin, int64_t end) {
-    run_rays<AnyHit>(tree, batch, o, begin, end, spread, [&](int64_t i, const AnyHit& q) { out[i] = q.hit ? 1 : 0; });
+    run_rays<AnyHit>(tree, batch, order, begin, end, spread, [&](int64_t i, const AnyHit& q) { out[i] = q.hit ? 1 : 0; });
   });
 }
 

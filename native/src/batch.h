@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "kdtree.h"
+#include "ray_order.h"
 
 namespace sl {
 
@@ -31,10 +32,9 @@ struct HitOutputs {
 // Rays per TA_B packet on this CPU, 8 or 4 (sl_packet_lanes); read once per process.
 int packet_lanes();
 
-// The batch positions of its rays in the order run_intersect and run_occluded trace them, or
-// an empty vector where they keep the batch's order (ray_order.h). Uses count, origins and
-// directions only.
-std::vector<uint32_t> trace_order(const Tree& tree, const RayBatch& batch);
+// The order run_intersect and run_occluded trace the batch in, and whether they try packets
+// (ray_order.h). Uses count, origins and directions only.
+TraceOrder trace_order(const Tree& tree, const RayBatch& batch);
 
 // Both return false when cancelled. They throw std::bad_alloc / std::system_error only if
 // not even one thread can be had.

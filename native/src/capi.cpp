@@ -218,7 +218,7 @@ SlStatus sl_ray_order(const SlTree* tree, int64_t ray_count, const float* origin
     return fail(SL_ERROR_INVALID_ARGUMENT, "origins, directions and out_order must not be NULL");
   return guarded("sl_ray_order", [&] {
     const sl::RayBatch batch{ray_count, origins, directions, nullptr, 0, nullptr, 0, SL_ALGORITHM_TA_B};
-    const std::vector<uint32_t> order = sl::trace_order(tree->tree, batch);
+    const std::vector<uint32_t> order = sl::trace_order(tree->tree, batch).positions;
     for (int64_t i = 0; i < ray_count; ++i) out_order[i] = order.empty() ? i : int64_t(order[size_t(i)]);
     return SL_OK;
   });

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "ray_order.h"
 
+#include "batch.h"
 #include "packet.h"
 
 #include <algorithm>
@@ -171,8 +172,9 @@ std::vector<uint32_t> image_tile_order(int64_t n, int64_t w) {
 //    in Python with the rays pre-ordered);
 //  - otherwise it is sorted when a sorted sample becomes coherent: rays from receivers all
 //    over a scene to one light do (neighbours head the same way), random rays do not (-9 % on
-//    balls-10k: a sort is about 20 ns a ray, and a small scene is in cache anyway).
-enum class Plan { kKeep, kImageTiles, kSort };
+//    balls-10k: a sort is about 20 ns a ray, and a small scene is in cache anyway); these keep
+//    their order and go one at a time.
+enum class Plan { kKeep, kIncoherent, kImageTiles, kSort };
 Plan plan_order(const RayBatch& batch, const RayKey& key, float spread, int64_t& width) {
   const int64_t n = batch.count;
   const int64_t step = std::max<int64_t>(2, n / kSample);
@@ -189,8 +191,9 @@ Plan plan_order(const RayBatch& batch, const RayKey& key, float spread, int64_t&
   }
   std::sort(words.begin(), words.end());
   auto sorted = [&](int64_t i) { return int64_t(uint32_t(words[size_t(i)])); };
-  return mostly_coherent(batch, samples - 1, sorted, [&](int64_t i) { return sorted(i + 1); }, spread) ? Plan::kSort
-                                                                                                          : Plan::kKeep;
+  return mostly_coherent(batch, samples - 1, sorted, [&](int64_t i) { return sorted(i + 1); }, spread)
+             ? Plan::kSort
+             : Plan::kIncoherent;
 }
 
 // SIGHTLINE_RAY_ORDER: "input" keeps the given order, "sorted" sorts every batch big enough
@@ -208,22 +211,27 @@ OrderMode order_mode() {
 
 }  // namespace
 
-std::vector<uint32_t> coherent_order(const RayBatch& batch, const Box& bounds, float spread) {
+TraceOrder coherent_order(const RayBatch& batch, const Box& bounds, float spread) {
   const int64_t n = batch.count;
   const OrderMode mode = order_mode();
-  if (n < kFewestRays || n > int64_t(UINT32_MAX) || mode == OrderMode::kInput) return {};
+  TraceOrder out;
+  if (n < kFewestRays || n > int64_t(UINT32_MAX) || mode == OrderMode::kInput) return out;
   const RayKey key(bounds);
   int64_t width = 0;
   const Plan plan = mode == OrderMode::kSorted ? Plan::kSort : plan_order(batch, key, spread, width);
-  if (plan == Plan::kKeep) return {};
-  if (plan == Plan::kImageTiles) return image_tile_order(n, width);
-  std::vector<uint64_t> words(static_cast<size_t>(n));
-  for (int64_t i = 0; i < n; ++i)
-    words[size_t(i)] = uint64_t(key(batch.origins + 3 * i, batch.directions + 3 * i)) << 32 | uint64_t(i);
-  radix_sort(words);
-  std::vector<uint32_t> order(static_cast<size_t>(n));
-  for (int64_t i = 0; i < n; ++i) order[size_t(i)] = uint32_t(words[size_t(i)]);
-  return order;
+  if (plan == Plan::kIncoherent) {
+    out.packets = false;
+  } else if (plan == Plan::kImageTiles) {
+    out.positions = image_tile_order(n, width);
+  } else if (plan == Plan::kSort) {
+    std::vector<uint64_t> words(static_cast<size_t>(n));
+    for (int64_t i = 0; i < n; ++i)
+      words[size_t(i)] = uint64_t(key(batch.origins + 3 * i, batch.directions + 3 * i)) << 32 | uint64_t(i);
+    radix_sort(words);
+    out.positions.resize(static_cast<size_t>(n));
+    for (int64_t i = 0; i < n; ++i) out.positions[size_t(i)] = uint32_t(words[size_t(i)]);
+  }
+  return out;
 }
 
 }  // namespace sl

@@ -10,15 +10,26 @@
 #include <cstdint>
 #include <vector>
 
-#include "batch.h"
+#include "common.h"
+
+namespace sl {
+struct RayBatch;
+}
 
 namespace sl {
 
-// The positions of the batch's rays in the order they should be traced, or an empty vector
-// where the given order is kept: coherent already (most neighbours could share a packet) and
-// no image in row order, incoherent in any order (random rays), or too small to gain.
+struct TraceOrder {
+  // The positions of the batch's rays in the order they should be traced, or empty where the
+  // given order is kept: coherent already (most neighbours could share a packet) and no image
+  // in row order, incoherent in any order (random rays), or too small to gain.
+  std::vector<uint32_t> positions;
+  // False where neighbours would rarely share a packet in any order (random rays): the rays
+  // then go one at a time without trying (+0 to +1.6 % on random rays, in-process A/B).
+  bool packets = true;
+};
+
 // SIGHTLINE_RAY_ORDER=input in the environment keeps the given order (for A/B runs), =sorted
 // sorts every batch of 256 rays or more (for the fuzzer).
-std::vector<uint32_t> coherent_order(const RayBatch& batch, const Box& bounds, float spread);
+TraceOrder coherent_order(const RayBatch& batch, const Box& bounds, float spread);
 
 }  // namespace sl
