@@ -3,6 +3,7 @@
 same rays, counted by callgrind (exact and repeatable on a shared machine, where times move).
 
     python -m bench.instructions [--scenes balls:10000,city:10000] [--rays 20000] [--out FILE] [--keep DIR]
+    python -m bench.instructions --folders-only DIR [--scenes ...] [--rays N]   # for lib_ab, the probes
 
 For each scene and ray set of the benchmark (bench/rays.py) it counts the instructions inside
 sightline's sl_intersect / sl_occluded (the C API call on one thread: ray set-up, packets,
@@ -47,23 +48,18 @@ def measure(scene_specs, ray_count, keep=None):
     keep/<scene>-<rays> for callgrind runs by hand; else all is written to a temporary folder."""
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
-        for name, size in scene_specs:
-            scene = scenes.load(name, size)
-            for rs in rays.standard_sets(scene, ray_count):
-                folder = os.path.join(keep or tmp, f"{scene.label}-{rs.name}")
-                engines.write_scene(folder, scene.V, scene.T)
-                engines.write_rays(folder, rs)
-                query, n = rs.query, len(rs)
-                sl_collect = ["sl_intersect" if query == "intersect" else "sl_occluded"]
-                row = dict(scene=scene.label, rays=rs.name)
-                for alg in ("ta_b", "ta_b_single"):
-                    row[alg] = count_instructions([os.path.join(BIN, "trace"), folder, query, alg], sl_collect) / n
-                embree_collect = ["rtcIntersect1" if query == "intersect" else "rtcOccluded1"]
-                row["embree"] = count_instructions([os.path.join(BIN, "embree_bench"), folder, query, "1", "1", "1"],
-                                                   embree_collect) / n
-                rows.append(row)
-                print(f"  {row['scene']} {row['rays']}: {row['ta_b']:.0f} / {row['ta_b_single']:.0f} / "
-                      f"{row['embree']:.0f}", flush=True)
+        for folder, scene, rs in write_folders(scene_specs, ray_count, keep or tmp):
+            query, n = rs.query, len(rs)
+            sl_collect = ["sl_intersect" if query == "intersect" else "sl_occluded"]
+            row = dict(scene=scene.label, rays=rs.name)
+            for alg in ("ta_b", "ta_b_single"):
+                row[alg] = count_instructions([os.path.join(BIN, "trace"), folder, query, alg], sl_collect) / n
+            embree_collect = ["rtcIntersect1" if query == "intersect" else "rtcOccluded1"]
+            row["embree"] = count_instructions([os.path.join(BIN, "embree_bench"), folder, query, "1", "1", "1"],
+                                               embree_collect) / n
+            rows.append(row)
+            print(f"  {row['scene']} {row['rays']}: {row['ta_b']:.0f} / {row['ta_b_single']:.0f} / "
+                  f"{row['embree']:.0f}", flush=True)
     return rows
 
 
@@ -77,26 +73,48 @@ def table(rows, lanes):
     return "\n".join(lines)
 
 
+def parse_scenes(text):
+    specs = []
+    for item in text.split(","):
+        name, _, size = item.partition(":")
+        if name not in scenes.NAMES or not size.isdigit():
+            sys.exit(f"bad scene {item!r}: want name:triangles with name one of {', '.join(scenes.NAMES)}")
+        specs.append((name, int(size)))
+    return specs
+
+
+def write_folders(scene_specs, ray_count, root):
+    """Every ray set of the scenes as root/<scene>-<rays> folders; yields (folder, scene, ray set)."""
+    for name, size in scene_specs:
+        scene = scenes.load(name, size)
+        for rs in rays.standard_sets(scene, ray_count):
+            folder = os.path.join(root, f"{scene.label}-{rs.name}")
+            engines.write_scene(folder, scene.V, scene.T)
+            engines.write_rays(folder, rs)
+            yield folder, scene, rs
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--scenes", default=DEFAULT_SCENES, help="name:triangles, comma-separated")
     ap.add_argument("--rays", type=int, default=20_000, help="rays per set")
     ap.add_argument("--out", help="also write the table here")
     ap.add_argument("--keep", help="write the ray folders here (DIR/<scene>-<rays>) and keep them")
+    ap.add_argument("--folders-only", metavar="DIR",
+                    help="only write the ray folders to DIR (no callgrind), for build/bench/lib_ab and the probes")
     args = ap.parse_args(argv)
     if args.rays < 1:
         sys.exit(f"--rays must be at least 1, got {args.rays}")
+    specs = parse_scenes(args.scenes)
+    if args.folders_only:
+        for folder, _, rs in write_folders(specs, args.rays, args.folders_only):
+            print(folder, rs.query)
+        return
     if not shutil.which("valgrind"):
         sys.exit("valgrind is not installed: `make bench-instructions` installs it (Debian's valgrind)")
     for exe in ("trace", "embree_bench"):
         if not os.path.exists(os.path.join(BIN, exe)):
             sys.exit(f"build/bench/{exe} is missing: run `make bench-instructions`")
-    specs = []
-    for item in args.scenes.split(","):
-        name, _, size = item.partition(":")
-        if name not in scenes.NAMES or not size.isdigit():
-            sys.exit(f"bad scene {item!r}: want name:triangles with name one of {', '.join(scenes.NAMES)}")
-        specs.append((name, int(size)))
     import sightline_kd
     lanes = sightline_kd.packet_lanes()
     rows = measure(specs, args.rays, args.keep)

@@ -6,7 +6,7 @@ BENCH_CXX ?= g++
 BENCH_CXXFLAGS := -O2 -std=c++17 -Wall -Wextra -Wno-psabi
 MATPLOTLIB := matplotlib==3.9.2
 
-.PHONY: bench bench-quick bench-bake bench-settings bench-probe bench-build-probe bench-instructions bench-deps bench-harness bench-clean
+.PHONY: bench bench-quick bench-bake bench-settings bench-probe bench-build-probe bench-lib-ab bench-instructions bench-deps bench-harness bench-clean
 bench: setup extension bench-deps bench-harness
 	$(VPY) -m bench.run $(ARGS)
 
@@ -35,6 +35,13 @@ $(BENCH_BIN)/build_probe: bench/profile/build_probe.cpp $(NATIVE_SOURCES)
 	mkdir -p $(BENCH_BIN)
 	$(BENCH_CXX) -O2 -g -std=c++17 -fno-math-errno -fno-trapping-math -ffp-contract=off -Inative/include -Inative/src \
 		-o $@ bench/profile/build_probe.cpp $(wildcard native/src/*.cpp) -lpthread
+
+# In-process A/B of library builds on a benchmark folder (bench/profile/lib_ab.cpp):
+# `build/bench/lib_ab DIR occluded ta_b 7 /tmp/before.so /tmp/after.so`.
+bench-lib-ab: $(BENCH_BIN)/lib_ab
+$(BENCH_BIN)/lib_ab: bench/profile/lib_ab.cpp bench/embree_harness/rayio.h native/include/sightline_kd.h
+	mkdir -p $(BENCH_BIN)
+	$(BENCH_CXX) $(BENCH_CXXFLAGS) -Inative/include -o $@ $< -ldl
 
 # Instructions per ray against Embree's C API, counted by callgrind (Debian's valgrind, installed
 # when missing): `make bench-instructions ARGS="--scenes balls:10000 --rays 5000"`.

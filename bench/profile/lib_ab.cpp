@@ -1,0 +1,118 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// In-process A/B of sightline_kd builds: loads each library given (dlopen, so two builds of
+// the same library can sit side by side), builds its tree on one thread, then runs the same
+// query on each in turn, round after round, and prints the best thread-CPU Mrays/s of each and
+// its ratio to the first. Interleaving the rounds in one process lets the shared machine's
+// drift hit every build alike.
+//
+//   lib_ab DIR intersect|occluded ta_b|ta_a|ta_b_single ROUNDS LIB_A.so LIB_B.so ...
+//
+// DIR is a benchmark folder (V.f32 T.i32 O.f32 D.f32 tmin.f32 tmax.f32: bench/README.md).
+#include <dlfcn.h>
+#include <time.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <string>
+#include <vector>
+
+#include "../embree_harness/rayio.h"
+#include "sightline_kd.h"
+
+namespace {
+
+double thread_seconds() {
+  timespec ts;
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
+}
+
+struct Library {
+  decltype(&sl_build_options_default) options = nullptr;
+  decltype(&sl_tree_build) build = nullptr;
+  decltype(&sl_intersect) intersect = nullptr;
+  decltype(&sl_occluded) occluded = nullptr;
+  SlTree* tree = nullptr;
+  double best = 1e30;
+};
+
+template <class F>
+void resolve(void* handle, const char* name, F& out, const char* path) {
+  out = reinterpret_cast<F>(dlsym(handle, name));
+  if (!out) {
+    std::fprintf(stderr, "%s has no %s\n", path, name);
+    std::exit(2);
+  }
+}
+
+int algorithm_of(const char* name) {
+  if (!std::strcmp(name, "ta_b")) return SL_ALGORITHM_TA_B;
+  if (!std::strcmp(name, "ta_a")) return SL_ALGORITHM_TA_A;
+  if (!std::strcmp(name, "ta_b_single")) return SL_ALGORITHM_TA_B_SINGLE;
+  std::fprintf(stderr, "unknown algorithm %s (ta_b, ta_a, ta_b_single)\n", name);
+  std::exit(2);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc < 6) {
+    std::fprintf(stderr, "usage: %s DIR intersect|occluded ta_b|ta_a|ta_b_single ROUNDS LIB...\n", argv[0]);
+    return 2;
+  }
+  const std::string dir = argv[1], query = argv[2];
+  const int algorithm = algorithm_of(argv[3]);
+  const int rounds = std::atoi(argv[4]);
+  if (query != "intersect" && query != "occluded") {
+    std::fprintf(stderr, "query must be intersect or occluded, not %s\n", query.c_str());
+    return 2;
+  }
+  const RayFolder f = read_ray_folder(dir);
+  const auto &V = f.V, &O = f.O, &D = f.D, &tmin = f.tmin, &tmax = f.tmax;
+  const auto& T = f.T;
+  const int64_t n = int64_t(O.size() / 3);
+  const int64_t tmin_stride = tmin.size() == 1 ? 0 : 1, tmax_stride = tmax.size() == 1 ? 0 : 1;
+  std::vector<Library> libs;
+  for (int i = 5; i < argc; ++i) {
+    void* handle = dlopen(argv[i], RTLD_NOW | RTLD_LOCAL);
+    if (!handle) {
+      std::fprintf(stderr, "%s\n", dlerror());
+      return 2;
+    }
+    Library lib;
+    resolve(handle, "sl_build_options_default", lib.options, argv[i]);
+    resolve(handle, "sl_tree_build", lib.build, argv[i]);
+    resolve(handle, "sl_intersect", lib.intersect, argv[i]);
+    resolve(handle, "sl_occluded", lib.occluded, argv[i]);
+    SlBuildOptions options;
+    lib.options(&options);
+    options.threads = 1;
+    if (lib.build(V.data(), int64_t(V.size() / 3), T.data(), int64_t(T.size() / 3), &options, nullptr, &lib.tree)) {
+      std::fprintf(stderr, "%s: the build failed\n", argv[i]);
+      return 1;
+    }
+    libs.push_back(lib);
+  }
+  std::vector<float> t(n), u(n), v(n);
+  std::vector<int32_t> prim(n);
+  std::vector<uint8_t> occluded(n);
+  for (int r = 0; r < rounds; ++r)
+    for (Library& lib : libs) {
+      const double start = thread_seconds();
+      if (query == "intersect")
+        lib.intersect(lib.tree, n, O.data(), D.data(), tmin.data(), tmin_stride, tmax.data(), tmax_stride, algorithm, 1,
+                      t.data(), prim.data(), u.data(), v.data(), nullptr);
+      else
+        lib.occluded(lib.tree, n, O.data(), D.data(), tmin.data(), tmin_stride, tmax.data(), tmax_stride, algorithm, 1,
+                     occluded.data(), nullptr);
+      const double seconds = thread_seconds() - start;
+      if (seconds < lib.best) lib.best = seconds;
+    }
+  std::printf("%-28s", dir.substr(dir.find_last_of('/') + 1).c_str());
+  for (const Library& lib : libs) std::printf(" %.3f", double(n) / lib.best * 1e-6);
+  std::printf("  Mrays/s; ratios to the first:");
+  for (const Library& lib : libs) std::printf(" %.3f", libs[0].best / lib.best);
+  std::printf("\n");
+  return 0;
+}
