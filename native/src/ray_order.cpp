@@ -1,13 +1,13 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "ray_order.h"
 
-#include "batch.h"
-#include "packet.h"
-
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
+
+#include "batch.h"
+#include "packet.h"
 
 namespace sl {
 namespace {
@@ -15,24 +15,24 @@ namespace {
 constexpr int64_t kFewestRays = 256;  // below this few packets form whatever the order
 constexpr int64_t kSample = 1024;     // rays looked at to choose the order
 // The origin's grid, 256^3: a coarser one (64^3, two sort passes instead of three) traced
-// 1 to 3 % slower (neighbours share less cache), for a sort that is about 8 % of a shadow
-// ray's instructions.
+// 1 to 3 % slower (neighbours share less cache), a finer one (1024^3) no faster; the sort is
+// about 8 % of a shadow ray's instructions.
 constexpr int kGridBits = 8;
 constexpr uint32_t kCells = 1u << kGridBits;
 constexpr int kKeyBits = 5 + 3 * kGridBits;
 constexpr int kDigitBits = (kKeyBits + 2) / 3;  // three passes
 
+// The axis of d's largest component, as setup_ray picks it (ties to the later axis).
+int dominant_axis(const float* d) {
+  const float ax = std::fabs(d[0]), ay = std::fabs(d[1]), az = std::fabs(d[2]);
+  return ax > ay ? (ax > az ? 0 : 2) : (ay > az ? 1 : 2);
+}
+
 // True when two rays could share a packet (make_packet): no zero direction component, one
 // sign per axis, one dominant axis, slopes and origins close.
 bool could_share_packet(const float* oa, const float* da, const float* ob, const float* db, float spread) {
-  int major[2];
-  const float* d[2] = {da, db};
-  for (int r = 0; r < 2; ++r) {
-    const float ax = std::fabs(d[r][0]), ay = std::fabs(d[r][1]), az = std::fabs(d[r][2]);
-    major[r] = ax > ay ? (ax > az ? 0 : 2) : (ay > az ? 1 : 2);
-  }
-  if (major[0] != major[1]) return false;
-  const int kz = major[0];
+  const int kz = dominant_axis(da);
+  if (dominant_axis(db) != kz) return false;
   for (int k = 0; k < 3; ++k) {
     if (da[k] == 0.0f || db[k] == 0.0f || (da[k] > 0.0f) != (db[k] > 0.0f)) return false;
     if (!(std::fabs(oa[k] - ob[k]) <= spread)) return false;
@@ -88,8 +88,7 @@ struct RayKey {
       const uint32_t cell = x > 0.0f ? (x < float(kCells - 1) ? uint32_t(x) : kCells - 1) : 0u;
       code |= morton.spread[cell] << k;
     }
-    const float ax = std::fabs(d[0]), ay = std::fabs(d[1]), az = std::fabs(d[2]);
-    const uint32_t major = ax > ay ? (ax > az ? 0u : 2u) : (ay > az ? 1u : 2u);
+    const uint32_t major = uint32_t(dominant_axis(d));
     const uint32_t signs = uint32_t(d[0] > 0.0f) | uint32_t(d[1] > 0.0f) << 1 | uint32_t(d[2] > 0.0f) << 2;
     return signs << (3 * kGridBits + 2) | major << (3 * kGridBits) | code;
   }
