@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
+#include <memory>
 
 #include "batch.h"
 #include "packet.h"
@@ -71,48 +72,68 @@ struct MortonTable {
 // the scene box, finer than packets need (origins within 1/8 of the box).
 // Not-a-number and far-off origins are clamped into the grid; they only lose coherence.
 struct RayKey {
-  float lo[3], scale[3];
+  Float4 lo4{}, scale4{};
+  const Float4 last_cell4 = splat(float(kCells - 1));
   MortonTable morton;
 
   explicit RayKey(const Box& bounds) {
     for (int k = 0; k < 3; ++k) {
       const float extent = bounds.hi[k] - bounds.lo[k];
-      lo[k] = bounds.lo[k];
-      scale[k] = extent > 0.0f ? float(kCells) / extent : 0.0f;
+      lo4[k] = bounds.lo[k];
+      scale4[k] = extent > 0.0f ? float(kCells) / extent : 0.0f;
     }
   }
+  // Four-wide where it can be: the cells of the three axes at once (NaN and below the box go to
+  // cell 0, beyond it to the last), the signs as one mask.
   uint32_t operator()(const float* o, const float* d) const {
-    uint32_t code = 0;
-    for (int k = 0; k < 3; ++k) {
-      const float x = (o[k] - lo[k]) * scale[k];
-      const uint32_t cell = x > 0.0f ? (x < float(kCells - 1) ? uint32_t(x) : kCells - 1) : 0u;
-      code |= morton.spread[cell] << k;
-    }
+    const Float4 o4{o[0], o[1], o[2], 0.0f}, d4{d[0], d[1], d[2], 0.0f};
+    Float4 x = (o4 - lo4) * scale4;
+    x = select_lanes(x > Float4{}, x, Float4{});
+    x = select_lanes(x < last_cell4, x, last_cell4);
+    const Int4 cell = __builtin_convertvector(x, Int4);
+    const uint32_t code = morton.spread[cell[0]] | morton.spread[cell[1]] << 1 | morton.spread[cell[2]] << 2;
+    const uint32_t signs = lane_mask(d4 > Float4{}) & 7u;
     const uint32_t major = uint32_t(dominant_axis(d));
-    const uint32_t signs = uint32_t(d[0] > 0.0f) | uint32_t(d[1] > 0.0f) << 1 | uint32_t(d[2] > 0.0f) << 2;
     return signs << (3 * kGridBits + 2) | major << (3 * kGridBits) | code;
   }
 };
 
-// Stable LSD radix sort of 64-bit words on their key (the high half; the low half is a ray's
-// position): passes of kDigitBits; a pass whose digit is the same in every word is skipped.
-void radix_sort(std::vector<uint64_t>& words) {
-  const size_t n = words.size();
-  std::vector<uint64_t> other(n);
-  constexpr uint32_t kDigits = 1u << kDigitBits, kMask = kDigits - 1;
-  for (int shift = 32; shift < 32 + kKeyBits; shift += kDigitBits) {
-    uint32_t count[kDigits] = {};
-    for (uint64_t w : words) ++count[(w >> shift) & kMask];
-    if (count[(words[0] >> shift) & kMask] == n) continue;
+constexpr int kPasses = (kKeyBits + kDigitBits - 1) / kDigitBits;
+constexpr uint32_t kDigits = 1u << kDigitBits;
+constexpr uint32_t kDigitMask = kDigits - 1;
+inline uint32_t digit(uint64_t word, int pass) { return uint32_t(word >> (32 + pass * kDigitBits)) & kDigitMask; }
+
+// The positions of the rays [0, n) sorted by key (a stable LSD radix sort of 64-bit words, the
+// key above the position). Every pass's histogram is counted in the one pass that makes the
+// keys; a pass whose digit is the same in every word is skipped. The buffers are not
+// initialised: every slot is written before it is read.
+std::vector<uint32_t> sorted_positions(const RayBatch& batch, const RayKey& key) {
+  const size_t n = size_t(batch.count);
+  std::unique_ptr<uint64_t[]> words(new uint64_t[n]), other(new uint64_t[n]);
+  std::vector<uint32_t> count(size_t(kPasses) * kDigits);
+  for (size_t i = 0; i < n; ++i) {
+    const uint64_t w = uint64_t(key(batch.origins + 3 * i, batch.directions + 3 * i)) << 32 | uint64_t(i);
+    words[i] = w;
+    for (int p = 0; p < kPasses; ++p) ++count[size_t(p) * kDigits + digit(w, p)];
+  }
+  for (int p = 0; p < kPasses; ++p) {
+    uint32_t* c = count.data() + size_t(p) * kDigits;
+    if (c[digit(words[0], p)] == n) continue;
     uint32_t sum = 0;
-    for (uint32_t& c : count) {
-      const uint32_t here = c;
-      c = sum;
+    for (uint32_t d = 0; d < kDigits; ++d) {
+      const uint32_t here = c[d];
+      c[d] = sum;
       sum += here;
     }
-    for (uint64_t w : words) other[count[(w >> shift) & kMask]++] = w;
+    for (size_t i = 0; i < n; ++i) {
+      const uint64_t w = words[i];
+      other[c[digit(w, p)]++] = w;
+    }
     words.swap(other);
   }
+  std::vector<uint32_t> positions(n);
+  for (size_t i = 0; i < n; ++i) positions[i] = uint32_t(words[i]);
+  return positions;
 }
 
 // The L1 distance between rays i and i + 1 of the batch, origins and directions together.
@@ -223,12 +244,7 @@ TraceOrder coherent_order(const RayBatch& batch, const Box& bounds, float spread
   } else if (plan == Plan::kImageTiles) {
     out.positions = image_tile_order(n, width);
   } else if (plan == Plan::kSort) {
-    std::vector<uint64_t> words(static_cast<size_t>(n));
-    for (int64_t i = 0; i < n; ++i)
-      words[size_t(i)] = uint64_t(key(batch.origins + 3 * i, batch.directions + 3 * i)) << 32 | uint64_t(i);
-    radix_sort(words);
-    out.positions.resize(static_cast<size_t>(n));
-    for (int64_t i = 0; i < n; ++i) out.positions[size_t(i)] = uint32_t(words[size_t(i)]);
+    out.positions = sorted_positions(batch, key);
   }
   return out;
 }
