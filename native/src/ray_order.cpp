@@ -192,7 +192,7 @@ std::vector<uint32_t> image_tile_order(int64_t n, int64_t w) {
 //    in Python with the rays pre-ordered);
 //  - otherwise it is sorted when a sorted sample becomes coherent: rays from receivers all
 //    over a scene to one light do (neighbours head the same way), random rays do not (-9 % on
-//    balls-10k: a sort is about 20 ns a ray, and a small scene is in cache anyway); these keep
+//    balls-10k: a sort is about 17 ns a ray, and a small scene is in cache anyway); these keep
 //    their order and go one at a time.
 enum class Plan { kKeep, kIncoherent, kImageTiles, kSort };
 Plan plan_order(const RayBatch& batch, const RayKey& key, float spread, int64_t& width) {
