@@ -123,7 +123,7 @@ class EmbreexInSightlineOrder(Embreex):
 
     def __init__(self, robust=True):
         super().__init__(robust)
-        self._moved = {}
+        self._last = (None, None, None)  # (ray set, order, reordered copy or None)
 
     def build(self, V, T, share_with=None):
         if share_with is None or share_with.tree is None:
@@ -132,16 +132,17 @@ class EmbreexInSightlineOrder(Embreex):
         return super().build(V, T)
 
     def _order(self, rays):
-        key = id(rays)
-        if key not in self._moved:
+        # Kept for the last set only, and by the set itself, not its id(): a freed set's id can
+        # come back as the next scene's.
+        if self._last[0] is not rays:
             import copy
             order = self.order_tree.trace_order(rays.O, rays.D)
             moved = None
             if not np.array_equal(order, np.arange(len(order))):
                 moved = copy.copy(rays)
                 moved.O, moved.D = np.ascontiguousarray(rays.O[order]), np.ascontiguousarray(rays.D[order])
-            self._moved = {key: (order, moved)}
-        return self._moved[key]
+            self._last = (rays, order, moved)
+        return self._last[1:]
 
     def applies(self, rays):
         return self._order(rays)[1] is not None  # random rays keep their order
