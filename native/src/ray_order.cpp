@@ -23,11 +23,8 @@ constexpr uint32_t kCells = 1u << kGridBits;
 constexpr int kKeyBits = 5 + 3 * kGridBits;
 constexpr int kDigitBits = (kKeyBits + 2) / 3;  // three passes
 
-// The axis of d's largest component, as setup_ray picks it (ties to the later axis).
-int dominant_axis(const float* d) {
-  const float ax = std::fabs(d[0]), ay = std::fabs(d[1]), az = std::fabs(d[2]);
-  return ax > ay ? (ax > az ? 0 : 2) : (ay > az ? 1 : 2);
-}
+// The axis of d's largest component, as setup_ray picks it (triangle.h).
+int dominant_axis(const float* d) { return sl::dominant_axis(std::fabs(d[0]), std::fabs(d[1]), std::fabs(d[2])); }
 
 // True when two rays could share a packet (make_packet): no zero direction component, one
 // sign per axis, one dominant axis, slopes and origins close.

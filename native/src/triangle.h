@@ -63,6 +63,10 @@ inline double pow2(int e) {
   return x;
 }
 
+// The axis of the largest of |d|'s components ax, ay, az (ties go to the later axis): the
+// shear's kz here, and the packets' and ray order's shared rule (packet.h, ray_order.cpp).
+inline int dominant_axis(float ax, float ay, float az) { return ax > ay ? (ax > az ? 0 : 2) : (ay > az ? 1 : 2); }
+
 // False for a ray that can hit nothing: NaN or infinite origin, zero or NaN direction,
 // NaN bounds or tmin > tmax.
 //
@@ -112,8 +116,7 @@ inline bool setup_ray(Ray& r, const float* o, const float* d_in, float tmin, flo
   // origin 2.4e-38 from one split plane and 9e-38 from another, whose crossings both
   // underflowed to t = -0, skipped the cell between them and a triangle in it (tmin < 0).
   r.max_abs_o = max_f(abs_o[0], max_f(abs_o[1], abs_o[2])) + 0x1p-128f * r.max_abs_d;
-  const float ax = abs_d[0], ay = abs_d[1], az = abs_d[2];
-  const int kz = (ax > ay) ? (ax > az ? 0 : 2) : (ay > az ? 1 : 2);
+  const int kz = dominant_axis(abs_d[0], abs_d[1], abs_d[2]);
   static constexpr int kNextAxis[3] = {1, 2, 0};
   int kx = kNextAxis[kz], ky = kNextAxis[kx];
   if (d[kz] < 0.0f) {
