@@ -298,7 +298,7 @@ void check_sorted_batch(const Case& c, const SlTree* tree, const Batch reference
     tiled.tmax.push_back(c.tmax[c.per_ray_bounds ? i : 0]);
   }
   std::vector<int64_t> order(total);
-  const SlStatus s = sl_ray_order(tree, int64_t(total), tiled.origins.data(), tiled.directions.data(), order.data());
+  const SlStatus s = sl_ray_order(tree, int64_t(total), tiled.origins.data(), tiled.directions.data(), 1, order.data());
   if (s != SL_OK) fail(c, "sl_ray_order failed on valid input: " + status_text(s));
   std::vector<uint8_t> seen(total);
   for (int64_t i : order) {

@@ -88,11 +88,12 @@ void probe_queries(const Case& c, const SlTree* tree) {
   if (sl_occluded(tree, 0, o, d, lo, 1, hi, 1, 0, 1, occ.data(), nullptr) != SL_OK)
     fail(c, "sl_occluded refused an empty batch");
   std::vector<int64_t> order(count);
-  expect_refused(c, sl_ray_order(nullptr, n, o, d, order.data()), "sl_ray_order (tree NULL)");
-  expect_refused(c, sl_ray_order(tree, -1, o, d, order.data()), "sl_ray_order (ray_count -1)");
-  expect_refused(c, sl_ray_order(tree, n, nullptr, d, order.data()), "sl_ray_order (origins NULL)");
-  expect_refused(c, sl_ray_order(tree, n, o, d, nullptr), "sl_ray_order (out_order NULL)");
-  if (sl_ray_order(tree, 0, o, d, order.data()) != SL_OK) fail(c, "sl_ray_order refused an empty batch");
+  expect_refused(c, sl_ray_order(nullptr, n, o, d, 1, order.data()), "sl_ray_order (tree NULL)");
+  expect_refused(c, sl_ray_order(tree, -1, o, d, 1, order.data()), "sl_ray_order (ray_count -1)");
+  expect_refused(c, sl_ray_order(tree, n, nullptr, d, 1, order.data()), "sl_ray_order (origins NULL)");
+  expect_refused(c, sl_ray_order(tree, n, o, d, 1, nullptr), "sl_ray_order (out_order NULL)");
+  expect_refused(c, sl_ray_order(tree, n, o, d, -1, order.data()), "sl_ray_order (threads -1)");
+  if (sl_ray_order(tree, 0, o, d, 1, order.data()) != SL_OK) fail(c, "sl_ray_order refused an empty batch");
   SlTreeStats s;
   expect_refused(c, sl_tree_stats(nullptr, &s), "sl_tree_stats (tree NULL)");
   expect_refused(c, sl_tree_stats(tree, nullptr), "sl_tree_stats (out NULL)");

@@ -127,10 +127,12 @@ SL_API SlStatus sl_occluded(const SlTree* tree, int64_t ray_count,
  * is the batch position of the i-th ray traced; 0, 1, 2, ... where the batch keeps its order.
  * A batch whose neighbouring rays could not share a packet is traced in an order of its own
  * when sorting makes them coherent (rays from scattered surface points to one light); the
- * answers do not depend on the order. For measurement and tests. */
+ * answers do not depend on the order. The order is made on up to `threads` threads (0 = all
+ * cores), as sl_intersect and sl_occluded make it, and is the same for any number. For
+ * measurement and tests. */
 SL_API SlStatus sl_ray_order(const SlTree* tree, int64_t ray_count,
                              const float* origins, const float* directions,
-                             int64_t* out_order);
+                             int32_t threads, int64_t* out_order);
 
 #ifdef __cplusplus
 }

@@ -6,7 +6,6 @@
 #include <cstdlib>
 #include <cstring>
 #include <system_error>
-#include <thread>
 #include <vector>
 
 #include "packet.h"
@@ -17,12 +16,20 @@ namespace {
 
 constexpr int64_t kChunk = 1024;
 
-// Runs `body(begin, end)` over [0, count) in chunks on up to `threads` threads.
+// The threads for a batch of `count` rays: no more than there are chunks.
+int team_size(int64_t count, int threads) {
+  return int(std::max<int64_t>(1, std::min<int64_t>(threads, (count + kChunk - 1) / kChunk)));
+}
+
+// Runs on up to `threads` threads: first they lay out the batch's order together, then run
+// `body(begin, end)` over the positions [0, count) of that order in chunks taken from a
+// counter. False when cancelled.
 template <class Body>
-bool parallel_chunks(int64_t count, int threads, SlProgress* progress, Body body) {
+bool parallel_chunks(int64_t count, int threads, RayOrdering& ordering, SlProgress* progress, Body body) {
   std::atomic<int64_t> next{0};
   std::atomic<bool> cancelled{false};
-  auto worker = [&] {
+  run_team(threads, [&](Team& team) {
+    ordering.lay_out(team);
     for (;;) {
       if (progress && __atomic_load_n(&progress->cancel, __ATOMIC_RELAXED)) {
         cancelled = true;
@@ -34,20 +41,7 @@ bool parallel_chunks(int64_t count, int threads, SlProgress* progress, Body body
       body(begin, end);
       if (progress) __atomic_fetch_add(&progress->done, end - begin, __ATOMIC_RELAXED);
     }
-  };
-  const int64_t chunks = (count + kChunk - 1) / kChunk;
-  int n = int(std::min<int64_t>(threads, chunks));
-  std::vector<std::thread> pool;
-  pool.reserve(size_t(n > 1 ? n - 1 : 0));  // may throw, but before any thread runs
-  for (int i = 1; i < n; ++i) {
-    try {
-      pool.emplace_back(worker);
-    } catch (...) {
-      break;  // fewer threads than asked (no thread to be had): the others share the work
-    }
-  }
-  worker();
-  for (auto& th : pool) th.join();
+  });
   return !cancelled;
 }
 
@@ -161,29 +155,38 @@ int packet_lanes() {
   return lanes;
 }
 
-TraceOrder trace_order(const Tree& tree, const RayBatch& batch) {
-  return coherent_order(batch, tree.bounds, packet_spread(tree));
+TraceOrder trace_order(const Tree& tree, const RayBatch& batch, int threads) {
+  return coherent_order(batch, tree.bounds, packet_spread(tree), team_size(batch.count, threads));
 }
 
-bool run_intersect(const Tree& tree, const RayBatch& batch, const HitOutputs& out, int threads, SlProgress* progress) {
+namespace {
+
+// A whole batch: its order laid out and its rays traced by one team of threads, each ray's
+// answer handed to write(i, query).
+template <class Query, class Write>
+bool run_batch(const Tree& tree, const RayBatch& batch, int threads, SlProgress* progress, Write write) {
   const float spread = packet_spread(tree);
-  const TraceOrder order = trace_order(tree, batch);
-  return parallel_chunks(batch.count, threads, progress, [&](int64_t begin, int64_t end) {
-    run_rays<ClosestHit>(tree, batch, order, begin, end, spread, [&](int64_t i, const ClosestHit& q) {
-      out.t[i] = q.prim >= 0 ? q.t_user : kInf;
-      out.prim[i] = q.prim;
-      if (out.u) out.u[i] = q.prim >= 0 ? q.u : 0.0f;
-      if (out.v) out.v[i] = q.prim >= 0 ? q.v : 0.0f;
-    });
+  const int members = team_size(batch.count, threads);
+  RayOrdering ordering(batch, tree.bounds, spread, members);
+  return parallel_chunks(batch.count, members, ordering, progress, [&](int64_t begin, int64_t end) {
+    run_rays<Query>(tree, batch, ordering.order(), begin, end, spread, write);
+  });
+}
+
+}  // namespace
+
+bool run_intersect(const Tree& tree, const RayBatch& batch, const HitOutputs& out, int threads, SlProgress* progress) {
+  return run_batch<ClosestHit>(tree, batch, threads, progress, [&](int64_t i, const ClosestHit& q) {
+    out.t[i] = q.prim >= 0 ? q.t_user : kInf;
+    out.prim[i] = q.prim;
+    if (out.u) out.u[i] = q.prim >= 0 ? q.u : 0.0f;
+    if (out.v) out.v[i] = q.prim >= 0 ? q.v : 0.0f;
   });
 }
 
 bool run_occluded(const Tree& tree, const RayBatch& batch, uint8_t* out, int threads, SlProgress* progress) {
-  const float spread = packet_spread(tree);
-  const TraceOrder order = trace_order(tree, batch);
-  return parallel_chunks(batch.count, threads, progress, [&](int64_t begin, int64_t end) {
-    run_rays<AnyHit>(tree, batch, order, begin, end, spread, [&](int64_t i, const AnyHit& q) { out[i] = q.hit ? 1 : 0; });
-  });
+  return run_batch<AnyHit>(tree, batch, threads, progress,
+                           [&](int64_t i, const AnyHit& q) { out[i] = q.hit ? 1 : 0; });
 }
 
 }  // namespace sl

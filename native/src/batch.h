@@ -33,8 +33,9 @@ struct HitOutputs {
 int packet_lanes();
 
 // The order run_intersect and run_occluded trace the batch in, and whether they try packets
-// (ray_order.h). Uses count, origins and directions only.
-TraceOrder trace_order(const Tree& tree, const RayBatch& batch);
+// (ray_order.h), made on up to `threads` threads: the same for any number. Uses count,
+// origins and directions only.
+TraceOrder trace_order(const Tree& tree, const RayBatch& batch, int threads);
 
 // Both return false when cancelled. They throw std::bad_alloc / std::system_error only if
 // not even one thread can be had.

@@ -211,14 +211,15 @@ SlStatus sl_occluded(const SlTree* tree, int64_t ray_count, const float* origins
 }
 
 SlStatus sl_ray_order(const SlTree* tree, int64_t ray_count, const float* origins, const float* directions,
-                      int64_t* out_order) {
+                      int32_t threads, int64_t* out_order) {
   if (!tree) return fail(SL_ERROR_INVALID_ARGUMENT, "tree is NULL");
   if (ray_count < 0) return fail(SL_ERROR_INVALID_ARGUMENT, "ray_count must be >= 0");
   if (ray_count > 0 && (!origins || !directions || !out_order))
     return fail(SL_ERROR_INVALID_ARGUMENT, "origins, directions and out_order must not be NULL");
+  if (threads < 0) return fail(SL_ERROR_INVALID_ARGUMENT, "threads must be >= 0 (0 = all cores)");
   return guarded("sl_ray_order", [&] {
     const sl::RayBatch batch{ray_count, origins, directions, nullptr, 0, nullptr, 0, SL_ALGORITHM_TA_B};
-    const std::vector<uint32_t> order = sl::trace_order(tree->tree, batch).positions;
+    const std::vector<uint32_t> order = sl::trace_order(tree->tree, batch, resolve_threads(threads)).positions;
     for (int64_t i = 0; i < ray_count; ++i) out_order[i] = order.empty() ? i : int64_t(order[size_t(i)]);
     return SL_OK;
   });

@@ -100,38 +100,88 @@ constexpr uint32_t kDigits = 1u << kDigitBits;
 constexpr uint32_t kDigitMask = kDigits - 1;
 inline uint32_t digit(uint64_t word, int pass) { return uint32_t(word >> (32 + pass * kDigitBits)) & kDigitMask; }
 
-// The positions of the rays [0, n) sorted by key (a stable LSD radix sort of 64-bit words, the
-// key above the position). Every pass's histogram is counted in the one pass that makes the
-// keys; a pass whose digit is the same in every word is skipped. The buffers are not
+// Stable LSD radix sort of 64-bit words (the key above the ray's position), shared by a team:
+// each member makes the keys of its block of rays and counts their digits for every pass; a
+// pass whose digit is the same in every word is skipped; each pass scatters every member's
+// block in rank order, so the order is the same for any team size. The buffers are not
 // initialised: every slot is written before it is read.
-std::vector<uint32_t> sorted_positions(const RayBatch& batch, const RayKey& key) {
-  const size_t n = size_t(batch.count);
-  std::unique_ptr<uint64_t[]> words(new uint64_t[n]), other(new uint64_t[n]);
-  std::vector<uint32_t> count(size_t(kPasses) * kDigits);
-  for (size_t i = 0; i < n; ++i) {
-    const uint64_t w = uint64_t(key(batch.origins + 3 * i, batch.directions + 3 * i)) << 32 | uint64_t(i);
-    words[i] = w;
-    for (int p = 0; p < kPasses; ++p) ++count[size_t(p) * kDigits + digit(w, p)];
+struct RadixSort {
+  const RayBatch& batch;
+  const RayKey& key;
+  std::unique_ptr<uint64_t[]> words, other;
+  std::vector<uint32_t> counts;  // per member, per pass, per digit
+
+  RadixSort(const RayBatch& b, const RayKey& k, int members)
+      : batch(b),
+        key(k),
+        words(new uint64_t[size_t(b.count)]),
+        other(new uint64_t[size_t(b.count)]),
+        counts(size_t(members) * kPasses * kDigits) {}
+
+  uint32_t* counts_of(int member, int pass) { return counts.data() + (size_t(member) * kPasses + pass) * kDigits; }
+
+  void count_digits(const uint64_t* w, int64_t begin, int64_t end, int member, int pass) {
+    uint32_t* c = counts_of(member, pass);
+    std::fill(c, c + kDigits, 0u);
+    for (int64_t i = begin; i < end; ++i) ++c[digit(w[i], pass)];
   }
-  for (int p = 0; p < kPasses; ++p) {
-    uint32_t* c = count.data() + size_t(p) * kDigits;
-    if (c[digit(words[0], p)] == n) continue;
-    uint32_t sum = 0;
-    for (uint32_t d = 0; d < kDigits; ++d) {
-      const uint32_t here = c[d];
-      c[d] = sum;
-      sum += here;
+
+  // Every member calls it; returns after a sync, with the batch's positions in `positions`.
+  void run(Team& team, uint32_t* positions) {
+    const int64_t n = batch.count, begin = team.begin(n), end = team.end(n);
+    const int me = team.rank();
+    uint64_t* src = words.get();
+    uint64_t* dst = other.get();
+    std::fill(counts_of(me, 0), counts_of(me, 0) + kPasses * kDigits, 0u);
+    for (int64_t i = begin; i < end; ++i) {
+      const uint64_t w = uint64_t(key(batch.origins + 3 * i, batch.directions + 3 * i)) << 32 | uint64_t(i);
+      src[i] = w;
+      for (int p = 0; p < kPasses; ++p) ++counts_of(me, p)[digit(w, p)];
     }
-    for (size_t i = 0; i < n; ++i) {
-      const uint64_t w = words[i];
-      other[c[digit(w, p)]++] = w;
+    team.sync();
+    // Decided before any member recounts (below): these counts are then still every block's.
+    bool skip[kPasses];
+    for (int p = 0; p < kPasses; ++p) {
+      skip[p] = false;
+      for (uint32_t d = 0; d < kDigits && !skip[p]; ++d) {
+        int64_t total = 0;
+        for (int m = 0; m < team.size(); ++m) total += counts_of(m, p)[d];
+        skip[p] = total == n;
+      }
     }
-    words.swap(other);
+    bool moved = false;
+    for (int p = 0; p < kPasses; ++p) {
+      if (skip[p]) continue;
+      if (moved && team.size() > 1) {  // the blocks hold other words now (one block: the same)
+        count_digits(src, begin, end, me, p);
+        team.sync();
+      }
+      // This block's first slot per digit: every word of a lower digit, then this digit's
+      // words in the blocks before this one.
+      uint32_t start[kDigits];
+      uint32_t lower = 0;
+      for (uint32_t d = 0; d < kDigits; ++d) {
+        uint32_t all = 0, earlier = 0;
+        for (int m = 0; m < team.size(); ++m) {
+          const uint32_t c = counts_of(m, p)[d];
+          all += c;
+          earlier += m < me ? c : 0u;
+        }
+        start[d] = lower + earlier;
+        lower += all;
+      }
+      for (int64_t i = begin; i < end; ++i) {
+        const uint64_t w = src[i];
+        dst[start[digit(w, p)]++] = w;
+      }
+      team.sync();
+      std::swap(src, dst);
+      moved = true;
+    }
+    for (int64_t i = begin; i < end; ++i) positions[i] = uint32_t(src[i]);
+    team.sync();
   }
-  std::vector<uint32_t> positions(n);
-  for (size_t i = 0; i < n; ++i) positions[i] = uint32_t(words[i]);
-  return positions;
-}
+};
 
 // The L1 distance between rays i and i + 1 of the batch, origins and directions together.
 float ray_step(const RayBatch& b, int64_t i) {
@@ -163,24 +213,27 @@ int64_t image_width(const RayBatch& b) {
   return w;
 }
 
-// Tile order for an image `w` rays wide: 8x8 tiles in row order, each in Morton order, so a
-// packet of eight covers a 4x2 block of pixels, not a strip of one row; then the right margin
-// (w mod 8 columns) and the last rows (and a partial one) in row order.
-std::vector<uint32_t> image_tile_order(int64_t n, int64_t w) {
-  std::vector<uint32_t> order;
-  order.reserve(size_t(n));
-  const int64_t rows = n / w, tiles_x = w / 8, tiles_y = rows / 8;
-  for (int64_t ty = 0; ty < tiles_y; ++ty)
-    for (int64_t tx = 0; tx < tiles_x; ++tx)
-      for (uint32_t t = 0; t < 64; ++t) {  // x in the even bits of t, y in the odd ones
-        const uint32_t x = (t & 1u) | ((t >> 1) & 2u) | ((t >> 2) & 4u);
-        const uint32_t y = ((t >> 1) & 1u) | ((t >> 2) & 2u) | ((t >> 3) & 4u);
-        order.push_back(uint32_t((8 * ty + y) * w + 8 * tx + x));
-      }
-  for (int64_t y = 0; y < 8 * tiles_y; ++y)
-    for (int64_t x = 8 * tiles_x; x < w; ++x) order.push_back(uint32_t(y * w + x));
-  for (int64_t i = 8 * tiles_y * w; i < n; ++i) order.push_back(uint32_t(i));
-  return order;
+// Tile order for an image `w` rays wide, written into positions[0, n) by a team (each member
+// its share of the tiles): 8x8 tiles in row order, each in Morton order, so a packet of eight
+// covers a 4x2 block of pixels, not a strip of one row; then the right margin (w mod 8 columns)
+// and the last rows (and a partial one) in row order, by the last member. Returns after a sync.
+void image_tile_order(Team& team, int64_t n, int64_t w, uint32_t* positions) {
+  const int64_t rows = n / w, tiles_x = w / 8, tiles_y = rows / 8, tiles = tiles_x * tiles_y;
+  for (int64_t tile = team.begin(tiles); tile < team.end(tiles); ++tile) {
+    const int64_t ty = tile / tiles_x, tx = tile % tiles_x;
+    for (uint32_t t = 0; t < 64; ++t) {  // x in the even bits of t, y in the odd ones
+      const uint32_t x = (t & 1u) | ((t >> 1) & 2u) | ((t >> 2) & 4u);
+      const uint32_t y = ((t >> 1) & 1u) | ((t >> 2) & 2u) | ((t >> 3) & 4u);
+      positions[64 * tile + t] = uint32_t((8 * ty + y) * w + 8 * tx + x);
+    }
+  }
+  if (team.rank() == team.size() - 1) {
+    uint32_t* out = positions + 64 * tiles;
+    for (int64_t y = 0; y < 8 * tiles_y; ++y)
+      for (int64_t x = 8 * tiles_x; x < w; ++x) *out++ = uint32_t(y * w + x);
+    for (int64_t i = 8 * tiles_y * w; i < n; ++i) *out++ = uint32_t(i);
+  }
+  team.sync();
 }
 
 // How a batch is ordered, from an even sample:
@@ -228,22 +281,37 @@ OrderMode order_mode() {
 
 }  // namespace
 
-TraceOrder coherent_order(const RayBatch& batch, const Box& bounds, float spread) {
+struct RayOrdering::Job {
+  Plan plan = Plan::kKeep;
+  int64_t width = 0;
+  RayKey key;
+  std::unique_ptr<RadixSort> sort;
+  Job(const Box& bounds) : key(bounds) {}
+};
+
+RayOrdering::RayOrdering(const RayBatch& batch, const Box& bounds, float spread, int members) : batch_(batch) {
   const int64_t n = batch.count;
   const OrderMode mode = order_mode();
-  TraceOrder out;
-  if (n < kFewestRays || n > int64_t(UINT32_MAX) || mode == OrderMode::kInput) return out;
-  const RayKey key(bounds);
-  int64_t width = 0;
-  const Plan plan = mode == OrderMode::kSorted ? Plan::kSort : plan_order(batch, key, spread, width);
-  if (plan == Plan::kIncoherent) {
-    out.packets = false;
-  } else if (plan == Plan::kImageTiles) {
-    out.positions = image_tile_order(n, width);
-  } else if (plan == Plan::kSort) {
-    out.positions = sorted_positions(batch, key);
-  }
-  return out;
+  if (n < kFewestRays || n > int64_t(UINT32_MAX) || mode == OrderMode::kInput) return;
+  job_.reset(new Job(bounds));
+  job_->plan = mode == OrderMode::kSorted ? Plan::kSort : plan_order(batch, job_->key, spread, job_->width);
+  if (job_->plan == Plan::kIncoherent) order_.packets = false;
+  if (job_->plan == Plan::kImageTiles || job_->plan == Plan::kSort) order_.positions.resize(size_t(n));
+  if (job_->plan == Plan::kSort) job_->sort.reset(new RadixSort(batch, job_->key, std::max(1, members)));
+}
+
+RayOrdering::~RayOrdering() = default;
+
+void RayOrdering::lay_out(Team& team) {
+  if (!job_) return;
+  if (job_->plan == Plan::kImageTiles) image_tile_order(team, batch_.count, job_->width, order_.positions.data());
+  if (job_->plan == Plan::kSort) job_->sort->run(team, order_.positions.data());
+}
+
+TraceOrder coherent_order(const RayBatch& batch, const Box& bounds, float spread, int threads) {
+  RayOrdering ordering(batch, bounds, spread, threads);
+  run_team(threads, [&](Team& team) { ordering.lay_out(team); });
+  return ordering.take();
 }
 
 }  // namespace sl

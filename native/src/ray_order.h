@@ -8,9 +8,11 @@
 // but the time.
 #pragma once
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 #include "common.h"
+#include "team.h"
 
 namespace sl {
 struct RayBatch;
@@ -28,8 +30,33 @@ struct TraceOrder {
   bool packets = true;
 };
 
-// SIGHTLINE_RAY_ORDER=input in the environment keeps the given order (for A/B runs), =sorted
-// sorts every batch of 256 rays or more (for the fuzzer).
-TraceOrder coherent_order(const RayBatch& batch, const Box& bounds, float spread);
+// The order of one batch. The constructor chooses it from a sample of the rays (serial, and
+// cheap) and allocates what it needs; lay_out then makes it with a team of threads (a sort of
+// 50k rays takes about a millisecond on one), so the threads that trace the batch sort it
+// first. SIGHTLINE_RAY_ORDER=input in the environment keeps the given order (for A/B runs),
+// =sorted sorts every batch of 256 rays or more (for the fuzzer).
+class RayOrdering {
+ public:
+  // `members`: the most members lay_out may be called by.
+  RayOrdering(const RayBatch& batch, const Box& bounds, float spread, int members);
+  ~RayOrdering();
+  RayOrdering(const RayOrdering&) = delete;
+  RayOrdering& operator=(const RayOrdering&) = delete;
+
+  // Every member of the team calls it; it returns after a sync, with order() complete.
+  // Does not throw.
+  void lay_out(Team& team);
+  const TraceOrder& order() const { return order_; }
+  TraceOrder take() { return std::move(order_); }
+
+ private:
+  struct Job;
+  const RayBatch& batch_;
+  TraceOrder order_;
+  std::unique_ptr<Job> job_;  // null where the batch keeps its order
+};
+
+// The same in one call, on up to `threads` threads.
+TraceOrder coherent_order(const RayBatch& batch, const Box& bounds, float spread, int threads);
 
 }  // namespace sl

@@ -138,6 +138,32 @@ def test_a_permuted_batch_gives_permuted_answers():
     assert np.array_equal(tree.occluded(O, D, tmin=1e-4, tmax=tmax)[p], tree.occluded(O[p], D[p], tmin=1e-4, tmax=tmax[p]))
 
 
+@pytest.mark.parametrize("kind", ["shadow", "camera"])
+def test_the_order_is_the_same_for_any_thread_count(kind):
+    """The threads that trace a batch make its order together first (a radix sort whose
+    passes each thread does for its block of rays, or the tiles shared out): the order, and so
+    every answer, is the one a single thread makes. 20,001 rays are 20 chunks of 1024, so 7
+    threads make a team of 7 with blocks of unequal size."""
+    if kind == "shadow":
+        boxes, V, T, O, D = shadow_batch(10001, seed=15)
+        O, D = O[:20001], D[:20001]
+    else:
+        boxes, V, T = nk_city.city()
+        O, D = camera(157, 128)  # 20,096 rays: 19 by 16 tiles, a 5-column margin
+    tree = sk.KDTree(V, T)
+    one = assert_reordered(tree, O, D) if kind == "camera" else tree.trace_order(O, D, threads=1)
+    assert not np.array_equal(one, np.arange(len(O))) and np.array_equal(np.sort(one), np.arange(len(O)))
+    for threads in (1, 2, 3, 7):
+        assert np.array_equal(tree.trace_order(O, D, threads=threads), one), f"{threads} threads"
+    ref = tree.intersect(O, D, threads=1)
+    for threads in (2, 3, 7):
+        hits = tree.intersect(O, D, threads=threads)
+        assert hits.t.tobytes() == ref.t.tobytes() and hits.prim.tobytes() == ref.prim.tobytes(), f"{threads} threads"
+        assert np.array_equal(tree.occluded(O, D, tmax=0.5, threads=threads), tree.occluded(O, D, tmax=0.5, threads=1))
+    with pytest.raises(ValueError, match="threads"):
+        tree.trace_order(O, D, threads=-1)
+
+
 def test_odd_rays_in_a_reordered_batch():
     """Rays the sort key clamps or cannot order (origins far outside the scene, not-a-number,
     zero and infinite directions) mixed into a reordered batch: no crash, and each ray gets the

@@ -112,7 +112,7 @@ def _declare(lib):
                                f32p, i32p, f32p, f32p, progress_p]),
         "sl_occluded": (i32, [tree_p, i64, f32p, f32p, f32p, i64, f32p, i64, i32, i32,
                               u8p, progress_p]),
-        "sl_ray_order": (i32, [tree_p, i64, f32p, f32p, ctypes.POINTER(i64)]),
+        "sl_ray_order": (i32, [tree_p, i64, f32p, f32p, i32, ctypes.POINTER(i64)]),
     }
     for name, (restype, argtypes) in signatures.items():
         fn = getattr(lib, name)

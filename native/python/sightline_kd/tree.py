@@ -233,16 +233,18 @@ class KDTree:
                                           progress_ref))
         return Hits(t, prim, u, v)
 
-    def trace_order(self, origins, directions):
+    def trace_order(self, origins, directions, threads=None):
         """The order intersect and occluded trace these rays in: the batch positions, int64, one
         per ray (0, 1, 2, ... where the batch keeps its order). A batch whose neighbours could
         not share a packet is sorted when that makes them coherent (shadow rays from scattered
-        surface points); the answers do not depend on it. For measurement and tests."""
+        surface points); the answers do not depend on it. Made on `threads` threads as the
+        queries make it, and the same for any number. For measurement and tests."""
         handle = self._live_handle()
-        o, d, *_ = self._rays(origins, directions, 0.0, np.inf, "ta_b", None)
+        o, d, *_, nthreads = self._rays(origins, directions, 0.0, np.inf, "ta_b", threads)
         out = np.empty(len(o), np.int64)
         f = ctypes.c_float
-        _raise_for(self._lib.sl_ray_order(handle, len(o), pointer(o, f), pointer(d, f), pointer(out, ctypes.c_int64)))
+        _raise_for(self._lib.sl_ray_order(handle, len(o), pointer(o, f), pointer(d, f), nthreads,
+                                          pointer(out, ctypes.c_int64)))
         return out
 
     def occluded(self, origins, directions, tmin=0.0, tmax=np.inf, algorithm="ta_b", threads=None,
