@@ -11,6 +11,9 @@ BUILD := build/native
 LIBDIR := native/python/sightline_kd/lib
 LIB := $(LIBDIR)/libsightline_kd.so
 NATIVE_SOURCES := $(wildcard native/src/*.cpp native/src/*.h native/include/*.h) native/CMakeLists.txt
+# The test driver (native/driver/), built for Linux, Windows and ThreadSanitizer.
+DRIVER_SOURCES := $(wildcard native/driver/*.cpp native/driver/*.h) native/driver/CMakeLists.txt \
+	native/include/sightline_kd.h
 JOBS ?= $(shell nproc 2>/dev/null || echo 2)
 
 # Python 3.13 for the bpy 5.3 run: the pyenv shim fails unless PYENV_VERSION is set, so try the

@@ -1,7 +1,8 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 # Robustness: `make check-native` (the native tests against an ASan+UBSan build of the library,
-# and the fuzz corpus replayed), `make fuzz` (libFuzzer for FUZZ_SECONDS, prints its figures)
-# and `make fuzz-ci` (a short session, part of `make test`).
+# and the fuzz corpus replayed), `make check-threads` (the test driver's corpus on 1, 2 and all
+# threads against a ThreadSanitizer build), `make fuzz` (libFuzzer for FUZZ_SECONDS, prints its
+# figures) and `make fuzz-ci` (a short session, part of `make test`).
 
 FUZZ_CXX ?= clang++
 FUZZ_SECONDS ?= 60
@@ -29,9 +30,9 @@ SAN_ENV = LD_PRELOAD="$$($(SAN_CXX) -print-file-name=libasan.so) $$($(SAN_CXX) -
   SIGHTLINE_KD_LIBRARY=$(abspath $(SAN_LIB)) SIGHTLINE_SANITIZED=1
 
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
-TEST_TARGETS += check-native fuzz-ci
+TEST_TARGETS += check-native check-threads fuzz-ci
 
-.PHONY: check-native fuzz fuzz-ci fuzz-regress fuzz-merge fuzz-seeds fuzz-tools
+.PHONY: check-native check-threads fuzz fuzz-ci fuzz-regress fuzz-merge fuzz-seeds fuzz-tools
 
 # clang and its runtimes (libFuzzer, ASan) from Debian, only when missing.
 fuzz-tools:
@@ -84,3 +85,26 @@ check-native: venv $(SAN_LIB) $(FUZZ_BIN)
 	$(SAN_ENV) $(VPY) -m pytest -q -p no:cacheprovider $(SAN_TESTS) || status=1; \
 	$(MAKE) --no-print-directory fuzz-regress || status=1; \
 	exit $$status
+
+# ThreadSanitizer (g++'s libtsan): the library and the test driver (native/driver), which
+# compares every corpus case on 2 and on all threads with 1 thread. Twice: once as the library
+# orders batches, once with every batch of 256 rays or more sorted, so the threads' shared sort
+# (native/src/team.h, ray_order.cpp) meets every case. Any report fails the target.
+TSAN_BUILD := build/native-tsan
+TSAN_LIB := $(TSAN_BUILD)/libsightline_kd.so
+TSAN_DRIVER := build/driver-tsan/sl_driver
+TSAN_ENV := TSAN_OPTIONS=halt_on_error=1:exitcode=66
+$(TSAN_LIB): $(NATIVE_SOURCES)
+	cmake -S native -B $(TSAN_BUILD) -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_COMPILER=$(SAN_CXX) \
+	  -DSIGHTLINE_SANITIZE_THREADS=ON >/dev/null
+	cmake --build $(TSAN_BUILD) -j $(JOBS)
+$(TSAN_DRIVER): $(DRIVER_SOURCES)
+	cmake -S native/driver -B build/driver-tsan -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_COMPILER=$(SAN_CXX) \
+	  -DCMAKE_CXX_FLAGS=-fsanitize=thread >/dev/null
+	cmake --build build/driver-tsan -j $(JOBS)
+check-threads: $(TSAN_LIB) $(TSAN_DRIVER)
+	@set -e; for order in auto sorted; do \
+	  log=$(TSAN_BUILD)/driver-$$order.log; \
+	  SIGHTLINE_RAY_ORDER=$$order $(TSAN_ENV) $(TSAN_DRIVER) run $(TSAN_LIB) $(TSAN_BUILD)/$$order.bin >$$log 2>&1 || { \
+	    grep -m1 -A30 -E 'ThreadSanitizer|FAIL' $$log; echo "check-threads: FAILED (log: $$log)"; exit 1; }; \
+	  echo "check-threads: ray order $$order: $$(tail -n 1 $$log), no ThreadSanitizer report"; done

@@ -10,8 +10,6 @@
 WIN_BUILD := build/windows
 WIN_DLL := $(WIN_BUILD)/sightline_kd.dll
 WIN_TOOLCHAIN := native/toolchains/mingw-w64-x86_64.cmake
-DRIVER_SOURCES := $(wildcard native/driver/*.cpp native/driver/*.h) native/driver/CMakeLists.txt \
-	native/include/sightline_kd.h
 DRIVER_LINUX := build/driver-linux/sl_driver
 DRIVER_WINDOWS := build/driver-windows/sl_driver.exe
 WINDOWS_TEST_OUT := build/windows-test

@@ -33,6 +33,13 @@ if(SIGHTLINE_SANITIZE)
   target_link_options(sightline_kd PRIVATE -fsanitize=address,undefined)
 endif()
 
+# ThreadSanitizer, for `make check-threads` (the team's barrier, the parallel build).
+option(SIGHTLINE_SANITIZE_THREADS "Build with ThreadSanitizer" OFF)
+if(SIGHTLINE_SANITIZE_THREADS)
+  target_compile_options(sightline_kd PRIVATE -fsanitize=thread -g)
+  target_link_options(sightline_kd PRIVATE -fsanitize=thread)
+endif()
+
 if(WIN32)
   set_target_properties(sightline_kd PROPERTIES PREFIX "" OUTPUT_NAME sightline_kd)
   # -s: the static runtime's debug sections would triple the DLL (807 KB -> 255 KB stripped).
