@@ -1,6 +1,6 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 # Robustness: `make check-native` (the native tests against an ASan+UBSan build of the library,
-# and the fuzz corpus replayed), `make check-threads` (the test driver's corpus on 1, 2 and all
+# and the fuzz corpus replayed), `make check-threads` (the test driver's corpus on 1, 2, 3 and all
 # threads against a ThreadSanitizer build), `make fuzz` (libFuzzer for FUZZ_SECONDS, prints its
 # figures) and `make fuzz-ci` (a short session, part of `make test`).
 
@@ -94,15 +94,21 @@ TSAN_BUILD := build/native-tsan
 TSAN_LIB := $(TSAN_BUILD)/libsightline_kd.so
 TSAN_DRIVER := build/driver-tsan/sl_driver
 TSAN_ENV := TSAN_OPTIONS=halt_on_error=1:exitcode=66
+# Configured afresh each time: a cache made with another compiler is wiped by CMake together
+# with the options given, which left an uninstrumented build (seen once).
 $(TSAN_LIB): $(NATIVE_SOURCES)
+	rm -rf $(TSAN_BUILD)
 	cmake -S native -B $(TSAN_BUILD) -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_COMPILER=$(SAN_CXX) \
 	  -DSIGHTLINE_SANITIZE_THREADS=ON >/dev/null
 	cmake --build $(TSAN_BUILD) -j $(JOBS)
 $(TSAN_DRIVER): $(DRIVER_SOURCES)
+	rm -rf build/driver-tsan
 	cmake -S native/driver -B build/driver-tsan -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_COMPILER=$(SAN_CXX) \
 	  -DCMAKE_CXX_FLAGS=-fsanitize=thread >/dev/null
 	cmake --build build/driver-tsan -j $(JOBS)
 check-threads: $(TSAN_LIB) $(TSAN_DRIVER)
+	@for f in $(TSAN_LIB) $(TSAN_DRIVER); do ldd $$f | grep -q libtsan || { \
+	  echo "check-threads: $$f is not built with ThreadSanitizer"; exit 1; }; done
 	@set -e; for order in auto sorted; do \
 	  log=$(TSAN_BUILD)/driver-$$order.log; \
 	  SIGHTLINE_RAY_ORDER=$$order $(TSAN_ENV) $(TSAN_DRIVER) run $(TSAN_LIB) $(TSAN_BUILD)/$$order.bin >$$log 2>&1 || { \

@@ -156,8 +156,10 @@ void run_case(Run& run, const Case& c) {
     run.out.add(prefix + "v", h.v.data(), h.v.size());
     run.out.add(prefix + "occluded_status", &h.occluded_status, 1);
     run.out.add(prefix + "occluded", h.occluded.data(), h.occluded.size());
-    // The header promises results independent of the thread count: check it on 2 and all cores.
-    for (int32_t threads : {2, 0}) {
+    // The header promises results independent of the thread count: check it on 2, 3 and all
+    // cores (3 on a 2-core machine: more threads than cores, so the threads' shared sort waits
+    // at its barrier for a thread that is not running).
+    for (int32_t threads : {2, 3, 0}) {
       if (!(query(api, tree, c, algorithm, threads) == h)) {
         std::printf("FAIL: %s %s: results with threads=%d differ from threads=1\n", name.c_str(),
                     algorithm_names[algorithm], threads);
