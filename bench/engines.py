@@ -14,6 +14,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import report
+
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 BIN = os.path.join(ROOT, "build", "bench")
 
@@ -69,6 +71,33 @@ class Sightline:
 
     def run(self, rays):
         return trace(self.tree, rays, self.algorithm, self.threads)
+
+
+class SightlineIndependent(Sightline):
+    """`copies` independent one-thread TA_B calls on the same rays at once, each in a Python
+    thread (ctypes lets go of the GIL during the call). Nothing is shared but the tree, so
+    what they lose against one call alone is the machine's: its cores' shared caches, memory
+    and clock, and on a virtual machine the host's other guests. Their throughput over one
+    call's is the most any threading could reach here. The rows count every copy's rays
+    (run.py scales its speed by `copies`)."""
+
+    def __init__(self, copies):
+        super().__init__("ta_b", threads=copies, label=report.INDEPENDENT)
+        self.copies = copies
+
+    def run(self, rays):
+        import threading
+        results = [None] * self.copies
+
+        def one(i):
+            results[i] = trace(self.tree, rays, "ta_b", 1)
+        workers = [threading.Thread(target=one, args=(i,)) for i in range(1, self.copies)]
+        for w in workers:
+            w.start()
+        one(0)
+        for w in workers:
+            w.join()
+        return results[0]
 
 
 def trace(tree, rays, algorithm, threads):

@@ -110,6 +110,9 @@ def speed_table(rows, engine, threads, key="mrays"):
 
 
 LEAN = "sightline TAB, tree for its rays"  # built with expected_rays = the rays per set
+# Independent one-thread calls at once, one per core (engines.SightlineIndependent): the
+# machine's ceiling for threads. Its answers are TA_B's, so the error table and plot leave it out.
+INDEPENDENT = "sightline TAB, independent 1-thread calls"
 
 
 def lean_table(rows):
@@ -152,6 +155,8 @@ def build_table(rows):
 def error_table(rows):
     agg = defaultdict(lambda: dict(rays=0, oracle=0, amb=0, dis=0, fh=0, lk=0, p99=None, mx=None))
     for r in _main_rows(rows):
+        if r["engine"] == INDEPENDENT:
+            continue
         a = agg[(r["engine"], r["threads"])]
         a["rays"] += r["n_rays"]
         a["oracle"] += r.get("oracle_rays") or 0
@@ -265,6 +270,18 @@ def markdown(rows, offset_rows, info, png, bake=None):
         if cores > 1:
             L += [f"## Threads: TA_B {cores} threads / 1 thread (target >= 1.8)", "",
                   _table(["scene", *RAYSETS, "geomean"], ratio_table(rows, "sightline TAB", cores, "sightline TAB", 1)), ""]
+            ceiling = ratio_table(rows, INDEPENDENT, cores, "sightline TAB", 1)
+            if ceiling:
+                L += [f"## Threads: the machine's ceiling, {cores} independent 1-thread TA_B calls at once / one alone", "",
+                      f"{cores} calls on the same tree and rays, each on one thread, started together "
+                      "(wall clock, their rays in all): they share nothing but the tree, so what they lose "
+                      "against one call alone is the machine's (shared caches, memory and clock; on a virtual "
+                      "machine the host's other guests), and no threading can do better (their wrapper's "
+                      "checks, a few microseconds a call, take turns under Python's GIL).", "",
+                      _table(["scene", *RAYSETS, "geomean"], ceiling), "",
+                      f"## Threads: TA_B {cores} threads / the machine's ceiling", "",
+                      _table(["scene", *RAYSETS, "geomean"],
+                             ratio_table(rows, "sightline TAB", cores, INDEPENDENT, cores)), ""]
             L += [f"## Threads: TA_B work efficiency, 1-thread CPU time / {cores}-thread total CPU time", "",
                   "Independent of the load: 1.00 means the threads did no extra work, so on an idle machine "
                   f"{cores} threads would run about {cores}x as fast (less whatever the cores share).", "",
@@ -334,6 +351,8 @@ def plot(path, rows):
     markers = dict(camera="o", shadow_point="^", shadow_area="v", random="s")
     groups = defaultdict(list)
     for r in rows:
+        if r["engine"] == INDEPENDENT:
+            continue
         key = f"{r['engine']} x{r['threads']}" + (" (settings sweep)" if r.get("sweep") else "")
         groups[key].append(r)
     for i, (key, rs) in enumerate(sorted(groups.items())):

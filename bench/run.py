@@ -116,6 +116,8 @@ class Bench:
             eng.append(engines.Sightline("ta_b_single", threads=1))
             # A tree built for the number of rays each set has (expected_rays)
             eng.append(engines.Sightline("ta_b", threads=1, label=LEAN, expected_rays=float(self.cfg["rays"])))
+            if self.cores > 1:  # the machine's own ceiling for threads: independent calls at once
+                eng.append(engines.SightlineIndependent(self.cores))
         eng.append(engines.Embreex())
         if self.have_sightline:
             eng.append(engines.EmbreexInSightlineOrder())
@@ -175,7 +177,7 @@ class Bench:
             if type(e) is engines.Embreex:
                 ref, ref_cpu = n / timing[e][0] / 1e6, n / timing[e][1] / 1e6
         for e in eng:
-            mrays = n / timing[e][0] / 1e6
+            mrays = n * getattr(e, "copies", 1) / timing[e][0] / 1e6
             err = oracle.measure(scene.V, scene.T, rs, results[e], verdict, nearest)
             r = self.row(scene, rs, e.name, e.threads, "default", mrays, builds[e], err)
             r["vs_embreex"] = mrays / ref if ref else None
