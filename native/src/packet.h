@@ -177,10 +177,13 @@ struct PacketQuery {
       const int32_t id = int32_t(list.ids[j]);
       unsigned m = mask & ~done;
       if (!m) return;
-      m &= may_hit(p, tree.vertex(id, 0), tree.vertex(id, 1), tree.vertex(id, 2));
+      const float *p0 = tree.vertex(id, 0), *p1 = tree.vertex(id, 1), *p2 = tree.vertex(id, 2);
+      m &= may_hit(p, p0, p1, p2);
+      if (!m) continue;
+      LazyPlane plane(p0, p1, p2);  // made once for the lanes that need it
       for (; m; m &= m - 1) {
         const int i = __builtin_ctz(m);
-        if (lane[i].test(tree, p.ray[i], id)) done |= 1u << i;
+        if (lane[i].test(tree, p.ray[i], id, &plane)) done |= 1u << i;
       }
     }
     done |= finished_lanes<L>(lane, t_exit, mask & ~done);

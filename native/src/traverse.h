@@ -286,12 +286,12 @@ struct ClosestHit {
     for (uint32_t i = 0; i < list.count; ++i) test(tree, r, int32_t(list.ids[i]));
     return finished(t_exit);
   }
-  // One triangle; the packet traversal (packet.h) calls it lane by lane. False: a closer hit
-  // may still come.
-  bool test(const Tree& tree, const Ray& r, int32_t id) {
+  // One triangle; the packet traversal (packet.h) calls it lane by lane, with one plane for
+  // the lanes. False: a closer hit may still come.
+  bool test(const Tree& tree, const Ray& r, int32_t id, LazyPlane* shared = nullptr) {
     if (recent.seen(id)) return false;
     TriangleHit h;
-    if (intersect_triangle(r, tree.vertex(id, 0), tree.vertex(id, 1), tree.vertex(id, 2), r.tmin, limit, h)) {
+    if (intersect_triangle(r, tree.vertex(id, 0), tree.vertex(id, 1), tree.vertex(id, 2), r.tmin, limit, h, shared)) {
       // Ties at equal t go to the lower id so the answer does not depend on leaf order.
       if (h.t < t || (h.t == t && id < prim)) {
         t = h.t;
@@ -318,10 +318,10 @@ struct AnyHit {
       if (test(tree, r, int32_t(list.ids[i]))) return true;
     return false;
   }
-  bool test(const Tree& tree, const Ray& r, int32_t id) {
+  bool test(const Tree& tree, const Ray& r, int32_t id, LazyPlane* shared = nullptr) {
     if (recent.seen(id)) return false;  // it missed before (else the walk had stopped)
     TriangleHit h;
-    hit = intersect_triangle(r, tree.vertex(id, 0), tree.vertex(id, 1), tree.vertex(id, 2), r.tmin, r.tmax, h);
+    hit = intersect_triangle(r, tree.vertex(id, 0), tree.vertex(id, 1), tree.vertex(id, 2), r.tmin, r.tmax, h, shared);
     return hit;
   }
   bool finished(float) const { return hit; }

@@ -199,14 +199,19 @@ __attribute__((noinline, cold)) inline void plane_terms_careful(const Ray& r, co
   if (d_bound > 0x1p144 * (den * den) || tb_bound > 0x1p144 * (num * num)) plane_terms_exact(r, a, b, c, base, num, den);
 }
 
-// t where the ray meets the plane of triangle p0 p1 p2 through its corner `base`, in double,
-// or NaN when the ray is parallel to it in double. The plane's normal comes from the two shorter edges (they meet at
-// the corner opposite the longest), so a sliver with one far corner keeps its small side:
-// with the normal taken from the far corner's edges the fuzzer found t = 0 for a true 0.998.
+// The part of plane_t that does not depend on the ray: the plane's normal from the triangle's
+// two shorter edges (they meet at the corner opposite the longest), so a sliver with one far
+// corner keeps its small side: with the normal taken from the far corner's edges the fuzzer
+// found t = 0 for a true 0.998. Rays of a packet that pass one triangle's edge test share it.
 // Written out per case rather than with indexed edge arrays: this runs for every ray that
 // passes a triangle's inside test, and the indexed form cost twice the instructions.
-__attribute__((always_inline)) inline double plane_t(const Ray& r, const float* p0, const float* p1, const float* p2,
-                                                      const float* base) {
+struct TrianglePlane {
+  double n[3];
+  double ac2;                           // |a|^2 |c|^2 of the two edges
+  const float *a_from, *c_from, *c_to;  // a runs a_from -> c_from, c runs c_from -> c_to
+};
+
+__attribute__((always_inline)) inline TrianglePlane triangle_plane(const float* p0, const float* p1, const float* p2) {
   struct D3 { double x, y, z; };
   auto sub = [](const float* b, const float* a) { return D3{double(b[0]) - a[0], double(b[1]) - a[1], double(b[2]) - a[2]}; };
   auto len2 = [](const D3& e) { return e.x * e.x + e.y * e.y + e.z * e.z; };
@@ -215,20 +220,29 @@ __attribute__((always_inline)) inline double plane_t(const Ray& r, const float* 
   // Longest edge i; the other two, i1 = i + 1 and i2 = i + 2, meet at corner q[i2]:
   // a = e[i1] (q[i1] -> q[i2]), c = e[i2] (q[i2] -> q[i]).
   D3 a, c;
-  double la, lc;                        // |a|^2, |c|^2
-  const float *a_from, *c_from, *c_to;  // a runs a_from -> c_from, c runs c_from -> c_to
+  double la, lc;  // |a|^2, |c|^2
+  TrianglePlane pl;
   if (l0 >= l1 ? l0 >= l2 : false) {          // longest e0
-    a = e1, c = e2, la = l1, lc = l2, a_from = p1, c_from = p2, c_to = p0;
+    a = e1, c = e2, la = l1, lc = l2, pl.a_from = p1, pl.c_from = p2, pl.c_to = p0;
   } else if (l0 >= l1 || l1 < l2) {           // longest e2
-    a = e0, c = e1, la = l0, lc = l1, a_from = p0, c_from = p1, c_to = p2;
+    a = e0, c = e1, la = l0, lc = l1, pl.a_from = p0, pl.c_from = p1, pl.c_to = p2;
   } else {                                    // longest e1
-    a = e2, c = e0, la = l2, lc = l0, a_from = p2, c_from = p0, c_to = p1;
+    a = e2, c = e0, la = l2, lc = l0, pl.a_from = p2, pl.c_from = p0, pl.c_to = p1;
   }
-  const double n[3] = {a.y * c.z - a.z * c.y, a.z * c.x - a.x * c.z, a.x * c.y - a.y * c.x};
-  const D3 to_base = sub(base, r.o);
-  const double tb[3] = {to_base.x, to_base.y, to_base.z}, d[3] = {r.d[0], r.d[1], r.d[2]};
+  pl.n[0] = a.y * c.z - a.z * c.y;
+  pl.n[1] = a.z * c.x - a.x * c.z;
+  pl.n[2] = a.x * c.y - a.y * c.x;
+  pl.ac2 = la * lc;
+  return pl;
+}
+
+// t where the ray meets the triangle's plane through its corner `base`, in double, or NaN
+// when the ray is parallel to it in double.
+__attribute__((always_inline)) inline double plane_t(const Ray& r, const TrianglePlane& pl, const float* base) {
+  const double tb[3] = {double(base[0]) - r.o[0], double(base[1]) - r.o[1], double(base[2]) - r.o[2]};
+  const double d[3] = {r.d[0], r.d[1], r.d[2]};
   auto dot = [](const double* u, const double* v) { return u[0] * v[0] + u[1] * v[1] + u[2] * v[2]; };
-  double den = dot(n, d), num = dot(n, tb);
+  double den = dot(pl.n, d), num = dot(pl.n, tb);
   // Double's rounding moves each normal component by at most about 2^-51 of its two terms,
   // which 2 |a| |c| bounds, and each dot product by 2^-52 of its terms: n . v is off by less
   // than 2^-50 2 |a| |c| |v|_1, with |d|_1 <= 3 max|d| and |tb|_1 <= sqrt(3) |tb|. Where num
@@ -240,22 +254,43 @@ __attribute__((always_inline)) inline double plane_t(const Ray& r, const float* 
   // Fuzzer findings: an origin 5e-29 off the plane with base.x - o.x rounded in double got
   // t = 0 for a true 1; a sliver with corners at 1e22, 4e24 and 4e34 got n.z = 0 for a true
   // 5.2e25, which against d.z = 4e34 moved t by 1.2e-4.
-  const double ac2 = la * lc, max_d = r.max_abs_d;
-  const double d_bound = 36.0 * ac2 * (max_d * max_d), tb_bound = 12.0 * ac2 * dot(tb, tb);
+  const double max_d = r.max_abs_d;
+  const double d_bound = 36.0 * pl.ac2 * (max_d * max_d), tb_bound = 12.0 * pl.ac2 * dot(tb, tb);
   if (d_bound > 0x1p48 * (den * den) || tb_bound > 0x1p48 * (num * num))
-    plane_terms_careful(r, a_from, c_from, c_to, base, d_bound, tb_bound, num, den);
+    plane_terms_careful(r, pl.a_from, pl.c_from, pl.c_to, base, d_bound, tb_bound, num, den);
   if (den == 0.0) return std::numeric_limits<double>::quiet_NaN();
   return num / den;
 }
+
+// The triangle's plane, made once on first use: the lanes of a packet that pass one
+// triangle's edge test share it (on tiled camera rays most such groups are all eight lanes).
+class LazyPlane {
+ public:
+  LazyPlane(const float* p0, const float* p1, const float* p2) : p0_(p0), p1_(p1), p2_(p2) {}
+  const TrianglePlane& get() {
+    if (!ready_) {
+      plane_ = triangle_plane(p0_, p1_, p2_);
+      ready_ = true;
+    }
+    return plane_;
+  }
+
+ private:
+  const float *p0_, *p1_, *p2_;
+  bool ready_ = false;
+  TrianglePlane plane_;
+};
 
 struct TriangleHit {
   float t, u, v;  // t in the ray's scaled units; u, v weight vertices 1 and 2 (Embree's convention)
   float t_user;   // t in the caller's units (the direction it gave)
 };
 
-// Hit test for t in [tmin, tmax]; fills `hit` and returns true on a hit.
+// Hit test for t in [tmin, tmax]; fills `hit` and returns true on a hit. `shared`, where
+// given, holds the triangle's plane for the lanes of a packet; else the test makes its own
+// (a single ray pays nothing for a triangle its edge test rejects).
 inline bool intersect_triangle(const Ray& r, const float* p0, const float* p1, const float* p2, float tmin,
-                               float tmax, TriangleHit& hit) {
+                               float tmax, TriangleHit& hit, LazyPlane* shared = nullptr) {
   const int kx = r.kx, ky = r.ky, kz = r.kz;
   const float ax0 = p0[kx] - r.o[kx], ay0 = p0[ky] - r.o[ky], az0 = p0[kz] - r.o[kz];
   const float ax1 = p1[kx] - r.o[kx], ay1 = p1[ky] - r.o[ky], az1 = p1[kz] - r.o[kz];
@@ -288,7 +323,13 @@ inline bool intersect_triangle(const Ray& r, const float* p0, const float* p1, c
   auto size = [](float x, float y, float z) { return max_f(std::fabs(x), max_f(std::fabs(y), std::fabs(z))); };
   const float s0 = size(ax0, ay0, az0), s1 = size(ax1, ay1, az1), s2 = size(ax2, ay2, az2);
   const float* base = s0 <= s1 ? (s0 <= s2 ? p0 : p2) : (s1 <= s2 ? p1 : p2);
-  double t = plane_t(r, p0, p1, p2, base);
+  TrianglePlane own;
+  const TrianglePlane* plane = &own;
+  if (shared)
+    plane = &shared->get();
+  else
+    own = triangle_plane(p0, p1, p2);
+  double t = plane_t(r, *plane, base);
   if (!std::isfinite(t)) {  // parallel in double although the edge test says it crosses: keep the paper's t
     const float Az = r.sz * az0, Bz = r.sz * az1, Cz = r.sz * az2;
     t = double(U * Az + V * Bz + W * Cz) / double(det);
