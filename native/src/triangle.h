@@ -65,7 +65,12 @@ inline double pow2(int e) {
 
 // The axis of the largest of |d|'s components ax, ay, az (ties go to the later axis): the
 // shear's kz here, and the packets' and ray order's shared rule (packet.h, ray_order.cpp).
-inline int dominant_axis(float ax, float ay, float az) { return ax > ay ? (ax > az ? 0 : 2) : (ay > az ? 1 : 2); }
+// ax > ay ? (ax > az ? 0 : 2) : (ay > az ? 1 : 2), from the three comparisons at once: as
+// branches, random rays mispredicted them about every other ray.
+inline int dominant_axis(float ax, float ay, float az) {
+  static constexpr int8_t kAxis[8] = {2, 2, 2, 0, 1, 2, 1, 0};  // [ax > ay | ax > az << 1 | ay > az << 2]
+  return kAxis[int(ax > ay) | int(ax > az) << 1 | int(ay > az) << 2];
+}
 
 // False for a ray that can hit nothing: NaN or infinite origin, zero or NaN direction,
 // NaN bounds or tmin > tmax.
@@ -117,13 +122,11 @@ inline bool setup_ray(Ray& r, const float* o, const float* d_in, float tmin, flo
   // underflowed to t = -0, skipped the cell between them and a triangle in it (tmin < 0).
   r.max_abs_o = max_f(abs_o[0], max_f(abs_o[1], abs_o[2])) + 0x1p-128f * r.max_abs_d;
   const int kz = dominant_axis(abs_d[0], abs_d[1], abs_d[2]);
-  static constexpr int kNextAxis[3] = {1, 2, 0};
-  int kx = kNextAxis[kz], ky = kNextAxis[kx];
-  if (d[kz] < 0.0f) {
-    const int tmp = kx;
-    kx = ky;
-    ky = tmp;
-  }
+  // kx, ky: the next two axes after kz, swapped where d[kz] < 0 so the winding is kept; from a
+  // table, not a branch (random rays' signs are coin tosses).
+  static constexpr int8_t kX[6] = {1, 2, 0, 2, 0, 1}, kY[6] = {2, 0, 1, 1, 2, 0};  // [kz + 3 (d[kz] < 0)]
+  const int turn = kz + 3 * int(d[kz] < 0.0f);
+  const int kx = kX[turn], ky = kY[turn];
   r.kx = kx;
   r.ky = ky;
   r.kz = kz;
