@@ -46,27 +46,15 @@ constexpr float kPacketSlopeSpread = 0.25f;
 
 // True when the rays at `rays` can travel as a packet (then fills p): see the conditions at
 // the top. `spread` bounds how far apart the origins may be, per axis.
+// The lanes are filled first and then tested all at once: the tests lane by lane were 31
+// instructions a ray and a branch each.
 template <class L>
 SL_LANES_INLINE bool make_packet(RayPacket<L>& p, const Ray* rays, float spread) {
+  using F = typename L::F;
   constexpr int W = L::kWidth;
   const Ray* r = rays;
-  for (int k = 0; k < 3; ++k) {
-    const bool positive = r[0].d[k] > 0.0f;
-    for (int i = 0; i < W; ++i) {
-      if (r[i].d[k] == 0.0f || (r[i].d[k] > 0.0f) != positive) return false;
-      if (!(std::fabs(r[i].o[k] - r[0].o[k]) <= spread)) return false;
-    }
-    p.left_first[k] = positive;
-  }
-  for (int i = 1; i < W; ++i) {
+  for (int i = 1; i < W; ++i)
     if (r[i].kz != r[0].kz) return false;  // kx and ky follow from kz and the sign of d[kz]
-    if (!(std::fabs(r[i].sx - r[0].sx) <= kPacketSlopeSpread && std::fabs(r[i].sy - r[0].sy) <= kPacketSlopeSpread))
-      return false;
-  }
-  p.ray = rays;
-  p.kx = r[0].kx;
-  p.ky = r[0].ky;
-  p.kz = r[0].kz;
   for (int i = 0; i < W; ++i) {  // lane i from ray i
     for (int k = 0; k < 3; ++k) {
       p.o[k][i] = r[i].o[k];
@@ -78,6 +66,21 @@ SL_LANES_INLINE bool make_packet(RayPacket<L>& p, const Ray* rays, float spread)
     p.sx[i] = r[i].sx;
     p.sy[i] = r[i].sy;
   }
+  const F zero{}, near = splat_lanes<F>(spread), similar = splat_lanes<F>(kPacketSlopeSpread);
+  for (int k = 0; k < 3; ++k) {
+    // No zero component and one sign per axis; origins within `spread` of lane 0's (NaN fails).
+    const unsigned positive = L::mask(p.d[k] > zero);
+    if (L::mask(p.d[k] == zero) || (positive != 0 && positive != L::kAll)) return false;
+    if (L::mask(fabs_lanes(p.o[k] - splat_lanes<F>(r[0].o[k])) <= near) != L::kAll) return false;
+    p.left_first[k] = positive == L::kAll;
+  }
+  if (L::mask((fabs_lanes(p.sx - splat_lanes<F>(r[0].sx)) <= similar) &
+              (fabs_lanes(p.sy - splat_lanes<F>(r[0].sy)) <= similar)) != L::kAll)
+    return false;
+  p.ray = rays;
+  p.kx = r[0].kx;
+  p.ky = r[0].ky;
+  p.kz = r[0].kz;
   p.ox = p.o[p.kx];
   p.oy = p.o[p.ky];
   p.oz = p.o[p.kz];
