@@ -216,8 +216,10 @@ def bake_section(bake):
         L += ["Vertices where the operator (1 sample) and the library path disagree: "
               f"{bake.get('operator_1_disagree_library')}; with 16 samples: {bake.get('operator_16_disagree_library')}.", ""]
     L += [f"{bake['vertices']} vertices; the library path finds {bake['library_lit']} lit. Vertices where Cycles' "
-          f"shadow value (thresholded at 0.5) and ours disagree: {bake['disagree']} (Cycles' SHADOW pass gives "
-          "partial values on shadow borders; not yet analysed).", ""]
+          f"shadow value (thresholded at 0.5) and ours disagree: {bake['disagree']}. `python -m bench.bake_check` "
+          "shows they are Cycles': ours matches mathutils' BVHTree.ray_cast on every vertex, while Cycles' SHADOW "
+          "bake reads about 0.5 in full shadow and mixes each corner with the one half a row away in loop order "
+          "(bench/README.md).", ""]
     return L
 
 
