@@ -255,3 +255,33 @@ def test_large_camera_bake_gives_the_same_values(oracle_scene):
         values[plan_first] = job.values
         assert (job.geometry.triangle_count, job.culled) == ((12, 0) if plan_first else (3212, 3200))
     np.testing.assert_array_equal(values[1 << 30], values[0])
+
+
+def test_light_visibility_matches_mathutils_under_a_curved_occluder(empty_scene):
+    """A subdivided monkey over the grid: no analytic oracle, so mathutils' own BVHTree casts
+    the reference, from every vertex (1e-4 up) to the light over the monkey's evaluated
+    world-space triangles. Every vertex must agree (bench/bake_check.py makes the same check on
+    the bench's 100k-vertex bake scene, where Cycles' SHADOW bake does not)."""
+    from mathutils.bvhtree import BVHTree
+    g = scenes.grid(n=41)
+    bpy.ops.mesh.primitive_monkey_add(size=1.6, location=(0.1, -0.2, 1.2))
+    monkey = bpy.context.active_object
+    monkey.modifiers.new("subsurf", "SUBSURF").levels = 1
+    scenes.point_light(location=LIGHT, radius=0.0)
+    scenes.select_only(g)
+    assert bpy.ops.sightline.bake_light_visibility(samples=1) == {"FINISHED"}
+    ours = scenes.color_values(g, "LightVisibility")[:, 0]
+
+    depsgraph = bpy.context.evaluated_depsgraph_get()
+    mesh = monkey.evaluated_get(depsgraph).to_mesh()
+    mesh.calc_loop_triangles()
+    world = monkey.matrix_world
+    bvh = BVHTree.FromPolygons([world @ v.co for v in mesh.vertices], [tuple(t.vertices) for t in mesh.loop_triangles])
+    light = Vector(LIGHT)
+    expected = np.empty(len(ours))
+    for i, p in enumerate(scenes.mesh_world_vertices(g)):
+        start = Vector(p) + Vector((0.0, 0.0, 1e-4))
+        to_light = light - start
+        expected[i] = bvh.ray_cast(start, to_light.normalized(), to_light.length)[0] is None
+    assert 0.05 < 1 - expected.mean() < 0.6  # a real shadow, and light around it
+    np.testing.assert_array_equal(ours, expected)
