@@ -42,7 +42,9 @@ def make_scene(side):
     return scene, grid, light
 
 
-def cycles_bake(scene, grid):
+def cycles_bake(scene, grid, bake_type="SHADOW"):
+    """Cycles' bake of `bake_type` into the grid's active color attribute, 1 sample on the CPU;
+    returns its seconds."""
     import bpy
     scene.render.engine = "CYCLES"
     scene.cycles.device = "CPU"
@@ -51,7 +53,7 @@ def cycles_bake(scene, grid):
     grid.select_set(True)
     bpy.context.view_layer.objects.active = grid
     t0 = time.perf_counter()
-    bpy.ops.object.bake(type="SHADOW", target="VERTEX_COLORS")
+    bpy.ops.object.bake(type=bake_type, target="VERTEX_COLORS")
     return time.perf_counter() - t0
 
 

@@ -45,17 +45,12 @@ def reference_visibility(scene, grid, light):
 
 
 def corner_bake(scene, grid, bake_type, name):
-    """Cycles' bake of `bake_type` into a new per-corner color attribute: (loops, 3)."""
-    import bpy
+    """Cycles' bake of `bake_type` (bench.bake's settings) into a new per-corner color
+    attribute: (loops, 3)."""
+    from . import bake
     attr = grid.data.color_attributes.new(name, "FLOAT_COLOR", "CORNER")
     grid.data.color_attributes.active_color = attr
-    scene.render.engine = "CYCLES"
-    scene.cycles.device = "CPU"
-    scene.cycles.samples = 1
-    bpy.ops.object.select_all(action="DESELECT")
-    grid.select_set(True)
-    bpy.context.view_layer.objects.active = grid
-    bpy.ops.object.bake(type=bake_type, target="VERTEX_COLORS")
+    bake.cycles_bake(scene, grid, bake_type)
     values = np.empty(len(grid.data.loops) * 4, np.float32)
     grid.data.color_attributes[name].data.foreach_get("color", values)
     return values.reshape(-1, 4)[:, :3]
