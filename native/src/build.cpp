@@ -721,7 +721,8 @@ void set_geometry(Tree& tree, const float* vertices, int64_t vertex_count, const
   int32_t used = 0;
   for (int32_t& id : renumber)
     if (id == 0) id = used++;
-  tree.vertices.resize(3 * size_t(used));
+  // One float more than the vertices: leaf_filter.h reads each vertex as four floats.
+  tree.vertices.assign(3 * size_t(used) + 1, 0.0f);
   for (int64_t v = 0; v < vertex_count; ++v)
     if (renumber[size_t(v)] >= 0) std::memcpy(&tree.vertices[3 * size_t(renumber[size_t(v)])], vertices + 3 * v, 12);
   tree.corner_index.resize(corners);

@@ -81,7 +81,7 @@ struct Tree {
   // ray's instructions (callgrind) and about 3 % of its time (an in-process A/B), against 18
   // bytes per triangle more on a closed mesh (two triangles per vertex); a soup that shares no
   // vertices takes 12 bytes per triangle more this way.
-  std::vector<float> vertices;
+  std::vector<float> vertices;     // and one float of padding (leaf_filter.h)
   std::vector<int32_t> corner_index;
   Box bounds;                       // of the non-degenerate triangles
   Box4 bounds4;                     // the same, for clip_to_box
@@ -97,7 +97,8 @@ struct Tree {
   const float* vertex(int32_t triangle, int corner) const {
     return vertices.data() + 3 * size_t(corner_index[3 * size_t(triangle) + corner]);
   }
-  size_t geometry_bytes() const { return vertices.size() * sizeof(float) + corner_index.size() * sizeof(int32_t); }
+  // The vertices' and indices' bytes (the one float of padding left out).
+  size_t geometry_bytes() const { return vertices.size() / 3 * 3 * sizeof(float) + corner_index.size() * sizeof(int32_t); }
 };
 
 // Fills tree.vertices and tree.corner_index from the caller's arrays (indices already checked

@@ -11,6 +11,7 @@
 #include <cstdint>
 
 #include "kdtree.h"
+#include "leaf_filter.h"
 #include "triangle.h"
 
 namespace sl {
@@ -282,8 +283,7 @@ struct ClosestHit {
   void set_limit(float tmax) { limit = tmax; }  // in the ray's scaled units, as every t inside
 
   bool leaf(const Tree& tree, const Ray& r, const KdNode& node, float t_exit) {
-    LeafList list = tree.leaf_list(node);
-    for (uint32_t i = 0; i < list.count; ++i) test(tree, r, int32_t(list.ids[i]));
+    for_each_candidate(tree, r, tree.leaf_list(node), [&](int32_t id) { return test(tree, r, id); });
     return finished(t_exit);
   }
   // One triangle; the packet traversal (packet.h) calls it lane by lane, with one plane for
@@ -313,10 +313,7 @@ struct AnyHit {
   RecentTriangles recent;
   void set_limit(float) {}  // the ray's own tmax bounds the test
   bool leaf(const Tree& tree, const Ray& r, const KdNode& node, float) {
-    LeafList list = tree.leaf_list(node);
-    for (uint32_t i = 0; i < list.count; ++i)
-      if (test(tree, r, int32_t(list.ids[i]))) return true;
-    return false;
+    return for_each_candidate(tree, r, tree.leaf_list(node), [&](int32_t id) { return test(tree, r, id); });
   }
   bool test(const Tree& tree, const Ray& r, int32_t id, LazyPlane* shared = nullptr) {
     if (recent.seen(id)) return false;  // it missed before (else the walk had stopped)

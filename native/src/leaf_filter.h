@@ -1,0 +1,75 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// A single ray's first look at a leaf's triangles, four at a time: the watertight test's
+// first rejection (edge functions of differing signs, triangle.h) in SSE registers, so that
+// only the triangles it cannot reject go through intersect_triangle one by one.
+//
+// The lanes repeat intersect_triangle's float operations in its order (the library is built
+// with -ffp-contract=off, so neither side is fused), so a lane's edge functions are bit for bit
+// the scalar ones and a triangle is rejected here exactly where intersect_triangle would reject
+// it at that step: no answer changes, only the work.
+#pragma once
+#include <cstdint>
+
+#include "common.h"
+#include "kdtree.h"
+#include "triangle.h"
+
+namespace sl {
+
+#if defined(__SSE__)
+// Bit i set where triangle ids[i] (i < 4) surely misses the ray.
+inline unsigned edge_misses4(const Tree& tree, const Ray& r, const uint32_t* ids) {
+  // Corner c of the four triangles as x, y, z rows: each corner read as four floats (its x, y,
+  // z and the next vertex's x: Tree::vertices has one float of padding), then transposed.
+  Float4 x[3], y[3], z[3];
+  for (int c = 0; c < 3; ++c) {
+    __m128 p0 = _mm_loadu_ps(tree.vertex(int32_t(ids[0]), c));
+    __m128 p1 = _mm_loadu_ps(tree.vertex(int32_t(ids[1]), c));
+    __m128 p2 = _mm_loadu_ps(tree.vertex(int32_t(ids[2]), c));
+    __m128 p3 = _mm_loadu_ps(tree.vertex(int32_t(ids[3]), c));
+    _MM_TRANSPOSE4_PS(p0, p1, p2, p3);
+    x[c] = Float4(p0);
+    y[c] = Float4(p1);
+    z[c] = Float4(p2);
+  }
+  const Float4* axis[3] = {x, y, z};
+  const Float4 *px = axis[r.kx], *py = axis[r.ky], *pz = axis[r.kz];
+  const Float4 ox = splat(r.o[r.kx]), oy = splat(r.o[r.ky]), oz = splat(r.o[r.kz]);
+  const Float4 sx = splat(r.sx), sy = splat(r.sy);
+  Float4 ex[3], ey[3];  // the sheared corners: intersect_triangle's Ax, Ay, Bx, ...
+  for (int c = 0; c < 3; ++c) {
+    const Float4 ax = px[c] - ox, ay = py[c] - oy, az = pz[c] - oz;
+    ex[c] = ax - sx * az;
+    ey[c] = ay - sy * az;
+  }
+  const Float4 U = ex[2] * ey[1] - ey[2] * ex[1];
+  const Float4 V = ex[0] * ey[2] - ey[0] * ex[2];
+  const Float4 W = ex[1] * ey[0] - ey[1] * ex[0];
+  const Float4 lo = min_lanes(U, min_lanes(V, W)), hi = max_lanes(U, max_lanes(V, W));
+  return lane_mask((lo < Float4{}) & (hi > Float4{}));
+}
+#endif
+
+// Calls test(id) for each triangle of the leaf that the four-wide first look leaves, in leaf
+// order, until it returns true; true when one did. The last one to three triangles go to
+// test() directly: a group filled by repeating one (tried) cost balls-10k's random rays 10 %
+// more instructions than testing them one by one.
+template <class Test>
+inline bool for_each_candidate(const Tree& tree, const Ray& r, const LeafList& list, Test test) {
+  uint32_t i = 0;
+#if defined(__SSE__)
+  for (; i + 4 <= list.count; i += 4) {
+    unsigned left = ~edge_misses4(tree, r, list.ids + i) & 15u;
+    while (left) {
+      const unsigned j = unsigned(__builtin_ctz(left));
+      left &= left - 1;
+      if (test(int32_t(list.ids[i + j]))) return true;
+    }
+  }
+#endif
+  for (; i < list.count; ++i)
+    if (test(int32_t(list.ids[i]))) return true;
+  return false;
+}
+
+}  // namespace sl
