@@ -22,6 +22,7 @@ inline unsigned edge_misses4(const Tree& tree, const Ray& r, const uint32_t* ids
   // Corner c of the four triangles as x, y, z rows: each corner read as four floats (its x, y,
   // z and the next vertex's x: Tree::vertices has one float of padding), then transposed.
   Float4 x[3], y[3], z[3];
+#pragma GCC unroll 3
   for (int c = 0; c < 3; ++c) {
     __m128 p0 = _mm_loadu_ps(tree.vertex(int32_t(ids[0]), c));
     __m128 p1 = _mm_loadu_ps(tree.vertex(int32_t(ids[1]), c));
@@ -37,6 +38,7 @@ inline unsigned edge_misses4(const Tree& tree, const Ray& r, const uint32_t* ids
   const Float4 ox = splat(r.o[r.kx]), oy = splat(r.o[r.ky]), oz = splat(r.o[r.kz]);
   const Float4 sx = splat(r.sx), sy = splat(r.sy);
   Float4 ex[3], ey[3];  // the sheared corners: intersect_triangle's Ax, Ay, Bx, ...
+#pragma GCC unroll 3
   for (int c = 0; c < 3; ++c) {
     const Float4 ax = px[c] - ox, ay = py[c] - oy, az = pz[c] - oz;
     ex[c] = ax - sx * az;
@@ -45,15 +47,18 @@ inline unsigned edge_misses4(const Tree& tree, const Ray& r, const uint32_t* ids
   const Float4 U = ex[2] * ey[1] - ey[2] * ex[1];
   const Float4 V = ex[0] * ey[2] - ey[0] * ex[2];
   const Float4 W = ex[1] * ey[0] - ey[1] * ex[0];
-  const Float4 lo = min_lanes(U, min_lanes(V, W)), hi = max_lanes(U, max_lanes(V, W));
+  // min_f(a, b) = b < a ? b : a is minps(b, a), NaN included (maxps alike).
+  auto lanes_min = [](Float4 a, Float4 b) { return Float4(_mm_min_ps(__m128(b), __m128(a))); };
+  auto lanes_max = [](Float4 a, Float4 b) { return Float4(_mm_max_ps(__m128(b), __m128(a))); };
+  const Float4 lo = lanes_min(U, lanes_min(V, W)), hi = lanes_max(U, lanes_max(V, W));
   return lane_mask((lo < Float4{}) & (hi > Float4{}));
 }
 #endif
 
 // Calls test(id) for each triangle of the leaf that the four-wide first look leaves, in leaf
 // order, until it returns true; true when one did. The last one to three triangles go to
-// test() directly: a group filled by repeating one (tried) cost balls-10k's random rays 10 %
-// more instructions than testing them one by one.
+// test() directly: a last group of three filled by repeating one (tried) cost the random ray
+// sets 4 to 7 % more instructions than testing them one by one.
 template <class Test>
 inline bool for_each_candidate(const Tree& tree, const Ray& r, const LeafList& list, Test test) {
   uint32_t i = 0;
