@@ -12,6 +12,29 @@ def load():
         return (float("nan"),) * 3
 
 
+def cpu_ticks():
+    """(steal, total) of /proc/stat's cpu line, in clock ticks since boot; None off Linux.
+    Steal is time the hypervisor gave this VM's virtual CPUs to other guests: on a shared host it
+    takes the second core from a two-thread run, and here thread CPU time rose with it too (a run
+    with 10 % steal built every tree at about half its usual speed), so every engine slows."""
+    try:
+        with open("/proc/stat") as f:
+            fields = f.readline().split()
+    except OSError:
+        return None
+    if not fields or fields[0] != "cpu" or len(fields) < 9:
+        return None
+    ticks = [int(x) for x in fields[1:9]]  # user nice system idle iowait irq softirq steal
+    return ticks[7], sum(ticks)
+
+
+def steal_share(start, end):
+    """The fraction of the machine's CPU time stolen between two cpu_ticks() readings."""
+    if not start or not end or end[1] <= start[1]:
+        return None
+    return (end[0] - start[0]) / (end[1] - start[1])
+
+
 def _cpu_model():
     try:
         with open("/proc/cpuinfo") as f:
@@ -55,7 +78,8 @@ def _commit():
 
 
 def describe():
-    return dict(cpu=_cpu_model(), cores=os.cpu_count(), load_start=load(), kernel=platform.release(),
+    return dict(cpu=_cpu_model(), cores=os.cpu_count(), load_start=load(), ticks_start=cpu_ticks(),
+                kernel=platform.release(),
                 date=time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()), versions=_versions(), commit=_commit())
 
 

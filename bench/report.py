@@ -223,11 +223,20 @@ def bake_section(bake):
     return L
 
 
+def steal_note(steal):
+    """The run's steal time (bench/machine.py), where the platform reports it."""
+    if steal is None:
+        return ""
+    return (f" Steal time (the hypervisor running other guests on this VM's cores) was {100 * steal:.0f} % of the "
+            f"machine's CPU time during the run" + (": every speed is lower and the two-thread figures mean "
+                                                   "little." if steal >= 0.05 else "."))
+
+
 def markdown(rows, offset_rows, info, png, bake=None):
     cores = info["cores"]
     L = [f"# Sightline benchmark ({info['mode']} run)", "",
          f"{summary(info)}. Load at the end: " + " ".join(f"{x:.2f}" for x in info["load_end"]) +
-         f". Took {info['seconds']:.0f} s.", "",
+         f". Took {info['seconds']:.0f} s." + steal_note(info.get("steal")), "",
          "Speeds are medians of the timed runs after one warm-up, all engines on the same rays in one run, "
          "interleaved run by run. Single-thread speeds and ratios use the calling thread's CPU time "
          "(other jobs share this 2-core machine and take wall time by the second); thread scaling uses "

@@ -322,6 +322,7 @@ def main(argv=None):
         except Exception as exc:
             print(f"  bake failed: {exc}", file=sys.stderr)
     info["load_end"] = machine.load()
+    info["steal"] = machine.steal_share(info.get("ticks_start"), machine.cpu_ticks())
     info["seconds"] = time.time() - t0
     info["mode"] = "quick" if args.quick else "full"
     paths = report.write(args.out, bench.rows, bench.offset_rows, info, bake_result)
