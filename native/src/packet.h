@@ -89,21 +89,33 @@ SL_LANES_INLINE bool make_packet(RayPacket<L>& p, const Ray* rays, float spread)
 
 // intersect_triangle's first rejection for every lane: bit i is clear only where lane i's
 // edge functions have opposite signs, so intersect_triangle would return false at once. The
-// lanes compute the scalar expressions, so a set bit is decided by intersect_triangle itself.
+// lanes compute the scalar expressions, so a set bit is decided by intersect_triangle itself,
+// and where some lane passes, `out` gets the values the rest of its test starts from.
 template <class L>
-SL_LANES_INLINE unsigned may_hit(const RayPacket<L>& p, const float* p0, const float* p1, const float* p2) {
+SL_LANES_INLINE unsigned may_hit(const RayPacket<L>& p, const float* p0, const float* p1, const float* p2,
+                                 LaneEdges<typename L::F>& out) {
   using F = typename L::F;
   const int kx = p.kx, ky = p.ky, kz = p.kz;
   auto at = [](float x) { return splat_lanes<F>(x); };
-  const F az0 = at(p0[kz]) - p.oz, az1 = at(p1[kz]) - p.oz, az2 = at(p2[kz]) - p.oz;
-  const F Ax = (at(p0[kx]) - p.ox) - p.sx * az0, Ay = (at(p0[ky]) - p.oy) - p.sy * az0;
-  const F Bx = (at(p1[kx]) - p.ox) - p.sx * az1, By = (at(p1[ky]) - p.oy) - p.sy * az1;
-  const F Cx = (at(p2[kx]) - p.ox) - p.sx * az2, Cy = (at(p2[ky]) - p.oy) - p.sy * az2;
+  const F ax0 = at(p0[kx]) - p.ox, ay0 = at(p0[ky]) - p.oy, az0 = at(p0[kz]) - p.oz;
+  const F ax1 = at(p1[kx]) - p.ox, ay1 = at(p1[ky]) - p.oy, az1 = at(p1[kz]) - p.oz;
+  const F ax2 = at(p2[kx]) - p.ox, ay2 = at(p2[ky]) - p.oy, az2 = at(p2[kz]) - p.oz;
+  const F Ax = ax0 - p.sx * az0, Ay = ay0 - p.sy * az0;
+  const F Bx = ax1 - p.sx * az1, By = ay1 - p.sy * az1;
+  const F Cx = ax2 - p.sx * az2, Cy = ay2 - p.sy * az2;
   const F U = Cx * By - Cy * Bx;
   const F V = Ax * Cy - Ay * Cx;
   const F W = Bx * Ay - By * Ax;
   const F zero{};
-  return ~L::mask((min_lanes(U, min_lanes(V, W)) < zero) & (max_lanes(U, max_lanes(V, W)) > zero)) & L::kAll;
+  const unsigned pass =
+      ~L::mask((min_lanes(U, min_lanes(V, W)) < zero) & (max_lanes(U, max_lanes(V, W)) > zero)) & L::kAll;
+  if (pass) {
+    out.U = U, out.V = V, out.W = W;
+    out.size[0] = LaneEdges<F>::size_of(ax0, ay0, az0);
+    out.size[1] = LaneEdges<F>::size_of(ax1, ay1, az1);
+    out.size[2] = LaneEdges<F>::size_of(ax2, ay2, az2);
+  }
+  return pass;
 }
 
 // A point of the packet walk: lane i is the single-ray walk's TabPoint for ray i.
@@ -181,12 +193,13 @@ struct PacketQuery {
       unsigned m = mask & ~done;
       if (!m) return;
       const float *p0 = tree.vertex(id, 0), *p1 = tree.vertex(id, 1), *p2 = tree.vertex(id, 2);
-      m &= may_hit(p, p0, p1, p2);
+      LaneEdges<typename L::F> edges;
+      m &= may_hit(p, p0, p1, p2, edges);
       if (!m) continue;
       LazyPlane plane(p0, p1, p2);  // made once for the lanes that need it
       for (; m; m &= m - 1) {
         const int i = __builtin_ctz(m);
-        if (lane[i].test(tree, p.ray[i], id, &plane)) done |= 1u << i;
+        if (lane[i].test(tree, p.ray[i], id, edges.lane(i), &plane)) done |= 1u << i;
       }
     }
     done |= finished_lanes<L>(lane, t_exit, mask & ~done);

@@ -270,7 +270,27 @@ struct RecentTriangles {
   }
 };
 
-struct ClosestHit {
+// The two ways a query (below) tests one triangle: the whole test, or the rest of it after a
+// packet (packet.h) did the edge test for this lane, with one plane for the lanes. Each hands
+// the result to Query::consider(id, hit_test); the hit must lie in [tmin, Query::upper(r)].
+template <class Query>
+struct TriangleTests {
+  bool test(const Tree& tree, const Ray& r, int32_t id) {
+    Query& q = static_cast<Query&>(*this);
+    return q.consider(id, [&](TriangleHit& h) {
+      return intersect_triangle(r, tree.vertex(id, 0), tree.vertex(id, 1), tree.vertex(id, 2), r.tmin, q.upper(r), h);
+    });
+  }
+  bool test(const Tree& tree, const Ray& r, int32_t id, const EdgeValues& e, LazyPlane* shared) {
+    Query& q = static_cast<Query&>(*this);
+    return q.consider(id, [&](TriangleHit& h) {
+      return hit_after_edges(r, tree.vertex(id, 0), tree.vertex(id, 1), tree.vertex(id, 2), e, r.tmin, q.upper(r), h,
+                             shared);
+    });
+  }
+};
+
+struct ClosestHit : TriangleTests<ClosestHit> {
   float t = kInf;       // in the ray's scaled units, for ordering and pruning
   float t_user = kInf;  // the same hit in the caller's units, for the answer
   int32_t prim = -1;
@@ -282,16 +302,17 @@ struct ClosestHit {
   explicit ClosestHit(float tmax) : limit(tmax) {}
   void set_limit(float tmax) { limit = tmax; }  // in the ray's scaled units, as every t inside
 
-  bool leaf(const Tree& tree, const Ray& r, const KdNode& node, float t_exit) {
+  __attribute__((always_inline)) bool leaf(const Tree& tree, const Ray& r, const KdNode& node, float t_exit) {
     for_each_candidate(tree, r, tree.leaf_list(node), [&](int32_t id) { return test(tree, r, id); });
     return finished(t_exit);
   }
-  // One triangle; the packet traversal (packet.h) calls it lane by lane, with one plane for
-  // the lanes. False: a closer hit may still come.
-  bool test(const Tree& tree, const Ray& r, int32_t id, LazyPlane* shared = nullptr) {
+  float upper(const Ray&) const { return limit; }
+  // One triangle (TriangleTests). False: a closer hit may still come.
+  template <class HitTest>
+  bool consider(int32_t id, HitTest hit_test) {
     if (recent.seen(id)) return false;
     TriangleHit h;
-    if (intersect_triangle(r, tree.vertex(id, 0), tree.vertex(id, 1), tree.vertex(id, 2), r.tmin, limit, h, shared)) {
+    if (hit_test(h)) {
       // Ties at equal t go to the lower id so the answer does not depend on leaf order.
       if (h.t < t || (h.t == t && id < prim)) {
         t = h.t;
@@ -308,17 +329,19 @@ struct ClosestHit {
   bool done() const { return false; }  // a closer hit may still lie in another subtree
 };
 
-struct AnyHit {
+struct AnyHit : TriangleTests<AnyHit> {
   bool hit = false;
   RecentTriangles recent;
   void set_limit(float) {}  // the ray's own tmax bounds the test
-  bool leaf(const Tree& tree, const Ray& r, const KdNode& node, float) {
+  __attribute__((always_inline)) bool leaf(const Tree& tree, const Ray& r, const KdNode& node, float) {
     return for_each_candidate(tree, r, tree.leaf_list(node), [&](int32_t id) { return test(tree, r, id); });
   }
-  bool test(const Tree& tree, const Ray& r, int32_t id, LazyPlane* shared = nullptr) {
+  float upper(const Ray& r) const { return r.tmax; }
+  template <class HitTest>
+  bool consider(int32_t id, HitTest hit_test) {
     if (recent.seen(id)) return false;  // it missed before (else the walk had stopped)
     TriangleHit h;
-    hit = intersect_triangle(r, tree.vertex(id, 0), tree.vertex(id, 1), tree.vertex(id, 2), r.tmin, r.tmax, h, shared);
+    hit = hit_test(h);
     return hit;
   }
   bool finished(float) const { return hit; }

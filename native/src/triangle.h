@@ -289,28 +289,55 @@ struct TriangleHit {
   float t_user;   // t in the caller's units (the direction it gave)
 };
 
-// Hit test for t in [tmin, tmax]; fills `hit` and returns true on a hit. `shared`, where
-// given, holds the triangle's plane for the lanes of a packet; else the test makes its own
-// (a single ray pays nothing for a triangle its edge test rejects).
-inline bool intersect_triangle(const Ray& r, const float* p0, const float* p1, const float* p2, float tmin,
-                               float tmax, TriangleHit& hit, LazyPlane* shared = nullptr) {
-  const int kx = r.kx, ky = r.ky, kz = r.kz;
-  const float ax0 = p0[kx] - r.o[kx], ay0 = p0[ky] - r.o[ky], az0 = p0[kz] - r.o[kz];
-  const float ax1 = p1[kx] - r.o[kx], ay1 = p1[ky] - r.o[ky], az1 = p1[kz] - r.o[kz];
-  const float ax2 = p2[kx] - r.o[kx], ay2 = p2[ky] - r.o[ky], az2 = p2[kz] - r.o[kz];
-  const float Ax = ax0 - r.sx * az0, Ay = ay0 - r.sy * az0;
-  const float Bx = ax1 - r.sx * az1, By = ay1 - r.sy * az1;
-  const float Cx = ax2 - r.sx * az2, Cy = ay2 - r.sy * az2;
-  float U = Cx * By - Cy * Bx;
-  float V = Ax * Cy - Ay * Cx;
-  float W = Bx * Ay - By * Ax;
-  // Signs that already differ reject whatever a zero among them would become, so the common
-  // miss costs one min/max test; only a zero with no such pair is recomputed in double.
-  if (min_f(U, min_f(V, W)) < 0.0f && max_f(U, max_f(V, W)) > 0.0f) return false;
+// What a triangle's edge test leaves for the rest of the hit test: the edge functions, which
+// did not have opposite signs, and each corner's largest offset from the origin (the base of
+// the plane's t is the nearest corner). The packet walk and the four-wide leaf look compute
+// these with the same float operations as intersect_triangle, lane by lane, and hand them on.
+struct EdgeValues {
+  float U, V, W;
+  float size[3];  // max(|ax|, |ay|, |az|) of corner c's offset from the origin
+};
+
+// EdgeValues for several rays (a packet's lanes) or several triangles (a leaf's four) at once,
+// in one float vector type F; lane i is filled where the edge test passed.
+template <class F>
+struct LaneEdges {
+  F U, V, W, size[3];
+  EdgeValues lane(int i) const { return EdgeValues{U[i], V[i], W[i], {size[0][i], size[1][i], size[2][i]}}; }
+  // Corner c's size from its offsets in the shear's axes, as intersect_triangle takes it.
+  static SL_LANES_INLINE F size_of(const F& x, const F& y, const F& z) {
+    return max_lanes(fabs_lanes(x), max_lanes(fabs_lanes(y), fabs_lanes(z)));
+  }
+};
+
+// The offsets of the corners from the origin in the shear's axes and their sheared x, y:
+// intersect_triangle's first step, also redone by its rare paths.
+struct ShearedCorners {
+  float ax[3], ay[3], az[3];
+  float Ax, Ay, Bx, By, Cx, Cy;
+  __attribute__((always_inline)) ShearedCorners(const Ray& r, const float* p0, const float* p1, const float* p2) {
+    const int kx = r.kx, ky = r.ky, kz = r.kz;
+    ax[0] = p0[kx] - r.o[kx], ay[0] = p0[ky] - r.o[ky], az[0] = p0[kz] - r.o[kz];
+    ax[1] = p1[kx] - r.o[kx], ay[1] = p1[ky] - r.o[ky], az[1] = p1[kz] - r.o[kz];
+    ax[2] = p2[kx] - r.o[kx], ay[2] = p2[ky] - r.o[ky], az[2] = p2[kz] - r.o[kz];
+    Ax = ax[0] - r.sx * az[0], Ay = ay[0] - r.sy * az[0];
+    Bx = ax[1] - r.sx * az[1], By = ay[1] - r.sy * az[1];
+    Cx = ax[2] - r.sx * az[2], Cy = ay[2] - r.sy * az[2];
+  }
+};
+
+// The hit test after the edge functions' first rejection: for t in [tmin, tmax]; fills `hit`
+// and returns true on a hit. `shared`, where given, holds the triangle's plane for the lanes
+// of a packet; else the test makes its own.
+__attribute__((noinline)) inline bool hit_after_edges(const Ray& r, const float* p0, const float* p1, const float* p2, EdgeValues e,
+                            float tmin, float tmax, TriangleHit& hit, LazyPlane* shared = nullptr) {
+  float U = e.U, V = e.V, W = e.W;
+  // Only a zero with no pair of opposite signs is left to decide: recomputed in double.
   if (U == 0.0f || V == 0.0f || W == 0.0f) {
-    U = float(double(Cx) * double(By) - double(Cy) * double(Bx));
-    V = float(double(Ax) * double(Cy) - double(Ay) * double(Cx));
-    W = float(double(Bx) * double(Ay) - double(By) * double(Ax));
+    const ShearedCorners s(r, p0, p1, p2);
+    U = float(double(s.Cx) * double(s.By) - double(s.Cy) * double(s.Bx));
+    V = float(double(s.Ax) * double(s.Cy) - double(s.Ay) * double(s.Cx));
+    W = float(double(s.Bx) * double(s.Ay) - double(s.By) * double(s.Ax));
     if ((U < 0.0f || V < 0.0f || W < 0.0f) && (U > 0.0f || V > 0.0f || W > 0.0f)) return false;
   }
   const float det = U + V + W;
@@ -323,8 +350,7 @@ inline bool intersect_triangle(const Ray& r, const float* p0, const float* p1, c
   // float offsets above): both the rounding of base - o and the error of the normal's direction
   // grow with |base - o|. (A fuzzer finding: a ray aimed at a vertex, running within 5e-29 of
   // the plane, lost that offset against a corner 6e-7 away and got t = 0 for a true 1.)
-  auto size = [](float x, float y, float z) { return max_f(std::fabs(x), max_f(std::fabs(y), std::fabs(z))); };
-  const float s0 = size(ax0, ay0, az0), s1 = size(ax1, ay1, az1), s2 = size(ax2, ay2, az2);
+  const float s0 = e.size[0], s1 = e.size[1], s2 = e.size[2];
   const float* base = s0 <= s1 ? (s0 <= s2 ? p0 : p2) : (s1 <= s2 ? p1 : p2);
   TrianglePlane own;
   const TrianglePlane* plane = &own;
@@ -334,7 +360,8 @@ inline bool intersect_triangle(const Ray& r, const float* p0, const float* p1, c
     own = triangle_plane(p0, p1, p2);
   double t = plane_t(r, *plane, base);
   if (!std::isfinite(t)) {  // parallel in double although the edge test says it crosses: keep the paper's t
-    const float Az = r.sz * az0, Bz = r.sz * az1, Cz = r.sz * az2;
+    const ShearedCorners s(r, p0, p1, p2);
+    const float Az = r.sz * s.az[0], Bz = r.sz * s.az[1], Cz = r.sz * s.az[2];
     t = double(U * Az + V * Bz + W * Cz) / double(det);
   }
   if (!(t >= double(tmin) && t <= double(tmax))) return false;  // also rejects NaN
@@ -350,6 +377,22 @@ inline bool intersect_triangle(const Ray& r, const float* p0, const float* p1, c
   hit.u = V / det;
   hit.v = W / det;
   return true;
+}
+
+// Hit test for t in [tmin, tmax]; fills `hit` and returns true on a hit.
+inline bool intersect_triangle(const Ray& r, const float* p0, const float* p1, const float* p2, float tmin,
+                               float tmax, TriangleHit& hit, LazyPlane* shared = nullptr) {
+  const ShearedCorners s(r, p0, p1, p2);
+  const float U = s.Cx * s.By - s.Cy * s.Bx;
+  const float V = s.Ax * s.Cy - s.Ay * s.Cx;
+  const float W = s.Bx * s.Ay - s.By * s.Ax;
+  // Signs that already differ reject whatever a zero among them would become, so the common
+  // miss costs one min/max test (hit_after_edges recomputes a zero with no such pair).
+  if (min_f(U, min_f(V, W)) < 0.0f && max_f(U, max_f(V, W)) > 0.0f) return false;
+  auto size = [](float x, float y, float z) { return max_f(std::fabs(x), max_f(std::fabs(y), std::fabs(z))); };
+  const EdgeValues e{U, V, W, {size(s.ax[0], s.ay[0], s.az[0]), size(s.ax[1], s.ay[1], s.az[1]),
+                               size(s.ax[2], s.ay[2], s.az[2])}};
+  return hit_after_edges(r, p0, p1, p2, e, tmin, tmax, hit, shared);
 }
 
 }  // namespace sl
