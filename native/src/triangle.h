@@ -291,15 +291,15 @@ struct TriangleHit {
 
 // What a triangle's edge test leaves for the rest of the hit test: the edge functions, which
 // did not have opposite signs, and each corner's largest offset from the origin (the base of
-// the plane's t is the nearest corner). The packet walk and the four-wide leaf look compute
-// these with the same float operations as intersect_triangle, lane by lane, and hand them on.
+// the plane's t is the nearest corner). intersect_triangle makes them for itself; the packet
+// walk (packet.h) computes them lane by lane with the same float operations and hands them on.
 struct EdgeValues {
   float U, V, W;
   float size[3];  // max(|ax|, |ay|, |az|) of corner c's offset from the origin
 };
 
-// EdgeValues for several rays (a packet's lanes) or several triangles (a leaf's four) at once,
-// in one float vector type F; lane i is filled where the edge test passed.
+// EdgeValues for a packet's lanes at once, in its float vector type F; lane i is filled where
+// lane i passed the edge test.
 template <class F>
 struct LaneEdges {
   F U, V, W, size[3];
@@ -327,10 +327,12 @@ struct ShearedCorners {
 };
 
 // The hit test after the edge functions' first rejection: for t in [tmin, tmax]; fills `hit`
-// and returns true on a hit. `shared`, where given, holds the triangle's plane for the lanes
-// of a packet; else the test makes its own.
-__attribute__((noinline)) inline bool hit_after_edges(const Ray& r, const float* p0, const float* p1, const float* p2, EdgeValues e,
-                            float tmin, float tmax, TriangleHit& hit, LazyPlane* shared = nullptr) {
+// and returns true on a hit. `shared`, where not null, holds the triangle's plane for the
+// lanes of a packet; else the test makes its own (a single ray pays nothing for a triangle its
+// edge test rejects). Out of line: inlined into the packet walk it cost more than the call.
+__attribute__((noinline)) inline bool hit_after_edges(const Ray& r, const float* p0, const float* p1,
+                                                      const float* p2, EdgeValues e, float tmin, float tmax,
+                                                      TriangleHit& hit, LazyPlane* shared) {
   float U = e.U, V = e.V, W = e.W;
   // Only a zero with no pair of opposite signs is left to decide: recomputed in double.
   if (U == 0.0f || V == 0.0f || W == 0.0f) {
@@ -381,7 +383,7 @@ __attribute__((noinline)) inline bool hit_after_edges(const Ray& r, const float*
 
 // Hit test for t in [tmin, tmax]; fills `hit` and returns true on a hit.
 inline bool intersect_triangle(const Ray& r, const float* p0, const float* p1, const float* p2, float tmin,
-                               float tmax, TriangleHit& hit, LazyPlane* shared = nullptr) {
+                               float tmax, TriangleHit& hit) {
   const ShearedCorners s(r, p0, p1, p2);
   const float U = s.Cx * s.By - s.Cy * s.Bx;
   const float V = s.Ax * s.Cy - s.Ay * s.Cx;
@@ -392,7 +394,7 @@ inline bool intersect_triangle(const Ray& r, const float* p0, const float* p1, c
   auto size = [](float x, float y, float z) { return max_f(std::fabs(x), max_f(std::fabs(y), std::fabs(z))); };
   const EdgeValues e{U, V, W, {size(s.ax[0], s.ay[0], s.az[0]), size(s.ax[1], s.ay[1], s.az[1]),
                                size(s.ax[2], s.ay[2], s.az[2])}};
-  return hit_after_edges(r, p0, p1, p2, e, tmin, tmax, hit, shared);
+  return hit_after_edges(r, p0, p1, p2, e, tmin, tmax, hit, nullptr);
 }
 
 }  // namespace sl
