@@ -37,16 +37,11 @@ inline unsigned edge_misses4(const Tree& tree, const Ray& r, const uint32_t* ids
   const Float4 *px = axis[r.kx], *py = axis[r.ky], *pz = axis[r.kz];
   const Float4 ox = splat(r.o[r.kx]), oy = splat(r.o[r.ky]), oz = splat(r.o[r.kz]);
   const Float4 sx = splat(r.sx), sy = splat(r.sy);
-  Float4 ex[3], ey[3];  // the sheared corners: intersect_triangle's Ax, Ay, Bx, ...
-#pragma GCC unroll 3
-  for (int c = 0; c < 3; ++c) {
-    const Float4 ax = px[c] - ox, ay = py[c] - oy, az = pz[c] - oz;
-    ex[c] = ax - sx * az;
-    ey[c] = ay - sy * az;
-  }
-  const Float4 U = ex[2] * ey[1] - ey[2] * ex[1];
-  const Float4 V = ex[0] * ey[2] - ey[0] * ex[2];
-  const Float4 W = ex[1] * ey[0] - ey[1] * ex[0];
+  const Float4 ax[3] = {px[0] - ox, px[1] - ox, px[2] - ox};
+  const Float4 ay[3] = {py[0] - oy, py[1] - oy, py[2] - oy};
+  const Float4 az[3] = {pz[0] - oz, pz[1] - oz, pz[2] - oz};
+  const EdgeFunctions<Float4> e(ax, ay, az, sx, sy);
+  const Float4 &U = e.U, &V = e.V, &W = e.W;
   // min_f(a, b) = b < a ? b : a is minps(b, a), NaN included (maxps alike).
   auto lanes_min = [](Float4 a, Float4 b) { return Float4(_mm_min_ps(__m128(b), __m128(a))); };
   auto lanes_max = [](Float4 a, Float4 b) { return Float4(_mm_max_ps(__m128(b), __m128(a))); };

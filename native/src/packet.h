@@ -97,23 +97,20 @@ SL_LANES_INLINE unsigned may_hit(const RayPacket<L>& p, const float* p0, const f
   using F = typename L::F;
   const int kx = p.kx, ky = p.ky, kz = p.kz;
   auto at = [](float x) { return splat_lanes<F>(x); };
-  const F ax0 = at(p0[kx]) - p.ox, ay0 = at(p0[ky]) - p.oy, az0 = at(p0[kz]) - p.oz;
-  const F ax1 = at(p1[kx]) - p.ox, ay1 = at(p1[ky]) - p.oy, az1 = at(p1[kz]) - p.oz;
-  const F ax2 = at(p2[kx]) - p.ox, ay2 = at(p2[ky]) - p.oy, az2 = at(p2[kz]) - p.oz;
-  const F Ax = ax0 - p.sx * az0, Ay = ay0 - p.sy * az0;
-  const F Bx = ax1 - p.sx * az1, By = ay1 - p.sy * az1;
-  const F Cx = ax2 - p.sx * az2, Cy = ay2 - p.sy * az2;
-  const F U = Cx * By - Cy * Bx;
-  const F V = Ax * Cy - Ay * Cx;
-  const F W = Bx * Ay - By * Ax;
+  const F ax[3] = {at(p0[kx]) - p.ox, at(p1[kx]) - p.ox, at(p2[kx]) - p.ox};
+  const F ay[3] = {at(p0[ky]) - p.oy, at(p1[ky]) - p.oy, at(p2[ky]) - p.oy};
+  const F az[3] = {at(p0[kz]) - p.oz, at(p1[kz]) - p.oz, at(p2[kz]) - p.oz};
+  const EdgeFunctions<F> e(ax, ay, az, p.sx, p.sy);
+  const F &U = e.U, &V = e.V, &W = e.W;
   const F zero{};
   const unsigned pass =
       ~L::mask((min_lanes(U, min_lanes(V, W)) < zero) & (max_lanes(U, max_lanes(V, W)) > zero)) & L::kAll;
   if (pass) {
     out.U = U, out.V = V, out.W = W;
-    out.size[0] = LaneEdges<F>::size_of(ax0, ay0, az0);
-    out.size[1] = LaneEdges<F>::size_of(ax1, ay1, az1);
-    out.size[2] = LaneEdges<F>::size_of(ax2, ay2, az2);
+    // Written out: as a loop the arrays went to memory (+1.5 to 3.3 % instructions on packets).
+    out.size[0] = LaneEdges<F>::size_of(ax[0], ay[0], az[0]);
+    out.size[1] = LaneEdges<F>::size_of(ax[1], ay[1], az[1]);
+    out.size[2] = LaneEdges<F>::size_of(ax[2], ay[2], az[2]);
   }
   return pass;
 }

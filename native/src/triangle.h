@@ -310,20 +310,34 @@ struct LaneEdges {
   }
 };
 
-// The offsets of the corners from the origin in the shear's axes and their sheared x, y:
-// intersect_triangle's first step, also redone by its rare paths.
+// The watertight test's sheared corners and edge functions, from the corners' offsets to the
+// origin in the shear's axes (kx, ky, kz). One expression, in one order of operations, for a
+// single ray (F = float), a packet's lanes (packet.h) and a leaf's four triangles
+// (leaf_filter.h), so that all three reject exactly alike.
+template <class F>
+struct EdgeFunctions {
+  F x[3], y[3];  // the sheared corners: Ax, Bx, Cx and Ay, By, Cy
+  F U, V, W;
+  SL_LANES_INLINE EdgeFunctions(const F* ax, const F* ay, const F* az, const F& sx, const F& sy) {
+    x[0] = ax[0] - sx * az[0], y[0] = ay[0] - sy * az[0];
+    x[1] = ax[1] - sx * az[1], y[1] = ay[1] - sy * az[1];
+    x[2] = ax[2] - sx * az[2], y[2] = ay[2] - sy * az[2];
+    U = x[2] * y[1] - y[2] * x[1];
+    V = x[0] * y[2] - y[0] * x[2];
+    W = x[1] * y[0] - y[1] * x[0];
+  }
+};
+
+// A single ray's offsets of the corners from its origin in the shear's axes and their edge
+// functions: intersect_triangle's first step, also redone by its rare paths.
 struct ShearedCorners {
   float ax[3], ay[3], az[3];
-  float Ax, Ay, Bx, By, Cx, Cy;
-  __attribute__((always_inline)) ShearedCorners(const Ray& r, const float* p0, const float* p1, const float* p2) {
-    const int kx = r.kx, ky = r.ky, kz = r.kz;
-    ax[0] = p0[kx] - r.o[kx], ay[0] = p0[ky] - r.o[ky], az[0] = p0[kz] - r.o[kz];
-    ax[1] = p1[kx] - r.o[kx], ay[1] = p1[ky] - r.o[ky], az[1] = p1[kz] - r.o[kz];
-    ax[2] = p2[kx] - r.o[kx], ay[2] = p2[ky] - r.o[ky], az[2] = p2[kz] - r.o[kz];
-    Ax = ax[0] - r.sx * az[0], Ay = ay[0] - r.sy * az[0];
-    Bx = ax[1] - r.sx * az[1], By = ay[1] - r.sy * az[1];
-    Cx = ax[2] - r.sx * az[2], Cy = ay[2] - r.sy * az[2];
-  }
+  EdgeFunctions<float> edges;
+  __attribute__((always_inline)) ShearedCorners(const Ray& r, const float* p0, const float* p1, const float* p2)
+      : ax{p0[r.kx] - r.o[r.kx], p1[r.kx] - r.o[r.kx], p2[r.kx] - r.o[r.kx]},
+        ay{p0[r.ky] - r.o[r.ky], p1[r.ky] - r.o[r.ky], p2[r.ky] - r.o[r.ky]},
+        az{p0[r.kz] - r.o[r.kz], p1[r.kz] - r.o[r.kz], p2[r.kz] - r.o[r.kz]},
+        edges(ax, ay, az, r.sx, r.sy) {}
 };
 
 // The hit test after the edge functions' first rejection: for t in [tmin, tmax]; fills `hit`
@@ -337,9 +351,10 @@ __attribute__((noinline)) inline bool hit_after_edges(const Ray& r, const float*
   // Only a zero with no pair of opposite signs is left to decide: recomputed in double.
   if (U == 0.0f || V == 0.0f || W == 0.0f) {
     const ShearedCorners s(r, p0, p1, p2);
-    U = float(double(s.Cx) * double(s.By) - double(s.Cy) * double(s.Bx));
-    V = float(double(s.Ax) * double(s.Cy) - double(s.Ay) * double(s.Cx));
-    W = float(double(s.Bx) * double(s.Ay) - double(s.By) * double(s.Ax));
+    const float *x = s.edges.x, *y = s.edges.y;
+    U = float(double(x[2]) * double(y[1]) - double(y[2]) * double(x[1]));
+    V = float(double(x[0]) * double(y[2]) - double(y[0]) * double(x[2]));
+    W = float(double(x[1]) * double(y[0]) - double(y[1]) * double(x[0]));
     if ((U < 0.0f || V < 0.0f || W < 0.0f) && (U > 0.0f || V > 0.0f || W > 0.0f)) return false;
   }
   const float det = U + V + W;
@@ -385,9 +400,7 @@ __attribute__((noinline)) inline bool hit_after_edges(const Ray& r, const float*
 inline bool intersect_triangle(const Ray& r, const float* p0, const float* p1, const float* p2, float tmin,
                                float tmax, TriangleHit& hit) {
   const ShearedCorners s(r, p0, p1, p2);
-  const float U = s.Cx * s.By - s.Cy * s.Bx;
-  const float V = s.Ax * s.Cy - s.Ay * s.Cx;
-  const float W = s.Bx * s.Ay - s.By * s.Ax;
+  const float U = s.edges.U, V = s.edges.V, W = s.edges.W;
   // Signs that already differ reject whatever a zero among them would become, so the common
   // miss costs one min/max test (hit_after_edges recomputes a zero with no such pair).
   if (min_f(U, min_f(V, W)) < 0.0f && max_f(U, max_f(V, W)) > 0.0f) return false;
