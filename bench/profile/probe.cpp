@@ -98,14 +98,14 @@ __attribute__((noinline)) Counts run_rays(const Tree& tree, const std::string& q
     if (query == "intersect") {
       CountClosest q(tmax[i]);
       if (setup_ray(r, &O[3 * i], &D[3 * i], tmin[i], tmax[i])) {
-        if (algorithm == 2) proto::traverse_ta_a_div(tree, r, q);
+        if (algorithm == 2) traverse_ta_a<true>(tree, r, q);
         else traverse(tree, r, q, algorithm);
       }
       c.leaves += q.leaves; c.tests += q.tests; c.empty += q.empty; c.hits += q.prim >= 0; c.repeats += q.repeats;
     } else {
       CountAny q;
       if (setup_ray(r, &O[3 * i], &D[3 * i], tmin[i], tmax[i])) {
-        if (algorithm == 2) proto::traverse_ta_a_div(tree, r, q);
+        if (algorithm == 2) traverse_ta_a<true>(tree, r, q);
         else traverse(tree, r, q, algorithm);
       }
       c.leaves += q.leaves; c.tests += q.tests; c.empty += q.empty; c.hits += q.hit;

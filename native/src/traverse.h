@@ -193,12 +193,14 @@ inline void traverse_ta_b(const Tree& tree, const Ray& r, Query& q) {
 //   near only if t < 0 or t > t_exit, far only if t < t_entry, else both.
 // It is not repaired: with the origin in the plane t is +-0 and the near child gets the
 // empty interval [t_entry, 0]; with d[k] = 0 as well, t = 0 * inf = NaN.
+// kDivide: a division at every node instead of the reciprocal, as the 1997 papers ran it; only
+// for the probe's ta_a_div (bench/profile/probe.cpp), which reproduces the seed's TA_B / TA_A ratio.
 struct TaaEntry {
   uint32_t node;
   float t0, t1;
 };
 
-template <class Query>
+template <bool kDivide = false, class Query>
 inline void traverse_ta_a(const Tree& tree, const Ray& r, Query& q) {
   float t0, t1;
   if (tree.nodes.empty() || !clip_to_box(r, tree.bounds4, t0, t1)) return;
@@ -210,7 +212,7 @@ inline void traverse_ta_a(const Tree& tree, const Ray& r, Query& q) {
     while (!node->is_leaf()) {
       const int k = node->axis();
       const float s = node->split;
-      const float t = (s - r.o[k]) * r.inv_d[k];
+      const float t = kDivide ? (s - r.o[k]) / r.d[k] : (s - r.o[k]) * r.inv_d[k];
       const bool below_first = (r.o[k] < s) || (r.o[k] == s && r.d[k] <= 0.0f);
       const KdNode* below = node->below(nodes);
       const KdNode* above = node->above(nodes);
