@@ -4,10 +4,10 @@
 // tests per ray can be compared between TA_B and TA_A and against the SAH estimate. Also the
 // target for callgrind (build with -g). Reads the same DIR as the Embree harness.
 //
-//   probe DIR intersect|occluded ta_b|ta_a|ta_a_div|ta_b_fast RUNS [Ci] [leaf] [perfect]
-// ta_a_div: TA_A dividing at every node, as in the 1997 papers; ta_b_fast: fast_tab.h;
-// plane_t: fast_tab.h with t from the triangle's plane; coherence: leaf sharing in ray groups;
-// (packets are the library's own now: the bench's ta_b against ta_b_single)
+//   probe DIR intersect|occluded ta_b|ta_a|ta_a_div|coherence RUNS [Ci] [leaf] [perfect]
+// ta_a_div: TA_A dividing at every node, as in the 1997 papers; coherence: leaf sharing in ray
+// groups. (Packets are the library's own now: the bench's ta_b against ta_b_single. The
+// fast_tab.h prototype's modes ta_b_fast, ta_b_ref and plane_t are in git at 7b816aa.)
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -19,7 +19,6 @@
 #include "../embree_harness/rayio.h"
 #include "kdtree.h"
 #include "traverse.h"
-#include "fast_tab.h"
 
 using namespace sl;
 
@@ -114,49 +113,6 @@ __attribute__((noinline)) Counts run_rays(const Tree& tree, const std::string& q
   return c;
 }
 
-// The prototype of fast_tab.h; answers go to `out` (prim, or 0/1) for the comparison.
-__attribute__((noinline)) uint64_t run_fast(const Tree& tree, const proto::Packed& pk, const std::string& query,
-                                            const std::vector<float>& O, const std::vector<float>& D,
-                                            const std::vector<float>& tmin, const std::vector<float>& tmax,
-                                            std::vector<int32_t>& out, bool plane_t = false,
-                                            std::vector<float>* t_out = nullptr) {
-  size_t n = O.size() / 3;
-  uint64_t hits = 0;
-  const bool closest = query == "intersect";
-  for (size_t i = 0; i < n; ++i) {
-    Ray r;
-    if (closest) {
-      proto::Closest q(tmax[i], plane_t);
-      if (setup_ray(r, &O[3 * i], &D[3 * i], tmin[i], tmax[i])) proto::traverse(tree, pk, r, q);
-      out[i] = q.prim;
-      if (t_out) (*t_out)[i] = q.t;
-    } else {
-      proto::Any q;
-      if (setup_ray(r, &O[3 * i], &D[3 * i], tmin[i], tmax[i])) proto::traverse(tree, pk, r, q);
-      out[i] = q.hit;
-    }
-    hits += out[i] >= (closest ? 0 : 1);
-  }
-  return hits;
-}
-
-__attribute__((noinline)) void run_reference(const Tree& tree, const std::string& query, const std::vector<float>& O,
-                                             const std::vector<float>& D, const std::vector<float>& tmin,
-                                             const std::vector<float>& tmax, std::vector<int32_t>& out) {
-  for (size_t i = 0; i < O.size() / 3; ++i) {
-    Ray r;
-    if (query == "intersect") {
-      ClosestHit q(tmax[i]);
-      if (setup_ray(r, &O[3 * i], &D[3 * i], tmin[i], tmax[i])) traverse(tree, r, q, SL_ALGORITHM_TA_B);
-      out[i] = q.prim;
-    } else {
-      AnyHit q;
-      if (setup_ray(r, &O[3 * i], &D[3 * i], tmin[i], tmax[i])) traverse(tree, r, q, SL_ALGORITHM_TA_B);
-      out[i] = q.hit;
-    }
-  }
-}
-
 // Leaf visits of one ray, for the packet-coherence estimate.
 struct RecordClosest : CountClosest {
   std::vector<const KdNode*>* seen;
@@ -197,11 +153,14 @@ static void coherence(const Tree& tree, const std::vector<float>& O, const std::
 }
 
 int main(int argc, char** argv) {
-  if (argc < 5) {
-    std::fprintf(stderr, "usage: %s DIR intersect|occluded ta_b|ta_a RUNS [Ci] [leaf] [perfect]\n", argv[0]);
+  const std::string alg = argc > 3 ? argv[3] : "";
+  // an unknown mode (such as a removed one) would otherwise run as ta_b under its own name
+  if (argc < 5 || (alg != "ta_b" && alg != "ta_a" && alg != "ta_a_div" && alg != "coherence")) {
+    std::fprintf(stderr, "usage: %s DIR intersect|occluded ta_b|ta_a|ta_a_div|coherence RUNS [Ci] [leaf] [perfect]\n",
+                 argv[0]);
     return 2;
   }
-  std::string dir = argv[1], query = argv[2], alg = argv[3];
+  std::string dir = argv[1], query = argv[2];
   int runs = std::atoi(argv[4]);
   Tree tree;
   sl_build_options_default(&tree.options);
@@ -221,71 +180,6 @@ int main(int argc, char** argv) {
   int algorithm = alg == "ta_a" ? SL_ALGORITHM_TA_A : alg == "ta_a_div" ? 2 : SL_ALGORITHM_TA_B;
   if (alg == "coherence") {
     coherence(tree, O, D, tmin, tmax);
-    return 0;
-  }
-  if (alg == "plane_t") {
-    // t from the plane against t from the sheared z: speed, and error against double on the hit
-    proto::Packed pk = proto::pack(tree);
-    std::vector<int32_t> a(n), b(n);
-    std::vector<float> ta(n), tb(n);
-    std::vector<double> tz, tp;
-    for (int run = 0; run <= runs; ++run) {
-      double q0 = now();
-      run_fast(tree, pk, query, O, D, tmin, tmax, a, false, &ta);
-      double q1 = now();
-      run_fast(tree, pk, query, O, D, tmin, tmax, b, true, &tb);
-      double q2 = now();
-      if (run > 0 || runs == 0) { tz.push_back(q1 - q0); tp.push_back(q2 - q1); }
-    }
-    std::sort(tz.begin(), tz.end());
-    std::sort(tp.begin(), tp.end());
-    std::vector<double> ez, ep;
-    size_t differ = 0;
-    for (size_t i = 0; i < n; ++i) {
-      differ += a[i] != b[i];
-      if (a[i] < 0 || a[i] != b[i]) continue;
-      const float* v0 = tree.vertex(a[i], 0);
-      const float* v1 = tree.vertex(a[i], 1);
-      const float* v2 = tree.vertex(a[i], 2);
-      double e1[3], e2[3], nn[3], w[3];
-      for (int k = 0; k < 3; ++k) { e1[k] = double(v1[k]) - v0[k]; e2[k] = double(v2[k]) - v0[k]; w[k] = double(v0[k]) - O[3 * i + k]; }
-      nn[0] = e1[1] * e2[2] - e1[2] * e2[1]; nn[1] = e1[2] * e2[0] - e1[0] * e2[2]; nn[2] = e1[0] * e2[1] - e1[1] * e2[0];
-      double t64 = (nn[0] * w[0] + nn[1] * w[1] + nn[2] * w[2]) / (nn[0] * D[3 * i] + nn[1] * D[3 * i + 1] + nn[2] * D[3 * i + 2]);
-      ez.push_back(std::fabs(ta[i] - t64) / std::fabs(t64));
-      ep.push_back(std::fabs(tb[i] - t64) / std::fabs(t64));
-    }
-    std::sort(ez.begin(), ez.end());
-    std::sort(ep.begin(), ep.end());
-    auto q99 = [](const std::vector<double>& v) { return v.empty() ? 0.0 : v[size_t(0.99 * (v.size() - 1))]; };
-    std::printf("{\"zt_mrays\": %.3f, \"plane_mrays\": %.3f, \"prim_differ\": %zu, \"zt_err_p99\": %.2e, \"zt_err_max\": %.2e, "
-                "\"plane_err_p99\": %.2e, \"plane_err_max\": %.2e}\n", n / tz[tz.size() / 2] / 1e6, n / tp[tp.size() / 2] / 1e6,
-                differ, q99(ez), ez.empty() ? 0.0 : ez.back(), q99(ep), ep.empty() ? 0.0 : ep.back());
-    return 0;
-  }
-  if (alg == "ta_b_fast" || alg == "ta_b_ref") {
-    // time the prototype against the library's TA_B, interleaved, and check the answers match
-    proto::Packed pk = proto::pack(tree);
-    std::vector<int32_t> a(n), b(n);
-    std::vector<double> tf, tr;
-    for (int run = 0; run <= runs; ++run) {
-      double q0 = now();
-      if (alg == "ta_b_fast") run_fast(tree, pk, query, O, D, tmin, tmax, a);
-      double q1 = now();
-      run_reference(tree, query, O, D, tmin, tmax, b);
-      double q2 = now();
-      if (run > 0 || runs == 0) {
-        tf.push_back(q1 - q0);
-        tr.push_back(q2 - q1);
-      }
-    }
-    std::sort(tf.begin(), tf.end());
-    std::sort(tr.begin(), tr.end());
-    size_t differ = 0;
-    if (alg == "ta_b_fast")
-      for (size_t i = 0; i < n; ++i) differ += a[i] != b[i];
-    std::printf("{\"rays\": %zu, \"fast_mrays\": %.3f, \"ref_mrays\": %.3f, \"speedup\": %.3f, \"differ\": %zu, \"packed_bytes_per_tri\": %.1f}\n",
-                n, n / tf[tf.size() / 2] / 1e6, n / tr[tr.size() / 2] / 1e6, tr[tr.size() / 2] / tf[tf.size() / 2], differ,
-                (pk.tri.size() * 4.0 + pk.ids.size() * 4.0) / std::max<size_t>(1, T.size() / 3));
     return 0;
   }
   uint64_t leaves = 0, tests = 0, empty = 0, hits = 0, repeats = 0;
