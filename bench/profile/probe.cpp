@@ -29,12 +29,29 @@ static double now() {
   return ts.tv_sec + 1e-9 * ts.tv_nsec;
 }
 
+// What both counting queries count, and their leaf loop: `test(id)` tests one triangle and
+// says whether the query may stop.
+struct LeafCounts {
+  uint64_t leaves = 0, tests = 0, empty = 0;
+  template <class Test>
+  bool each_triangle(const Tree& tree, const KdNode& node, Test test) {
+    LeafList list = tree.leaf_list(node);
+    ++leaves;
+    if (!list.count) ++empty;
+    for (uint32_t i = 0; i < list.count; ++i) {
+      ++tests;
+      if (test(int32_t(list.ids[i]))) return true;
+    }
+    return false;
+  }
+};
+
 // The same leaf rules as traverse.h's ClosestHit / AnyHit, with counters.
-struct CountClosest {
+struct CountClosest : LeafCounts {
   float t = kInf;
   int32_t prim = -1;
   float limit;
-  uint64_t leaves = 0, tests = 0, empty = 0, repeats = 0;
+  uint64_t repeats = 0;
   int32_t seen[64];
   int nseen = 0;
   void note(int32_t id) {
@@ -44,40 +61,28 @@ struct CountClosest {
   }
   explicit CountClosest(float tmax) : limit(tmax) {}
   bool leaf(const Tree& tree, const Ray& r, const KdNode& node, float t_exit) {
-    LeafList list = tree.leaf_list(node);
-    ++leaves;
-    if (!list.count) ++empty;
-    for (uint32_t i = 0; i < list.count; ++i) {
-      const int32_t id = int32_t(list.ids[i]);
+    each_triangle(tree, node, [&](int32_t id) {
       TriangleHit h;
-      ++tests;
       note(id);
       if (intersect_triangle(r, tree.vertex(id, 0), tree.vertex(id, 1), tree.vertex(id, 2), r.tmin, limit, h)) {
         if (h.t < t || (h.t == t && id < prim)) { t = h.t; prim = id; limit = h.t; }
       }
-    }
+      return false;
+    });
     return prim >= 0 && t <= t_exit;
   }
   bool done() const { return false; }
 };
 
-struct CountAny {
+struct CountAny : LeafCounts {
   bool hit = false;
-  uint64_t leaves = 0, tests = 0, empty = 0;
   bool leaf(const Tree& tree, const Ray& r, const KdNode& node, float) {
-    LeafList list = tree.leaf_list(node);
-    ++leaves;
-    if (!list.count) ++empty;
-    for (uint32_t i = 0; i < list.count; ++i) {
-      const int32_t id = int32_t(list.ids[i]);
+    auto test = [&](int32_t id) {
       TriangleHit h;
-      ++tests;
-      if (intersect_triangle(r, tree.vertex(id, 0), tree.vertex(id, 1), tree.vertex(id, 2), r.tmin, r.tmax, h)) {
-        hit = true;
-        return true;
-      }
-    }
-    return false;
+      return intersect_triangle(r, tree.vertex(id, 0), tree.vertex(id, 1), tree.vertex(id, 2), r.tmin, r.tmax, h);
+    };
+    if (each_triangle(tree, node, test)) hit = true;
+    return hit;
   }
   bool done() const { return hit; }
 };
