@@ -152,7 +152,7 @@ static void coherence(const Tree& tree, const std::vector<float>& O, const std::
       std::sort(u.begin(), u.end());
       uni += std::unique(u.begin(), u.end()) - u.begin();
     }
-    std::printf("%s\"sharing_%zu\": %.2f", g == 2 ? "" : ", ", own / std::max(1.0, uni), g);
+    std::printf("%s\"sharing_%zu\": %.2f", g == 2 ? "" : ", ", g, own / std::max(1.0, uni));
   }
   std::printf("}\n");
 }

@@ -193,13 +193,14 @@ inline void traverse_ta_b(const Tree& tree, const Ray& r, Query& q) {
 //   near only if t < 0 or t > t_exit, far only if t < t_entry, else both.
 // It is not repaired: with the origin in the plane t is +-0 and the near child gets the
 // empty interval [t_entry, 0]; with d[k] = 0 as well, t = 0 * inf = NaN.
-// kDivide: a division at every node instead of the reciprocal, as the 1997 papers ran it; only
-// for the probe's ta_a_div (bench/profile/probe.cpp), which reproduces the seed's TA_B / TA_A ratio.
 struct TaaEntry {
   uint32_t node;
   float t0, t1;
 };
 
+// kDivide: a division at every node instead of the reciprocal, as the seed's TA_A ran; only the
+// probe's ta_a_div uses it (bench/profile/probe.cpp), to test whether that division explains
+// the seed's TA_B / TA_A ratio (on current CPUs it does not: bench/README.md).
 template <bool kDivide = false, class Query>
 inline void traverse_ta_a(const Tree& tree, const Ray& r, Query& q) {
   float t0, t1;
