@@ -107,22 +107,39 @@ struct Prepared {
   }
 };
 
+// A clipped corner a + s (b - a) is off by about 2^-53 (|a| + |b|) in every coordinate, and a
+// triangle with a far corner (1e38 next to features of 1e-5, found by the fuzzer) makes that
+// far larger than the corner itself. So every corner of a polygon clipped from the triangle
+// lies within this of the triangle's bounds (six clips at most: < 16 * 2^-53 M for the
+// triangle's magnitude M, so 1e-14 M leaves a margin), and its bounds are widened by it too.
+inline double clip_slack(const Prepared& tri) { return 1e-14 * tri.magnitude; }
+
 // A polygon being clipped plane by plane, between two buffers.
 struct Clipper {
   P3 buf_a[12], buf_b[12];
   P3* in = buf_a;
   P3* out = buf_b;
   int n = 0;
+  // The triangle's bounds widened by the clipped corners' rounding (Clipper::bounds): a plane
+  // outside them keeps every vertex of every polygon clipped from the triangle, so it is not
+  // tried (clip_polygon would return -1).
+  double reach_lo[3], reach_hi[3];
 
-  void start(const P3* poly, int count) {
+  void start(const Prepared& tri, const P3* poly, int count) {
     n = count;
     for (int i = 0; i < count; ++i) in[i] = poly[i];
+    const double slack = clip_slack(tri);
+    for (int k = 0; k < 3; ++k) {
+      reach_lo[k] = double(tri.bounds.lo[k]) - slack;
+      reach_hi[k] = double(tri.bounds.hi[k]) + slack;
+    }
   }
   // Planes [first, last) of the voxel, in the order lo x, hi x, lo y, hi y, lo z, hi z. A plane
   // that keeps every vertex leaves the polygon as it is.
   void planes(const Box& voxel, int first, int last) {
     for (int q = first; q < last && n > 0; ++q) {
       const int k = q >> 1;
+      if ((q & 1) ? reach_hi[k] < voxel.hi[k] : reach_lo[k] > voxel.lo[k]) continue;
       const int m = (q & 1) ? clip_polygon(in, n, out, k, voxel.hi[k], 1.0) : clip_polygon(in, n, out, k, voxel.lo[k], -1.0);
       if (m < 0) continue;
       n = m;
@@ -138,11 +155,7 @@ struct Clipper {
         lo[k] = in[i].c[k] < lo[k] ? in[i].c[k] : lo[k];
         hi[k] = in[i].c[k] > hi[k] ? in[i].c[k] : hi[k];
       }
-    // A clipped corner a + s (b - a) is off by about 2^-53 (|a| + |b|) in every coordinate,
-    // and a triangle with a far corner (1e38 next to features of 1e-5, found by the fuzzer)
-    // makes that far larger than the corner itself. Widen by the triangle's magnitude M as
-    // well (six clips at most: < 16 * 2^-53 M, so 1e-14 M leaves a margin) before rounding.
-    const double slack = 1e-14 * tri.magnitude;
+    const double slack = clip_slack(tri);
     Box b;
     for (int k = 0; k < 3; ++k) {
       lo[k] -= std::fabs(lo[k]) * 1e-12 + slack;
@@ -160,7 +173,7 @@ struct Clipper {
 Box clip_triangle_bounds(const float* p0, const float* p1, const float* p2, const Box& voxel) {
   const Prepared tri(p0, p1, p2);
   Clipper c;
-  c.start(tri.corner, 3);
+  c.start(tri, tri.corner, 3);
   c.planes(voxel, 0, 6);
   return c.bounds(tri, tri.overlap(voxel));
 }
@@ -170,10 +183,10 @@ void clip_triangle_bounds_split(const float* p0, const float* p1, const float* p
   const Prepared tri(p0, p1, p2);
   // Both voxels have the same planes before the split axis's: clip against those once.
   Clipper l;
-  l.start(tri.corner, 3);
+  l.start(tri, tri.corner, 3);
   l.planes(left_voxel, 0, 2 * axis);
   Clipper r;
-  r.start(l.in, l.n);
+  r.start(tri, l.in, l.n);
   l.planes(left_voxel, 2 * axis, 6);
   r.planes(right_voxel, 2 * axis, 6);
   left = l.bounds(tri, tri.overlap(left_voxel));
