@@ -40,6 +40,10 @@ constexpr int kHardDepthLimit = 100;  // traversal stacks hold 128 points
 
 enum : uint32_t { kEnd = 0, kPlanar = 1, kStart = 2 };
 
+#if defined(__BYTE_ORDER__) && __BYTE_ORDER__ != __ORDER_LITTLE_ENDIAN__
+#error "fill_children reads an event's key as the high half of its 64-bit word (little-endian)"
+#endif
+
 // key = type << 30 | triangle: comparing (pos, key) orders by position, type, triangle, so
 // the order, and with it the tree, is the same on every platform and thread count.
 struct Event {
@@ -514,10 +518,12 @@ class Builder {
   // With kReset (for the split axis, filled last) it also sets every flag back to kBoth,
   // at each triangle's last event on that axis (its end or planar event: a start lies
   // strictly before its end), which spares a pass.
+  // Out of line: inlined into build(), its loop's code (and count) changed with edits elsewhere.
   template <bool kReset>
-  static void fill_children(const EventList& parent, uint8_t* side, BufferPool& pool, size_t left_only,
-                            size_t right_only, const EventList& extra_left, const EventList& extra_right,
-                            EventList& left, EventList& right) {
+  __attribute__((noinline)) static void fill_children(const EventList& parent, uint8_t* side, BufferPool& pool,
+                                                      size_t left_only, size_t right_only,
+                                                      const EventList& extra_left, const EventList& extra_right,
+                                                      EventList& left, EventList& right) {
     // One slot more than can be kept: every event is stored to both sides, and only the
     // side it belongs to moves on (no branch to mispredict on a random side).
     left = pool.take(extra_left.size() + std::min(parent.size(), 2 * left_only) + 1);
@@ -528,18 +534,28 @@ class Builder {
     const Event* xr = extra_right.data();
     // Below `limit` (the smaller of the next extra positions) no extra event can come first.
     float limit = min_f(xl->pos, xr->pos);
+    static_assert(kLeftOnly == 1 && kRightOnly == 2, "the sides' bits are the steps below");
+    static_assert(sizeof(Event) == sizeof(uint64_t), "an event is copied as one word");
     for (const Event& e : parent) {
+      // One load: the event as a word, its key the high half (little-endian, below). Stored
+      // as a float and a key, or read again after the stores (which might alias it), it cost
+      // more instructions.
+      uint64_t word;
+      std::memcpy(&word, &e, sizeof word);
+      const uint32_t key = uint32_t(word >> 32);
       if (!(e.pos < limit)) {
         while (event_less(*xl, e)) *l++ = *xl++;
         while (event_less(*xr, e)) *r++ = *xr++;
         limit = min_f(xl->pos, xr->pos);
       }
-      const uint8_t sd = side[e.tri()];
-      if (kReset) side[e.tri()] = e.type() == kStart ? sd : uint8_t(kBoth);
-      *l = e;
-      *r = e;
-      l += sd == kLeftOnly;
-      r += sd == kRightOnly;
+      const uint32_t tri = key & 0x3fffffffu, sd = side[tri];
+      if (kReset) side[tri] = key >> 30 == kStart ? uint8_t(sd) : uint8_t(kBoth);
+      std::memcpy(l, &word, sizeof word);
+      std::memcpy(r, &word, sizeof word);
+      // The steps from the sides' bits, not from comparisons, which the compiler made a
+      // branch on a side that is often a coin toss.
+      l += sd & 1u;
+      r += sd >> 1;
     }
     l = std::copy(xl, extra_left.end(), l);
     r = std::copy(xr, extra_right.end(), r);
