@@ -563,12 +563,29 @@ class Builder {
     right.shrink(size_t(r - right.data()));
   }
 
-  // Ends a list of new events at `end`, sorts it, and puts the sentinel behind it. The
-  // events are sorted as radix keys (one integer comparison each) and rebuilt from them;
-  // a key loses the sign of -0, so a list holding one sorts as events.
+  // Lists this short are sorted in place by insertion: most hold a few events (about four on
+  // suzanne-63k), and the keys' round trip below cost more than their sort (callgrind: 16, 32
+  // and 64 here gave -1.9, -2.2 and -2.1 % of suzanne-63k's build instructions).
+  static constexpr size_t kInsertionSortMax = 32;
+
+  // Ends a list of new events at `end`, sorts it, and puts the sentinel behind it. Longer
+  // lists are sorted as radix keys (one integer comparison each) and rebuilt from them; a key
+  // loses the sign of -0, so a list holding one sorts as events. No two events of a list
+  // compare equal, so every way gives the same order.
   static void finish_extra(EventList& list, Event* end, std::vector<uint64_t>& keys) {
     list.shrink(size_t(end - list.data()));
     const size_t m = list.size();
+    if (m <= kInsertionSortMax) {
+      Event* e = list.data();
+      for (size_t i = 1; i < m; ++i) {
+        const Event x = e[i];
+        size_t j = i;
+        for (; j > 0 && event_less(x, e[j - 1]); --j) e[j] = e[j - 1];
+        e[j] = x;
+      }
+      *list.end() = Event{kInf, ~0u};
+      return;
+    }
     if (keys.size() < m) keys.resize(m);
     bool negative_zero = false;
     for (size_t i = 0; i < m; ++i) {
