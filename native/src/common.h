@@ -81,6 +81,17 @@ SL_LANES_INLINE F fabs_lanes(const F& x) {
   using I = decltype(x < x);    // the signed integer vector of the same lanes
   return F(I(x) & 0x7fffffff);  // all but the sign bit
 }
+#if defined(__SSE__)
+// Four lanes in one instruction each: minps(b, a) is b < a ? b : a lane by lane, NaN included.
+template <>
+SL_LANES_INLINE Float4 min_lanes<Float4>(const Float4& a, const Float4& b) {
+  return Float4(_mm_min_ps(__m128(b), __m128(a)));
+}
+template <>
+SL_LANES_INLINE Float4 max_lanes<Float4>(const Float4& a, const Float4& b) {
+  return Float4(_mm_max_ps(__m128(b), __m128(a)));
+}
+#endif
 
 inline unsigned lane_mask(Int4 m) {  // bit i set where lane i is true
 #if defined(__SSE__)
@@ -103,6 +114,10 @@ struct Box4 {
 
 inline float min_f(float a, float b) { return b < a ? b : a; }
 inline float max_f(float a, float b) { return b > a ? b : a; }
+// The lane helpers for one float, so that one template serves a single ray and a packet's lanes.
+inline float min_lanes(float a, float b) { return min_f(a, b); }
+inline float max_lanes(float a, float b) { return max_f(a, b); }
+inline float fabs_lanes(float x) { return std::fabs(x); }
 
 inline bool finite3(const float* p) {
   return std::isfinite(p[0]) && std::isfinite(p[1]) && std::isfinite(p[2]);

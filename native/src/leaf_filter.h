@@ -40,13 +40,7 @@ inline unsigned edge_misses4(const Tree& tree, const Ray& r, const uint32_t* ids
   const Float4 ax[3] = {px[0] - ox, px[1] - ox, px[2] - ox};
   const Float4 ay[3] = {py[0] - oy, py[1] - oy, py[2] - oy};
   const Float4 az[3] = {pz[0] - oz, pz[1] - oz, pz[2] - oz};
-  const EdgeFunctions<Float4> e(ax, ay, az, sx, sy);
-  const Float4 &U = e.U, &V = e.V, &W = e.W;
-  // min_f(a, b) = b < a ? b : a is minps(b, a), NaN included (maxps alike).
-  auto lanes_min = [](Float4 a, Float4 b) { return Float4(_mm_min_ps(__m128(b), __m128(a))); };
-  auto lanes_max = [](Float4 a, Float4 b) { return Float4(_mm_max_ps(__m128(b), __m128(a))); };
-  const Float4 lo = lanes_min(U, lanes_min(V, W)), hi = lanes_max(U, lanes_max(V, W));
-  return lane_mask((lo < Float4{}) & (hi > Float4{}));
+  return lane_mask(EdgeFunctions<Float4>(ax, ay, az, sx, sy).opposite_signs());
 }
 #endif
 

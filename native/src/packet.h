@@ -101,16 +101,13 @@ SL_LANES_INLINE unsigned may_hit(const RayPacket<L>& p, const float* p0, const f
   const F ay[3] = {at(p0[ky]) - p.oy, at(p1[ky]) - p.oy, at(p2[ky]) - p.oy};
   const F az[3] = {at(p0[kz]) - p.oz, at(p1[kz]) - p.oz, at(p2[kz]) - p.oz};
   const EdgeFunctions<F> e(ax, ay, az, p.sx, p.sy);
-  const F &U = e.U, &V = e.V, &W = e.W;
-  const F zero{};
-  const unsigned pass =
-      ~L::mask((min_lanes(U, min_lanes(V, W)) < zero) & (max_lanes(U, max_lanes(V, W)) > zero)) & L::kAll;
+  const unsigned pass = ~L::mask(e.opposite_signs()) & L::kAll;
   if (pass) {
-    out.U = U, out.V = V, out.W = W;
+    out.U = e.U, out.V = e.V, out.W = e.W;
     // Written out: as a loop the arrays went to memory (+1.5 to 3.3 % instructions on packets).
-    out.size[0] = LaneEdges<F>::size_of(ax[0], ay[0], az[0]);
-    out.size[1] = LaneEdges<F>::size_of(ax[1], ay[1], az[1]);
-    out.size[2] = LaneEdges<F>::size_of(ax[2], ay[2], az[2]);
+    out.size[0] = corner_size(ax[0], ay[0], az[0]);
+    out.size[1] = corner_size(ax[1], ay[1], az[1]);
+    out.size[2] = corner_size(ax[2], ay[2], az[2]);
   }
   return pass;
 }

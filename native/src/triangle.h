@@ -10,6 +10,7 @@
 #include <cstdint>
 #include <cstring>
 #include <limits>
+#include <type_traits>
 
 #include "common.h"
 #include "compensated.h"
@@ -304,11 +305,14 @@ template <class F>
 struct LaneEdges {
   F U, V, W, size[3];
   EdgeValues lane(int i) const { return EdgeValues{U[i], V[i], W[i], {size[0][i], size[1][i], size[2][i]}}; }
-  // Corner c's size from its offsets in the shear's axes, as intersect_triangle takes it.
-  static SL_LANES_INLINE F size_of(const F& x, const F& y, const F& z) {
-    return max_lanes(fabs_lanes(x), max_lanes(fabs_lanes(y), fabs_lanes(z)));
-  }
 };
+
+// A corner's size, max(|x|, |y|, |z|) of its offset from the origin in the shear's axes: for a
+// single ray (F = float) and for a packet's lanes alike.
+template <class F>
+SL_LANES_INLINE F corner_size(const F& x, const F& y, const F& z) {
+  return max_lanes(fabs_lanes(x), max_lanes(fabs_lanes(y), fabs_lanes(z)));
+}
 
 // The watertight test's sheared corners and edge functions, from the corners' offsets to the
 // origin in the shear's axes (kx, ky, kz). One expression, in one order of operations, for a
@@ -325,6 +329,16 @@ struct EdgeFunctions {
     U = x[2] * y[1] - y[2] * x[1];
     V = x[0] * y[2] - y[0] * x[2];
     W = x[1] * y[0] - y[1] * x[0];
+  }
+  // The watertight test's first rejection: edge functions of opposite signs, whatever a zero
+  // among them would become. For a single ray true where the triangle surely misses; for
+  // lanes, the comparison's mask.
+  SL_LANES_INLINE auto opposite_signs() const {
+    const F zero{}, lo = min_lanes(U, min_lanes(V, W)), hi = max_lanes(U, max_lanes(V, W));
+    if constexpr (std::is_same_v<F, float>)
+      return lo < zero && hi > zero;  // &&: with & the random ray sets ran up to 0.3 % more instructions
+    else
+      return (lo < zero) & (hi > zero);
   }
 };
 
@@ -400,13 +414,12 @@ __attribute__((noinline)) inline bool hit_after_edges(const Ray& r, const float*
 inline bool intersect_triangle(const Ray& r, const float* p0, const float* p1, const float* p2, float tmin,
                                float tmax, TriangleHit& hit) {
   const ShearedCorners s(r, p0, p1, p2);
-  const float U = s.edges.U, V = s.edges.V, W = s.edges.W;
-  // Signs that already differ reject whatever a zero among them would become, so the common
-  // miss costs one min/max test (hit_after_edges recomputes a zero with no such pair).
-  if (min_f(U, min_f(V, W)) < 0.0f && max_f(U, max_f(V, W)) > 0.0f) return false;
-  auto size = [](float x, float y, float z) { return max_f(std::fabs(x), max_f(std::fabs(y), std::fabs(z))); };
-  const EdgeValues e{U, V, W, {size(s.ax[0], s.ay[0], s.az[0]), size(s.ax[1], s.ay[1], s.az[1]),
-                               size(s.ax[2], s.ay[2], s.az[2])}};
+  // The common miss costs one min/max test (hit_after_edges recomputes a zero with no pair of
+  // opposite signs).
+  if (s.edges.opposite_signs()) return false;
+  const EdgeValues e{s.edges.U, s.edges.V, s.edges.W,
+                     {corner_size(s.ax[0], s.ay[0], s.az[0]), corner_size(s.ax[1], s.ay[1], s.az[1]),
+                      corner_size(s.ax[2], s.ay[2], s.az[2])}};
   return hit_after_edges(r, p0, p1, p2, e, tmin, tmax, hit, nullptr);
 }
 
