@@ -537,7 +537,7 @@ class Builder {
     static_assert(kLeftOnly == 1 && kRightOnly == 2, "the sides' bits are the steps below");
     static_assert(sizeof(Event) == sizeof(uint64_t), "an event is copied as one word");
     for (const Event& e : parent) {
-      // One load: the event as a word, its key the high half (little-endian, below). Stored
+      // One load: the event as a word, its key the high half (little-endian: see the top). Stored
       // as a float and a key, or read again after the stores (which might alias it), it cost
       // more instructions.
       uint64_t word;
