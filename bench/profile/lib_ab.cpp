@@ -1,9 +1,10 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 // In-process A/B of sightline_kd builds: loads each library given (dlopen, so two builds of
 // the same library can sit side by side), builds its tree on one thread, then runs the same
-// query on each in turn, round after round, and prints the best thread-CPU Mrays/s of each and
-// its ratio to the first. Interleaving the rounds in one process lets the shared machine's
-// drift hit every build alike.
+// query on each in turn, round after round, and prints the best thread-CPU Mrays/s of each, its
+// ratio to the first, and the median over the rounds of its speed over the first's in the same
+// round. Interleaving the rounds in one process lets the shared machine's drift hit every build
+// alike; every other round runs the builds in reverse order, so neither goes first always.
 //
 //   lib_ab DIR intersect|occluded ta_b|ta_a|ta_b_single ROUNDS LIB_A.so LIB_B.so ...
 //
@@ -11,6 +12,7 @@
 #include <dlfcn.h>
 #include <time.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -35,7 +37,14 @@ struct Library {
   decltype(&sl_occluded) occluded = nullptr;
   SlTree* tree = nullptr;
   double best = 1e30;
+  std::vector<double> seconds;  // per round
 };
+
+double median(std::vector<double> x) {
+  std::sort(x.begin(), x.end());
+  const size_t m = x.size() / 2;
+  return x.size() % 2 ? x[m] : 0.5 * (x[m - 1] + x[m]);
+}
 
 template <class F>
 void resolve(void* handle, const char* name, F& out, const char* path) {
@@ -98,7 +107,8 @@ int main(int argc, char** argv) {
   std::vector<int32_t> prim(n);
   std::vector<uint8_t> occluded(n);
   for (int r = 0; r < rounds; ++r)
-    for (Library& lib : libs) {
+    for (size_t j = 0; j < libs.size(); ++j) {
+      Library& lib = libs[r % 2 ? libs.size() - 1 - j : j];
       const double start = thread_seconds();
       if (query == "intersect")
         lib.intersect(lib.tree, n, O.data(), D.data(), tmin.data(), tmin_stride, tmax.data(), tmax_stride, algorithm, 1,
@@ -107,12 +117,19 @@ int main(int argc, char** argv) {
         lib.occluded(lib.tree, n, O.data(), D.data(), tmin.data(), tmin_stride, tmax.data(), tmax_stride, algorithm, 1,
                      occluded.data(), nullptr);
       const double seconds = thread_seconds() - start;
+      lib.seconds.push_back(seconds);
       if (seconds < lib.best) lib.best = seconds;
     }
   std::printf("%-28s", dir.substr(dir.find_last_of('/') + 1).c_str());
   for (const Library& lib : libs) std::printf(" %.3f", double(n) / lib.best * 1e-6);
   std::printf("  Mrays/s; ratios to the first:");
   for (const Library& lib : libs) std::printf(" %.3f", libs[0].best / lib.best);
+  std::printf("; median of the rounds' ratios:");
+  for (const Library& lib : libs) {
+    std::vector<double> ratio;
+    for (int r = 0; r < rounds; ++r) ratio.push_back(libs[0].seconds[size_t(r)] / lib.seconds[size_t(r)]);
+    std::printf(" %.3f", median(ratio));
+  }
   std::printf("\n");
   return 0;
 }
