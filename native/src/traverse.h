@@ -275,25 +275,28 @@ struct RecentTriangles {
 
 // The two ways a query (below) tests one triangle: the whole test, or the rest of it after a
 // packet (packet.h) did the edge test for this lane, with one plane for the lanes. Each hands
-// the result to Query::consider(id, hit_test); the hit must lie in [tmin, Query::upper(r)].
+// the result to Query::consider(id, hit_test); the hit must lie in [tmin, Query::upper(r)], and
+// Query::kNeedsT says whether the query reads the hit's t (an any-hit query does not).
 template <class Query>
 struct TriangleTests {
   bool test(const Tree& tree, const Ray& r, int32_t id) {
     Query& q = static_cast<Query&>(*this);
     return q.consider(id, [&](TriangleHit& h) {
-      return intersect_triangle(r, tree.vertex(id, 0), tree.vertex(id, 1), tree.vertex(id, 2), r.tmin, q.upper(r), h);
+      return intersect_triangle<Query::kNeedsT>(r, tree.vertex(id, 0), tree.vertex(id, 1), tree.vertex(id, 2), r.tmin,
+                                                q.upper(r), h);
     });
   }
   bool test(const Tree& tree, const Ray& r, int32_t id, const EdgeValues& e, LazyPlane* shared) {
     Query& q = static_cast<Query&>(*this);
     return q.consider(id, [&](TriangleHit& h) {
-      return hit_after_edges(r, tree.vertex(id, 0), tree.vertex(id, 1), tree.vertex(id, 2), e, r.tmin, q.upper(r), h,
-                             shared);
+      return hit_after_edges<Query::kNeedsT>(r, tree.vertex(id, 0), tree.vertex(id, 1), tree.vertex(id, 2), e, r.tmin,
+                                             q.upper(r), h, shared);
     });
   }
 };
 
 struct ClosestHit : TriangleTests<ClosestHit> {
+  static constexpr bool kNeedsT = true;
   float t = kInf;       // in the ray's scaled units, for ordering and pruning
   float t_user = kInf;  // the same hit in the caller's units, for the answer
   int32_t prim = -1;
@@ -333,6 +336,7 @@ struct ClosestHit : TriangleTests<ClosestHit> {
 };
 
 struct AnyHit : TriangleTests<AnyHit> {
+  static constexpr bool kNeedsT = false;
   bool hit = false;
   RecentTriangles recent;
   void set_limit(float) {}  // the ray's own tmax bounds the test

@@ -266,6 +266,77 @@ __attribute__((always_inline)) inline double plane_t(const Ray& r, const Triangl
   return num / den;
 }
 
+// A first verdict on an any-hit test's t from the triangle's plane in float, with a forward
+// error bound, so that most such tests need not make the plane in double (triangle_plane and
+// plane_t, about 140 instructions with their checks): a shadow ray's own triangle (t just
+// below 0, the origin offset off it) and a hit well inside [tmin, tmax]. Not for a closest-hit
+// query: it needs the hit's t, so the double plane is made anyway for most of its tests.
+//
+// With n = (p1 - p0) x (p2 - p1), num = n . (base - o) and den = n . d, the true t is num / den
+// for the exact values, whatever the two edges and the corner (plane_t's choices give the same
+// t). Computed in float, each operation rounds by at most u = 2^-24 of its result, so (the
+// usual forward analysis, the dot products' terms summed in any order) |n_k - n*_k| <= 4u m_k
+// with m = |a| x |c| taken term by term (m_x = |a_y| |c_z| + |a_z| |c_y|), and |num - num*| <=
+// 7u (|n| + m) . |base - o| <= 2^-19 m . |base - o| (m bounds |n| up to 4u; 2^-19 is more than
+// twice 14.1u, and covers the few roundings in computing the bound itself); den alike with d,
+// which is exact. A result that underflows is off by up to 2^-149 absolute: the 2^-120 terms
+// cover that. plane_t's t lies within about 2^-25 of the true t (its careful paths keep num and
+// den to 2^-26 of themselves), so where these bounds leave the comparisons certain, plane_t's t
+// makes the same ones. NaN or an infinity anywhere fails every comparison, and the verdict is
+// kUnsure: the double plane decides, as before.
+enum class TVerdict { kOutside, kInside, kUnsure };
+
+// The ray-independent part: n and m in lanes 0 to 2 (lane 3 is 0), from the corners read as
+// four floats each (Tree::vertices has one float of padding).
+struct FloatPlane {
+  Float4 n, m;
+};
+
+inline Float4 load_point(const float* p) {
+  Float4 v;
+  std::memcpy(&v, p, sizeof v);
+  return Float4(Int4(v) & Int4{-1, -1, -1, 0});
+}
+
+__attribute__((always_inline)) inline FloatPlane float_plane(const float* p0, const float* p1, const float* p2) {
+  auto yzx = [](const Float4& v) { return __builtin_shufflevector(v, v, 1, 2, 0, 3); };
+  auto zxy = [](const Float4& v) { return __builtin_shufflevector(v, v, 2, 0, 1, 3); };
+  const Float4 q1 = load_point(p1);
+  const Float4 a = q1 - load_point(p0), c = load_point(p2) - q1;
+  const Float4 abs_a = fabs_lanes(a), abs_c = fabs_lanes(c);
+  return FloatPlane{yzx(a) * zxy(c) - zxy(a) * yzx(c), yzx(abs_a) * zxy(abs_c) + zxy(abs_a) * yzx(abs_c)};
+}
+
+// base_size: max |base - o| over the axes (EdgeValues::size), which bounds |base - o|_1 / 3.
+__attribute__((always_inline)) inline TVerdict quick_t_verdict(const Ray& r, const FloatPlane& fp, const float* base,
+                                                               float base_size, float tmin, float tmax) {
+  const Float4 tb = load_point(base) - r.o4;
+  // n . tb, n . d, m . |tb|, m . |d| in one register: the four products transposed and summed.
+  const Float4 v0 = fp.n * tb, v1 = fp.n * r.d4, v2 = fp.m * fabs_lanes(tb), v3 = fp.m * fabs_lanes(r.d4);
+  const Float4 t0 = __builtin_shufflevector(v0, v1, 0, 4, 1, 5), t1 = __builtin_shufflevector(v0, v1, 2, 6, 3, 7);
+  const Float4 t2 = __builtin_shufflevector(v2, v3, 0, 4, 1, 5), t3 = __builtin_shufflevector(v2, v3, 2, 6, 3, 7);
+  const Float4 dots = (__builtin_shufflevector(t0, t2, 0, 1, 4, 5) + __builtin_shufflevector(t0, t2, 2, 3, 6, 7)) +
+                      __builtin_shufflevector(t1, t3, 0, 1, 4, 5);
+  const float num = dots[0], den = dots[1];
+  const float en = 0x1p-19f * dots[2] + 0x1p-120f * (3.0f * base_size + 1.0f);
+  const float ed = 0x1p-19f * dots[3] + 0x1p-120f * (3.0f * r.max_abs_d + 1.0f);
+  const float an = std::fabs(num), ad = std::fabs(den);
+  if (!(an > en && ad > ed)) return TVerdict::kUnsure;  // a sign in doubt (or NaN)
+  if ((num > 0.0f) != (den > 0.0f)) return tmin >= 0.0f ? TVerdict::kOutside : TVerdict::kUnsure;  // t < 0
+  // 0 < lo_num / hi_den <= t <= hi_num / lo_den, in double (each sum rounded by 2^-53 at most),
+  // the outer ends widened by 2^-20 for that and for plane_t's own error. Compared without a
+  // division; the products are far from double's limits.
+  const double lo_num = (double(an) - double(en)) * (1.0 - 0x1p-20), hi_num = (double(an) + double(en)) * (1.0 + 0x1p-20);
+  const double lo_den = double(ad) - double(ed), hi_den = double(ad) + double(ed);
+  if (lo_num > double(tmax) * hi_den) return TVerdict::kOutside;  // beyond tmax
+  // Inside [tmin, tmax] as hit_after_edges tests it: the caller's bounds in its units (the
+  // scaled tmin is at most the caller's), tmax, and below 2^66.
+  if (lo_num * r.t_unscale >= r.tmin_user * hi_den && hi_num * r.t_unscale <= r.tmax_user * lo_den &&
+      hi_num <= double(tmax) * lo_den && hi_num <= 0x1p66 * lo_den)
+    return TVerdict::kInside;
+  return TVerdict::kUnsure;
+}
+
 // The triangle's plane, made once on first use: the lanes of a packet that pass one
 // triangle's edge test share it (on tiled camera rays most such groups are all eight lanes).
 class LazyPlane {
@@ -278,11 +349,20 @@ class LazyPlane {
     }
     return plane_;
   }
+  // The float plane of quick_t_verdict, made once alike.
+  const FloatPlane& get_float() {
+    if (!float_ready_) {
+      float_plane_ = float_plane(p0_, p1_, p2_);
+      float_ready_ = true;
+    }
+    return float_plane_;
+  }
 
  private:
   const float *p0_, *p1_, *p2_;
-  bool ready_ = false;
+  bool ready_ = false, float_ready_ = false;
   TrianglePlane plane_;
+  FloatPlane float_plane_;
 };
 
 struct TriangleHit {
@@ -354,16 +434,19 @@ struct ShearedCorners {
         edges(ax, ay, az, r.sx, r.sy) {}
 };
 
-// The hit test after the edge functions' first rejection: for t in [tmin, tmax]; fills `hit`
-// and returns true on a hit. `shared`, where not null, holds the triangle's plane for the
+// The hit test after the edge functions' first rejection: for t in [tmin, tmax]; returns true on
+// a hit and fills `hit`, except where kNeedT is false (an any-hit query reads no t) and the
+// float verdict (quick_t_verdict) already found one. `shared`, where not null, holds the triangle's plane for the
 // lanes of a packet; else the test makes its own (a single ray pays nothing for a triangle its
 // edge test rejects). Out of line: inlined into the packet walk it cost more than the call.
-__attribute__((noinline)) inline bool hit_after_edges(const Ray& r, const float* p0, const float* p1,
-                                                      const float* p2, EdgeValues e, float tmin, float tmax,
-                                                      TriangleHit& hit, LazyPlane* shared) {
+template <bool kNeedT>
+__attribute__((noinline)) bool hit_after_edges(const Ray& r, const float* p0, const float* p1, const float* p2,
+                                               EdgeValues e, float tmin, float tmax, TriangleHit& hit,
+                                               LazyPlane* shared) {
   float U = e.U, V = e.V, W = e.W;
-  // Only a zero with no pair of opposite signs is left to decide: recomputed in double.
-  if (U == 0.0f || V == 0.0f || W == 0.0f) {
+  // Only a zero with no pair of opposite signs is left to decide: recomputed in double. (One
+  // vector comparison: the three scalar ones, with their NaN checks, were 15 instructions.)
+  if (lane_mask(Float4{U, V, W, 1.0f} == Float4{}) != 0u) {
     const ShearedCorners s(r, p0, p1, p2);
     const float *x = s.edges.x, *y = s.edges.y;
     U = float(double(x[2]) * double(y[1]) - double(y[2]) * double(x[1]));
@@ -383,6 +466,12 @@ __attribute__((noinline)) inline bool hit_after_edges(const Ray& r, const float*
   // the plane, lost that offset against a corner 6e-7 away and got t = 0 for a true 1.)
   const float s0 = e.size[0], s1 = e.size[1], s2 = e.size[2];
   const float* base = s0 <= s1 ? (s0 <= s2 ? p0 : p2) : (s1 <= s2 ? p1 : p2);
+  if constexpr (!kNeedT) {
+    const FloatPlane fp = shared ? shared->get_float() : float_plane(p0, p1, p2);
+    const TVerdict verdict = quick_t_verdict(r, fp, base, min_f(min_f(s0, s1), s2), tmin, tmax);
+    if (verdict == TVerdict::kOutside) return false;
+    if (verdict == TVerdict::kInside) return true;  // `hit` is left unset: the caller wants no t
+  }
   TrianglePlane own;
   const TrianglePlane* plane = &own;
   if (shared)
@@ -410,7 +499,9 @@ __attribute__((noinline)) inline bool hit_after_edges(const Ray& r, const float*
   return true;
 }
 
-// Hit test for t in [tmin, tmax]; fills `hit` and returns true on a hit.
+// Hit test for t in [tmin, tmax]; returns true on a hit and fills `hit` (with kNeedT false, maybe
+// not: hit_after_edges).
+template <bool kNeedT = true>
 inline bool intersect_triangle(const Ray& r, const float* p0, const float* p1, const float* p2, float tmin,
                                float tmax, TriangleHit& hit) {
   const ShearedCorners s(r, p0, p1, p2);
@@ -420,7 +511,7 @@ inline bool intersect_triangle(const Ray& r, const float* p0, const float* p1, c
   const EdgeValues e{s.edges.U, s.edges.V, s.edges.W,
                      {corner_size(s.ax[0], s.ay[0], s.az[0]), corner_size(s.ax[1], s.ay[1], s.az[1]),
                       corner_size(s.ax[2], s.ay[2], s.az[2])}};
-  return hit_after_edges(r, p0, p1, p2, e, tmin, tmax, hit, nullptr);
+  return hit_after_edges<kNeedT>(r, p0, p1, p2, e, tmin, tmax, hit, nullptr);
 }
 
 }  // namespace sl
