@@ -87,3 +87,45 @@ def test_occluded_agrees_with_intersect(scene, algorithm):
     occ = scene.tree.occluded(O, D, tmax=tmax, algorithm=algorithm)
     assert np.array_equal(occ, hits.prim >= 0)
     assert np.all(hits.t[hits.prim >= 0] <= tmax[hits.prim >= 0])
+
+
+def surface_shadow_rays(scene, n, seed, ulps):
+    """Segments from points on random triangles to one light above the scene, in random order
+    (the library sorts them into packets). Each origin moves `ulps` float steps along the
+    triangle's normal toward the light (0: on the surface as float32 rounds it; negative: just
+    behind it), so the ray's own triangle lies within rounding of t = 0."""
+    rng = np.random.default_rng(seed)
+    tri = rng.integers(0, len(scene.T), n)
+    a, b, c = (scene.V[scene.T[tri, k]].astype(np.float64) for k in range(3))
+    r1, r2 = rng.random(n), rng.random(n)
+    s = np.sqrt(r1)
+    P = ((1 - s)[:, None] * a + (s * (1 - r2))[:, None] * b + (s * r2)[:, None] * c).astype(np.float32)
+    lo, hi = scene.V.min(0), scene.V.max(0)
+    light = ((lo + hi) / 2 + np.array([0.3, -0.2, 1.5]) * (hi - lo)).astype(np.float32)
+    normal = np.cross(b - a, c - a)
+    normal *= np.sign(np.einsum("ij,ij->i", normal, light - P))[:, None]  # toward the light
+    step = np.sign(normal) * np.sign(ulps)
+    toward = np.where(step > 0, np.inf, np.where(step < 0, -np.inf, P)).astype(np.float32)
+    O = P.copy()
+    for _ in range(abs(ulps)):
+        O = np.nextafter(O, toward)
+    return O, (light - O).astype(np.float32)
+
+
+@pytest.mark.parametrize("ulps", [4, 1, 0, -1])
+@pytest.mark.parametrize("tmin", [0.0, 1e-6, -1e-3])
+def test_shadow_rays_from_surfaces_agree_with_intersect(scene, algorithm, ulps, tmin):
+    """An any-hit test may decide a shadow ray's t from a float plane with an error bound
+    (triangle.h, quick_t_verdict), a closest-hit test never does: the two must still give the
+    same answer where the ray's own triangle sits within rounding of t = 0, and for every tmin."""
+    O, D = surface_shadow_rays(scene, 20_000, seed=21, ulps=ulps)
+    algorithms = [algorithm] + (["ta_b_single"] if algorithm == "ta_b" else [])
+    for alg in algorithms:
+        hits = scene.tree.intersect(O, D, tmin=tmin, tmax=1.0, algorithm=alg)
+        occ = scene.tree.occluded(O, D, tmin=tmin, tmax=1.0, algorithm=alg)
+        assert np.array_equal(occ, hits.prim >= 0), f"{alg}: {int((occ != (hits.prim >= 0)).sum())} rays differ"
+        # The rays exercise t near 0: with tmin < 0 the ray's own triangle, on the origin or a float step
+        # ahead, lies in [tmin, 1] (a point rounded off a far-off curved surface may miss it; TA_A
+        # also leaks through the box city's floor, its known failure on split planes).
+        if tmin < 0 and ulps <= 0 and alg != "ta_a":
+            assert occ.mean() > 0.9, f"{alg}: only {occ.mean():.1%} of the rays hit, their own triangle at t ~ 0"
