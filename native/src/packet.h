@@ -21,6 +21,9 @@
 #include <cmath>
 #include <cstdint>
 #include <type_traits>
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 #include "lanes.h"
 #include "traverse.h"
@@ -34,6 +37,9 @@ struct RayPacket {
   F o[3], d[3], inv_d[3];  // per axis, lane i from ray[i]
   F max_abs_o, max_abs_d;
   F ox, oy, oz, sx, sy;    // the origin in the shear's axes (kx, ky, kz) and the shear
+  // For the closest-hit test's plane in double (closest_hits_of_lanes), lane i from ray i.
+  double t_unscale[L::kWidth], tmin_user[L::kWidth], tmax_user[L::kWidth];
+  F tmin;
   int kx, ky, kz;
   bool left_first[3];      // d[k] > 0 in every lane: the left child is the near one
 };
@@ -65,6 +71,10 @@ SL_LANES_INLINE bool make_packet(RayPacket<L>& p, const Ray* rays, float spread)
     p.max_abs_d[i] = r[i].max_abs_d;
     p.sx[i] = r[i].sx;
     p.sy[i] = r[i].sy;
+    p.t_unscale[i] = r[i].t_unscale;
+    p.tmin_user[i] = r[i].tmin_user;
+    p.tmax_user[i] = r[i].tmax_user;
+    p.tmin[i] = r[i].tmin;
   }
   const F zero{}, near = splat_lanes<F>(spread), similar = splat_lanes<F>(kPacketSlopeSpread);
   for (int k = 0; k < 3; ++k) {
@@ -172,6 +182,107 @@ SL_LANES_INLINE unsigned finished_lanes(const Query* lane, const typename L::F& 
   }
 }
 
+// The rest of the closest-hit test (hit_after_edges<true>) for the lanes `m` of a packet that
+// passed one triangle's edge test, two lanes at a time in double: the same float and double
+// operations lane by lane, in the same order (the library is built with -ffp-contract=off), so
+// every lane gets hit_after_edges' answer bit for bit; then ClosestHit::take as consider()
+// would. A lane that needs one of hit_after_edges' rare paths (an edge function of 0, the
+// plane's careful terms, a plane parallel in double) runs hit_after_edges itself. Lane by lane,
+// each call cost about 155 instructions on camera rays, three to four lanes a triangle.
+//
+// Two doubles, SSE2's native width: wider double vectors are not native without AVX-512 (or
+// AVX), and GCC compared their lanes one by one.
+typedef double Double2 __attribute__((vector_size(16)));
+typedef int64_t Long2 __attribute__((vector_size(16)));
+typedef float Float2 __attribute__((vector_size(8)));
+
+// Lanes 2c and 2c + 1 of x, as doubles.
+template <class F>
+SL_LANES_INLINE Double2 pair_as_double(const F& x, int c) {
+  return __builtin_convertvector((Float2{x[2 * c], x[2 * c + 1]}), Double2);
+}
+SL_LANES_INLINE unsigned pair_mask(const Long2& x) {  // bit i set where lane i is true
+#if defined(__SSE2__)
+  return unsigned(_mm_movemask_pd(__m128d(x)));
+#else
+  return unsigned(x[0] & 1) | unsigned(x[1] & 1) << 1;
+#endif
+}
+
+template <class L>
+SL_LANES_INLINE void closest_hits_of_lanes(ClosestHit* lane, const RayPacket<L>& p, int32_t id, const float* p0,
+                                           const float* p1, const float* p2, const LaneEdges<typename L::F>& e,
+                                           unsigned m, LazyPlane& shared) {
+  using F = typename L::F;
+  using I = typename L::I;
+  constexpr int W = L::kWidth;
+  for (unsigned left = m; left; left &= left - 1) {  // the mailbox, as ClosestHit::consider has it
+    const int i = __builtin_ctz(left);
+    if (lane[i].recent.seen(id)) m &= ~(1u << i);
+  }
+  if (!m) return;
+  const F zero{};
+  unsigned one_by_one = m & L::mask((e.U == zero) | (e.V == zero) | (e.W == zero));
+  const F det = e.U + e.V + e.W;
+  m &= ~one_by_one & L::mask((det != zero) & (fabs_lanes(det) < splat_lanes<F>(kInf)));
+  F tmax;
+  for (int i = 0; i < W; ++i) tmax[i] = lane[i].limit;
+  if (m) {
+    // The corner nearest each lane's origin, as hit_after_edges picks it.
+    const F s0 = e.size[0], s1 = e.size[1], s2 = e.size[2];
+    const I a = s0 <= s1, first = a & (s0 <= s2), second = ~a & (s1 <= s2);
+    F base[3];
+    for (int k = 0; k < 3; ++k)
+      base[k] = select_lanes(first, splat_lanes<F>(p0[k]), select_lanes(second, splat_lanes<F>(p1[k]), splat_lanes<F>(p2[k])));
+    const TrianglePlane& pl = shared.get();
+    unsigned hit = 0;
+    double t_of[W], t_user_of[W];
+    for (int c = 0; c < W / 2; ++c) {
+      const unsigned pair = (m >> (2 * c)) & 3u;
+      if (!pair) continue;
+      Double2 tb[3], d[3];
+      for (int k = 0; k < 3; ++k) {
+        tb[k] = pair_as_double(base[k], c) - pair_as_double(p.o[k], c);
+        d[k] = pair_as_double(p.d[k], c);
+      }
+      const PlaneTerms<Double2> terms(pl, tb, d, pair_as_double(p.max_abs_d, c));
+      const Double2 t = terms.num / terms.den;
+      // The careful terms, or a t that is not finite (a plane parallel in double, or one met
+      // beyond double's range, where hit_after_edges falls back to the paper's t).
+      const double inf = kInf;
+      const unsigned rare = pair & pair_mask(terms.needs_care() | ~((t < inf) & (t > -inf)));
+      one_by_one |= rare << (2 * c);
+      const Double2 t_unscale{p.t_unscale[2 * c], p.t_unscale[2 * c + 1]};
+      const Double2 t_user = t * t_unscale;
+      const Double2 tmin_user{p.tmin_user[2 * c], p.tmin_user[2 * c + 1]};
+      const Double2 tmax_user{p.tmax_user[2 * c], p.tmax_user[2 * c + 1]};
+      const unsigned in = pair & ~rare &
+                          pair_mask((t >= pair_as_double(p.tmin, c)) & (t <= pair_as_double(tmax, c)) &
+                                    (t <= 0x1p66) & (t_user >= tmin_user) & (t_user <= tmax_user));
+      hit |= in << (2 * c);
+      std::memcpy(t_of + 2 * c, &t, sizeof t);
+      std::memcpy(t_user_of + 2 * c, &t_user, sizeof t_user);
+    }
+    if (hit) {
+      const F u = e.V / det, v = e.W / det;
+      for (; hit; hit &= hit - 1) {
+        const int i = __builtin_ctz(hit);
+        TriangleHit h;
+        h.t = float(t_of[i]);
+        h.t_user = float(t_user_of[i]);
+        h.u = u[i];
+        h.v = v[i];
+        lane[i].take(id, h);
+      }
+    }
+  }
+  for (; one_by_one; one_by_one &= one_by_one - 1) {
+    const int i = __builtin_ctz(one_by_one);
+    TriangleHit h;
+    if (hit_after_edges<true>(p.ray[i], p0, p1, p2, e.lane(i), p.tmin[i], tmax[i], h, &shared)) lane[i].take(id, h);
+  }
+}
+
 // A single-ray query (ClosestHit, AnyHit) per lane. Query::test(tree, ray, id) returns true
 // when the lane is answered at once; Query::finished(t_exit) after a leaf.
 template <class Query, class L>
@@ -191,6 +302,10 @@ struct PacketQuery {
       m &= may_hit(p, p0, p1, p2, edges);
       if (!m) continue;
       LazyPlane plane(p0, p1, p2);  // made once for the lanes that need it
+      if constexpr (std::is_same<Query, ClosestHit>::value) {
+        closest_hits_of_lanes<L>(lane, p, id, p0, p1, p2, edges, m, plane);
+        continue;
+      }
       for (; m; m &= m - 1) {
         const int i = __builtin_ctz(m);
         if (lane[i].test(tree, p.ray[i], id, edges.lane(i), &plane)) done |= 1u << i;

@@ -318,18 +318,20 @@ struct ClosestHit : TriangleTests<ClosestHit> {
   bool consider(int32_t id, HitTest hit_test) {
     if (recent.seen(id)) return false;
     TriangleHit h;
-    if (hit_test(h)) {
-      // Ties at equal t go to the lower id so the answer does not depend on leaf order.
-      if (h.t < t || (h.t == t && id < prim)) {
-        t = h.t;
-        t_user = h.t_user;
-        prim = id;
-        u = h.u;
-        v = h.v;
-        limit = h.t;
-      }
-    }
+    if (hit_test(h)) take(id, h);
     return false;
+  }
+  // A hit of triangle `id` in [tmin, limit]: kept if it is the closest so far.
+  void take(int32_t id, const TriangleHit& h) {
+    // Ties at equal t go to the lower id so the answer does not depend on leaf order.
+    if (h.t < t || (h.t == t && id < prim)) {
+      t = h.t;
+      t_user = h.t_user;
+      prim = id;
+      u = h.u;
+      v = h.v;
+      limit = h.t;
+    }
   }
   bool finished(float t_exit) const { return prim >= 0 && t <= t_exit; }
   bool done() const { return false; }  // a closer hit may still lie in another subtree

@@ -240,28 +240,47 @@ __attribute__((always_inline)) inline TrianglePlane triangle_plane(const float* 
   return pl;
 }
 
+// The plane's num = n . tb and den = n . d (tb = base - o), and the bounds that say whether
+// double's rounding could cost them more than 2^-26 of themselves (needs_care(): then
+// plane_terms_careful decides). One expression for a single ray (Dv = double, plane_t) and for
+// two lanes of a packet (Dv = Double2, packet.h), so both round alike, bit for bit.
+template <class Dv>
+struct PlaneTerms {
+  Dv num, den, d_bound, tb_bound;
+  SL_LANES_INLINE PlaneTerms(const TrianglePlane& pl, const Dv* tb, const Dv* d, const Dv& max_d) {
+    den = pl.n[0] * d[0] + pl.n[1] * d[1] + pl.n[2] * d[2];
+    num = pl.n[0] * tb[0] + pl.n[1] * tb[1] + pl.n[2] * tb[2];
+    // Double's rounding moves each normal component by at most about 2^-51 of its two terms,
+    // which 2 |a| |c| bounds, and each dot product by 2^-52 of its terms: n . v is off by less
+    // than 2^-50 2 |a| |c| |v|_1, with |d|_1 <= 3 max|d| and |tb|_1 <= sqrt(3) |tb|. The test
+    // compares squares, from the edge lengths already at hand.
+    d_bound = 36.0 * pl.ac2 * (max_d * max_d);
+    tb_bound = 12.0 * pl.ac2 * (tb[0] * tb[0] + tb[1] * tb[1] + tb[2] * tb[2]);
+  }
+  SL_LANES_INLINE auto needs_care() const {
+    if constexpr (std::is_same_v<Dv, double>)
+      return d_bound > 0x1p48 * (den * den) || tb_bound > 0x1p48 * (num * num);
+    else
+      return (d_bound > 0x1p48 * (den * den)) | (tb_bound > 0x1p48 * (num * num));
+  }
+};
+
 // t where the ray meets the triangle's plane through its corner `base`, in double, or NaN
 // when the ray is parallel to it in double.
 __attribute__((always_inline)) inline double plane_t(const Ray& r, const TrianglePlane& pl, const float* base) {
   const double tb[3] = {double(base[0]) - r.o[0], double(base[1]) - r.o[1], double(base[2]) - r.o[2]};
   const double d[3] = {r.d[0], r.d[1], r.d[2]};
-  auto dot = [](const double* u, const double* v) { return u[0] * v[0] + u[1] * v[1] + u[2] * v[2]; };
-  double den = dot(pl.n, d), num = dot(pl.n, tb);
-  // Double's rounding moves each normal component by at most about 2^-51 of its two terms,
-  // which 2 |a| |c| bounds, and each dot product by 2^-52 of its terms: n . v is off by less
-  // than 2^-50 2 |a| |c| |v|_1, with |d|_1 <= 3 max|d| and |tb|_1 <= sqrt(3) |tb|. Where num
-  // or den could so lose more than 2^-26 of itself (a float t holds 2^-24), as on thin
+  const PlaneTerms<double> terms(pl, tb, d, double(r.max_abs_d));
+  double num = terms.num, den = terms.den;
+  // Where num or den could lose more than 2^-26 of itself (a float t holds 2^-24), as on thin
   // slivers, grazing rays and origins very near the plane, all three are redone in twice the
-  // precision, from exact edges and an exact base - o. The test compares squares, from the
-  // edge lengths already at hand. (At 2^-20 the shadow rays leaving a surface took that path
-  // on a fifth of their plane tests; at 2^-26, on none of the bench's.)
+  // precision, from exact edges and an exact base - o. (At 2^-20 the shadow rays leaving a
+  // surface took that path on a fifth of their plane tests; at 2^-26, on none of the bench's.)
   // Fuzzer findings: an origin 5e-29 off the plane with base.x - o.x rounded in double got
   // t = 0 for a true 1; a sliver with corners at 1e22, 4e24 and 4e34 got n.z = 0 for a true
   // 5.2e25, which against d.z = 4e34 moved t by 1.2e-4.
-  const double max_d = r.max_abs_d;
-  const double d_bound = 36.0 * pl.ac2 * (max_d * max_d), tb_bound = 12.0 * pl.ac2 * dot(tb, tb);
-  if (d_bound > 0x1p48 * (den * den) || tb_bound > 0x1p48 * (num * num))
-    plane_terms_careful(r, pl.a_from, pl.c_from, pl.c_to, base, d_bound, tb_bound, num, den);
+  if (terms.needs_care())
+    plane_terms_careful(r, pl.a_from, pl.c_from, pl.c_to, base, terms.d_bound, terms.tb_bound, num, den);
   if (den == 0.0) return std::numeric_limits<double>::quiet_NaN();
   return num / den;
 }
