@@ -209,31 +209,50 @@ SL_LANES_INLINE unsigned pair_mask(const Long2& x) {  // bit i set where lane i 
 #endif
 }
 
+// The first steps of hit_after_edges for lanes `m` of a triangle, shared by the two queries'
+// lane functions below: the mailbox (Query::consider's), then the lanes with an edge function
+// of 0 (returned: they run hit_after_edges alone) and those whose det is 0 or not finite (no
+// hit) are taken out of m.
+template <class L, class Query>
+SL_LANES_INLINE unsigned lanes_to_finish(Query* lane, int32_t id, const LaneEdges<typename L::F>& e, unsigned& m) {
+  using F = typename L::F;
+  for (unsigned left = m; left; left &= left - 1) {
+    const int i = __builtin_ctz(left);
+    if (lane[i].recent.seen(id)) m &= ~(1u << i);
+  }
+  if (!m) return 0;
+  const F zero{};
+  const unsigned alone = m & L::mask((e.U == zero) | (e.V == zero) | (e.W == zero));
+  const F det = e.U + e.V + e.W;
+  m &= ~alone & L::mask((det != zero) & (fabs_lanes(det) < splat_lanes<F>(kInf)));
+  return alone;
+}
+
+// Each lane's corner nearest its origin (the base of the plane's t), as hit_after_edges picks it
+// from the corners' sizes; x, y, z in base[0..2].
+template <class L>
+SL_LANES_INLINE void nearest_corners(const LaneEdges<typename L::F>& e, const float* p0, const float* p1,
+                                     const float* p2, typename L::F* base) {
+  using F = typename L::F;
+  const F s0 = e.size[0], s1 = e.size[1], s2 = e.size[2];
+  const typename L::I a = s0 <= s1, first = a & (s0 <= s2), second = ~a & (s1 <= s2);
+  for (int k = 0; k < 3; ++k)
+    base[k] = select_lanes(first, splat_lanes<F>(p0[k]), select_lanes(second, splat_lanes<F>(p1[k]), splat_lanes<F>(p2[k])));
+}
+
 template <class L>
 SL_LANES_INLINE void closest_hits_of_lanes(ClosestHit* lane, const RayPacket<L>& p, int32_t id, const float* p0,
                                            const float* p1, const float* p2, const LaneEdges<typename L::F>& e,
                                            unsigned m, LazyPlane& shared) {
   using F = typename L::F;
-  using I = typename L::I;
   constexpr int W = L::kWidth;
-  for (unsigned left = m; left; left &= left - 1) {  // the mailbox, as ClosestHit::consider has it
-    const int i = __builtin_ctz(left);
-    if (lane[i].recent.seen(id)) m &= ~(1u << i);
-  }
-  if (!m) return;
-  const F zero{};
-  unsigned one_by_one = m & L::mask((e.U == zero) | (e.V == zero) | (e.W == zero));
+  unsigned one_by_one = lanes_to_finish<L>(lane, id, e, m);
   const F det = e.U + e.V + e.W;
-  m &= ~one_by_one & L::mask((det != zero) & (fabs_lanes(det) < splat_lanes<F>(kInf)));
   F tmax;
   for (int i = 0; i < W; ++i) tmax[i] = lane[i].limit;
   if (m) {
-    // The corner nearest each lane's origin, as hit_after_edges picks it.
-    const F s0 = e.size[0], s1 = e.size[1], s2 = e.size[2];
-    const I a = s0 <= s1, first = a & (s0 <= s2), second = ~a & (s1 <= s2);
     F base[3];
-    for (int k = 0; k < 3; ++k)
-      base[k] = select_lanes(first, splat_lanes<F>(p0[k]), select_lanes(second, splat_lanes<F>(p1[k]), splat_lanes<F>(p2[k])));
+    nearest_corners<L>(e, p0, p1, p2, base);
     const TrianglePlane& pl = shared.get();
     unsigned hit = 0;
     double t_of[W], t_user_of[W];
@@ -283,6 +302,66 @@ SL_LANES_INLINE void closest_hits_of_lanes(ClosestHit* lane, const RayPacket<L>&
   }
 }
 
+// The rest of the any-hit test (hit_after_edges<false>) for the lanes `m` that passed one
+// triangle's edge test, all lanes at once where quick_t_verdict's bound decides: the same bound
+// (plane_error_bound) on the same float plane, each dot product's terms summed in the same
+// order, and the comparisons that need the caller's bounds (TBounds) in double, two lanes at a
+// time. A lane the bound leaves unsure, or with an edge function of 0, runs hit_after_edges
+// itself, which decides as before. Returns the lanes that hit. Lane by lane, each call cost
+// about 140 instructions on shadow rays, 2.8 lanes a triangle.
+template <class L>
+SL_LANES_INLINE unsigned any_hits_of_lanes(AnyHit* lane, const RayPacket<L>& p, int32_t id, const float* p0,
+                                           const float* p1, const float* p2, const LaneEdges<typename L::F>& e,
+                                           unsigned m, LazyPlane& shared) {
+  using F = typename L::F;
+  constexpr int W = L::kWidth;
+  unsigned one_by_one = lanes_to_finish<L>(lane, id, e, m);
+  const F zero{};
+  unsigned hit = 0;
+  if (m) {
+    const FloatPlane& fp = shared.get_float();
+    const F n0 = splat_lanes<F>(fp.n[0]), n1 = splat_lanes<F>(fp.n[1]), n2 = splat_lanes<F>(fp.n[2]);
+    const F m0 = splat_lanes<F>(fp.m[0]), m1 = splat_lanes<F>(fp.m[1]), m2 = splat_lanes<F>(fp.m[2]);
+    F tb[3];
+    nearest_corners<L>(e, p0, p1, p2, tb);
+    for (int k = 0; k < 3; ++k) tb[k] -= p.o[k];
+    const F num = (n0 * tb[0] + n1 * tb[1]) + n2 * tb[2];
+    const F den = (n0 * p.d[0] + n1 * p.d[1]) + n2 * p.d[2];
+    const F base_size = min_lanes(min_lanes(e.size[0], e.size[1]), e.size[2]);
+    const F en = plane_error_bound((m0 * fabs_lanes(tb[0]) + m1 * fabs_lanes(tb[1])) + m2 * fabs_lanes(tb[2]), base_size);
+    const F ed = plane_error_bound((m0 * fabs_lanes(p.d[0]) + m1 * fabs_lanes(p.d[1])) + m2 * fabs_lanes(p.d[2]), p.max_abs_d);
+    const F an = fabs_lanes(num), ad = fabs_lanes(den);
+    const unsigned sure = m & L::mask((an > en) & (ad > ed));
+    const unsigned same_sign = L::mask((num > zero) == (den > zero));
+    // t < 0 for sure: outside where tmin >= 0 (as quick_t_verdict), else left to the lane.
+    const unsigned behind = sure & ~same_sign;
+    const unsigned outside_behind = behind & L::mask(p.tmin >= zero);
+    unsigned ahead = sure & same_sign, outside = outside_behind;
+    for (int c = 0; c < W / 2; ++c) {
+      const unsigned pair = (ahead >> (2 * c)) & 3u;
+      if (!pair) continue;
+      const TBounds<Double2> b(pair_as_double(an, c), pair_as_double(en, c), pair_as_double(ad, c), pair_as_double(ed, c));
+      const Double2 tmax{p.ray[2 * c].tmax, p.ray[2 * c + 1].tmax};
+      const Double2 t_unscale{p.t_unscale[2 * c], p.t_unscale[2 * c + 1]};
+      const Double2 tmin_user{p.tmin_user[2 * c], p.tmin_user[2 * c + 1]};
+      const Double2 tmax_user{p.tmax_user[2 * c], p.tmax_user[2 * c + 1]};
+      const unsigned beyond = pair & pair_mask(b.beyond(tmax));
+      const unsigned inside = pair & ~beyond & pair_mask(b.inside(tmax, t_unscale, tmin_user, tmax_user));
+      outside |= beyond << (2 * c);
+      hit |= inside << (2 * c);
+    }
+    one_by_one |= m & ~hit & ~outside;  // unsure: the lane's own test decides
+  }
+  for (unsigned i_bits = m & hit; i_bits; i_bits &= i_bits - 1) lane[__builtin_ctz(i_bits)].hit = true;
+  for (; one_by_one; one_by_one &= one_by_one - 1) {
+    const int i = __builtin_ctz(one_by_one);
+    TriangleHit h;
+    lane[i].hit = hit_after_edges<false>(p.ray[i], p0, p1, p2, e.lane(i), p.tmin[i], p.ray[i].tmax, h, &shared);
+    if (lane[i].hit) hit |= 1u << i;
+  }
+  return hit;
+}
+
 // A single-ray query (ClosestHit, AnyHit) per lane. Query::test(tree, ray, id) returns true
 // when the lane is answered at once; Query::finished(t_exit) after a leaf.
 template <class Query, class L>
@@ -302,9 +381,14 @@ struct PacketQuery {
       m &= may_hit(p, p0, p1, p2, edges);
       if (!m) continue;
       LazyPlane plane(p0, p1, p2);  // made once for the lanes that need it
-      if constexpr (std::is_same<Query, ClosestHit>::value) {
-        closest_hits_of_lanes<L>(lane, p, id, p0, p1, p2, edges, m, plane);
-        continue;
+      if (m & (m - 1)) {  // two lanes or more at once; one goes on alone, which costs less
+        if constexpr (std::is_same<Query, ClosestHit>::value) {
+          closest_hits_of_lanes<L>(lane, p, id, p0, p1, p2, edges, m, plane);
+          continue;
+        } else if constexpr (std::is_same<Query, AnyHit>::value) {
+          done |= any_hits_of_lanes<L>(lane, p, id, p0, p1, p2, edges, m, plane);
+          continue;
+        }
       }
       for (; m; m &= m - 1) {
         const int i = __builtin_ctz(m);

@@ -326,6 +326,36 @@ __attribute__((always_inline)) inline FloatPlane float_plane(const float* p0, co
   return FloatPlane{yzx(a) * zxy(c) - zxy(a) * yzx(c), yzx(abs_a) * zxy(abs_c) + zxy(abs_a) * yzx(abs_c)};
 }
 
+// The bound on num (dot = m . |base - o|, size = max |base - o|) or den (dot = m . |d|, size =
+// max |d|): 2^-19 of dot, and the underflow floor from |v|_1 <= 3 size. For one ray (F = float)
+// and for a packet's lanes (packet.h) alike.
+template <class F>
+SL_LANES_INLINE F plane_error_bound(const F& dot, const F& size) {
+  return 0x1p-19f * dot + 0x1p-120f * (3.0f * size + 1.0f);
+}
+
+// 0 < lo_num / hi_den <= t <= hi_num / lo_den from |num|, |den| and their bounds, in double (each
+// sum rounded by 2^-53 at most), the outer ends widened by 2^-20 for that and for plane_t's own
+// error, and the comparisons quick_t_verdict decides by, without a division (the products are
+// far from double's limits). Dv: double for one ray, Double2 for two lanes (packet.h).
+template <class Dv>
+struct TBounds {
+  Dv lo_num, hi_num, lo_den, hi_den;
+  SL_LANES_INLINE TBounds(const Dv& an, const Dv& en, const Dv& ad, const Dv& ed)
+      : lo_num((an - en) * (1.0 - 0x1p-20)), hi_num((an + en) * (1.0 + 0x1p-20)), lo_den(ad - ed), hi_den(ad + ed) {}
+  SL_LANES_INLINE auto beyond(const Dv& tmax) const { return lo_num > tmax * hi_den; }
+  // Inside [tmin, tmax] as hit_after_edges tests it: the caller's bounds in its units (the
+  // scaled tmin is at most the caller's), tmax, and below 2^66.
+  SL_LANES_INLINE auto inside(const Dv& tmax, const Dv& t_unscale, const Dv& tmin_user, const Dv& tmax_user) const {
+    if constexpr (std::is_same_v<Dv, double>)
+      return lo_num * t_unscale >= tmin_user * hi_den && hi_num * t_unscale <= tmax_user * lo_den &&
+             hi_num <= tmax * lo_den && hi_num <= 0x1p66 * lo_den;
+    else
+      return (lo_num * t_unscale >= tmin_user * hi_den) & (hi_num * t_unscale <= tmax_user * lo_den) &
+             (hi_num <= tmax * lo_den) & (hi_num <= 0x1p66 * lo_den);
+  }
+};
+
 // base_size: max |base - o| over the axes (EdgeValues::size), which bounds |base - o|_1 / 3.
 __attribute__((always_inline)) inline TVerdict quick_t_verdict(const Ray& r, const FloatPlane& fp, const float* base,
                                                                float base_size, float tmin, float tmax) {
@@ -337,22 +367,13 @@ __attribute__((always_inline)) inline TVerdict quick_t_verdict(const Ray& r, con
   const Float4 dots = (__builtin_shufflevector(t0, t2, 0, 1, 4, 5) + __builtin_shufflevector(t0, t2, 2, 3, 6, 7)) +
                       __builtin_shufflevector(t1, t3, 0, 1, 4, 5);
   const float num = dots[0], den = dots[1];
-  const float en = 0x1p-19f * dots[2] + 0x1p-120f * (3.0f * base_size + 1.0f);
-  const float ed = 0x1p-19f * dots[3] + 0x1p-120f * (3.0f * r.max_abs_d + 1.0f);
+  const float en = plane_error_bound(dots[2], base_size), ed = plane_error_bound(dots[3], r.max_abs_d);
   const float an = std::fabs(num), ad = std::fabs(den);
   if (!(an > en && ad > ed)) return TVerdict::kUnsure;  // a sign in doubt (or NaN)
   if ((num > 0.0f) != (den > 0.0f)) return tmin >= 0.0f ? TVerdict::kOutside : TVerdict::kUnsure;  // t < 0
-  // 0 < lo_num / hi_den <= t <= hi_num / lo_den, in double (each sum rounded by 2^-53 at most),
-  // the outer ends widened by 2^-20 for that and for plane_t's own error. Compared without a
-  // division; the products are far from double's limits.
-  const double lo_num = (double(an) - double(en)) * (1.0 - 0x1p-20), hi_num = (double(an) + double(en)) * (1.0 + 0x1p-20);
-  const double lo_den = double(ad) - double(ed), hi_den = double(ad) + double(ed);
-  if (lo_num > double(tmax) * hi_den) return TVerdict::kOutside;  // beyond tmax
-  // Inside [tmin, tmax] as hit_after_edges tests it: the caller's bounds in its units (the
-  // scaled tmin is at most the caller's), tmax, and below 2^66.
-  if (lo_num * r.t_unscale >= r.tmin_user * hi_den && hi_num * r.t_unscale <= r.tmax_user * lo_den &&
-      hi_num <= double(tmax) * lo_den && hi_num <= 0x1p66 * lo_den)
-    return TVerdict::kInside;
+  const TBounds<double> b(an, en, ad, ed);
+  if (b.beyond(tmax)) return TVerdict::kOutside;
+  if (b.inside(tmax, r.t_unscale, r.tmin_user, r.tmax_user)) return TVerdict::kInside;
   return TVerdict::kUnsure;
 }
 
