@@ -37,7 +37,8 @@ struct RayPacket {
   F o[3], d[3], inv_d[3];  // per axis, lane i from ray[i]
   F max_abs_o, max_abs_d;
   F ox, oy, oz, sx, sy;    // the origin in the shear's axes (kx, ky, kz) and the shear
-  // For the closest-hit test's plane in double (closest_hits_of_lanes), lane i from ray i.
+  // For the lanes' end of the triangle test in double (closest_hits_of_lanes,
+  // any_hits_of_lanes), lane i from ray i; read two at a time by pair_at.
   double t_unscale[L::kWidth], tmin_user[L::kWidth], tmax_user[L::kWidth];
   F tmin;
   int kx, ky, kz;
@@ -182,14 +183,6 @@ SL_LANES_INLINE unsigned finished_lanes(const Query* lane, const typename L::F& 
   }
 }
 
-// The rest of the closest-hit test (hit_after_edges<true>) for the lanes `m` of a packet that
-// passed one triangle's edge test, two lanes at a time in double: the same float and double
-// operations lane by lane, in the same order (the library is built with -ffp-contract=off), so
-// every lane gets hit_after_edges' answer bit for bit; then ClosestHit::take as consider()
-// would. A lane that needs one of hit_after_edges' rare paths (an edge function of 0, the
-// plane's careful terms, a plane parallel in double) runs hit_after_edges itself. Lane by lane,
-// each call cost about 155 instructions on camera rays, three to four lanes a triangle.
-//
 // Two doubles, SSE2's native width: wider double vectors are not native without AVX-512 (or
 // AVX), and GCC compared their lanes one by one.
 typedef double Double2 __attribute__((vector_size(16)));
@@ -201,6 +194,8 @@ template <class F>
 SL_LANES_INLINE Double2 pair_as_double(const F& x, int c) {
   return __builtin_convertvector((Float2{x[2 * c], x[2 * c + 1]}), Double2);
 }
+// Lanes 2c and 2c + 1 of a per-lane array of doubles.
+SL_LANES_INLINE Double2 pair_at(const double* x, int c) { return Double2{x[2 * c], x[2 * c + 1]}; }
 SL_LANES_INLINE unsigned pair_mask(const Long2& x) {  // bit i set where lane i is true
 #if defined(__SSE2__)
   return unsigned(_mm_movemask_pd(__m128d(x)));
@@ -240,6 +235,13 @@ SL_LANES_INLINE void nearest_corners(const LaneEdges<typename L::F>& e, const fl
     base[k] = select_lanes(first, splat_lanes<F>(p0[k]), select_lanes(second, splat_lanes<F>(p1[k]), splat_lanes<F>(p2[k])));
 }
 
+// The rest of the closest-hit test (hit_after_edges<true>) for the lanes `m` of a packet that
+// passed one triangle's edge test, two lanes at a time in double: the same float and double
+// operations lane by lane, in the same order (the library is built with -ffp-contract=off), so
+// every lane gets hit_after_edges' answer bit for bit; then ClosestHit::take as consider()
+// would. A lane that needs one of hit_after_edges' rare paths (an edge function of 0, the
+// plane's careful terms, a plane parallel in double) runs hit_after_edges itself. Lane by lane,
+// each call cost about 155 instructions on camera rays, three to four lanes a triangle.
 template <class L>
 SL_LANES_INLINE void closest_hits_of_lanes(ClosestHit* lane, const RayPacket<L>& p, int32_t id, const float* p0,
                                            const float* p1, const float* p2, const LaneEdges<typename L::F>& e,
@@ -271,13 +273,11 @@ SL_LANES_INLINE void closest_hits_of_lanes(ClosestHit* lane, const RayPacket<L>&
       const double inf = kInf;
       const unsigned rare = pair & pair_mask(terms.needs_care() | ~((t < inf) & (t > -inf)));
       one_by_one |= rare << (2 * c);
-      const Double2 t_unscale{p.t_unscale[2 * c], p.t_unscale[2 * c + 1]};
-      const Double2 t_user = t * t_unscale;
-      const Double2 tmin_user{p.tmin_user[2 * c], p.tmin_user[2 * c + 1]};
-      const Double2 tmax_user{p.tmax_user[2 * c], p.tmax_user[2 * c + 1]};
+      const Double2 t_user = t * pair_at(p.t_unscale, c);
       const unsigned in = pair & ~rare &
                           pair_mask((t >= pair_as_double(p.tmin, c)) & (t <= pair_as_double(tmax, c)) &
-                                    (t <= 0x1p66) & (t_user >= tmin_user) & (t_user <= tmax_user));
+                                    (t <= 0x1p66) & (t_user >= pair_at(p.tmin_user, c)) &
+                                    (t_user <= pair_at(p.tmax_user, c)));
       hit |= in << (2 * c);
       std::memcpy(t_of + 2 * c, &t, sizeof t);
       std::memcpy(t_user_of + 2 * c, &t_user, sizeof t_user);
@@ -334,17 +334,15 @@ SL_LANES_INLINE unsigned any_hits_of_lanes(AnyHit* lane, const RayPacket<L>& p, 
     const unsigned sure = m & L::mask((an > en) & (ad > ed));
     const unsigned same_sign = L::mask((num > zero) == (den > zero));
     // t < 0 for sure: outside where tmin >= 0 (as quick_t_verdict), else left to the lane.
-    const unsigned behind = sure & ~same_sign;
-    const unsigned outside_behind = behind & L::mask(p.tmin >= zero);
-    unsigned ahead = sure & same_sign, outside = outside_behind;
+    unsigned outside = sure & ~same_sign & L::mask(p.tmin >= zero);
+    const unsigned ahead = sure & same_sign;
     for (int c = 0; c < W / 2; ++c) {
       const unsigned pair = (ahead >> (2 * c)) & 3u;
       if (!pair) continue;
       const TBounds<Double2> b(pair_as_double(an, c), pair_as_double(en, c), pair_as_double(ad, c), pair_as_double(ed, c));
       const Double2 tmax{p.ray[2 * c].tmax, p.ray[2 * c + 1].tmax};
-      const Double2 t_unscale{p.t_unscale[2 * c], p.t_unscale[2 * c + 1]};
-      const Double2 tmin_user{p.tmin_user[2 * c], p.tmin_user[2 * c + 1]};
-      const Double2 tmax_user{p.tmax_user[2 * c], p.tmax_user[2 * c + 1]};
+      const Double2 t_unscale = pair_at(p.t_unscale, c), tmin_user = pair_at(p.tmin_user, c),
+                    tmax_user = pair_at(p.tmax_user, c);
       const unsigned beyond = pair & pair_mask(b.beyond(tmax));
       const unsigned inside = pair & ~beyond & pair_mask(b.inside(tmax, t_unscale, tmin_user, tmax_user));
       outside |= beyond << (2 * c);
@@ -352,7 +350,7 @@ SL_LANES_INLINE unsigned any_hits_of_lanes(AnyHit* lane, const RayPacket<L>& p, 
     }
     one_by_one |= m & ~hit & ~outside;  // unsure: the lane's own test decides
   }
-  for (unsigned i_bits = m & hit; i_bits; i_bits &= i_bits - 1) lane[__builtin_ctz(i_bits)].hit = true;
+  for (unsigned h = hit; h; h &= h - 1) lane[__builtin_ctz(h)].hit = true;
   for (; one_by_one; one_by_one &= one_by_one - 1) {
     const int i = __builtin_ctz(one_by_one);
     TriangleHit h;

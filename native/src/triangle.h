@@ -476,9 +476,9 @@ struct ShearedCorners {
 
 // The hit test after the edge functions' first rejection: for t in [tmin, tmax]; returns true on
 // a hit and fills `hit`, except where kNeedT is false (an any-hit query reads no t) and the
-// float verdict (quick_t_verdict) already found one. `shared`, where not null, holds the triangle's plane for the
-// lanes of a packet; else the test makes its own (a single ray pays nothing for a triangle its
-// edge test rejects). Out of line: inlined into the packet walk it cost more than the call.
+// float verdict (quick_t_verdict) already found one. `shared`, where not null, holds the
+// triangle's planes for the lanes of a packet; else the test makes its own (a single ray pays
+// nothing for a triangle its edge test rejects). Out of line: inlined into the packet walk it cost more than the call.
 template <bool kNeedT>
 __attribute__((noinline)) bool hit_after_edges(const Ray& r, const float* p0, const float* p1, const float* p2,
                                                EdgeValues e, float tmin, float tmax, TriangleHit& hit,
