@@ -5,8 +5,10 @@
 // ratio to the first, and the median over the rounds of its speed over the first's in the same
 // round. Interleaving the rounds in one process lets the shared machine's drift hit every build
 // alike; every other round runs the builds in reverse order, so neither goes first always.
+// With the query `build` it times the tree's build instead (one thread, default options;
+// the algorithm is not used), and prints seconds per million triangles.
 //
-//   lib_ab DIR intersect|occluded ta_b|ta_a|ta_b_single ROUNDS LIB_A.so LIB_B.so ...
+//   lib_ab DIR intersect|occluded|build ta_b|ta_a|ta_b_single ROUNDS LIB_A.so LIB_B.so ...
 //
 // DIR is a benchmark folder (V.f32 T.i32 O.f32 D.f32 tmin.f32 tmax.f32: bench/README.md).
 #include <dlfcn.h>
@@ -35,6 +37,7 @@ struct Library {
   decltype(&sl_tree_build) build = nullptr;
   decltype(&sl_intersect) intersect = nullptr;
   decltype(&sl_occluded) occluded = nullptr;
+  decltype(&sl_tree_release) release = nullptr;
   SlTree* tree = nullptr;
   double best = 1e30;
   std::vector<double> seconds;  // per round
@@ -73,8 +76,8 @@ int main(int argc, char** argv) {
   const std::string dir = argv[1], query = argv[2];
   const int algorithm = algorithm_of(argv[3]);
   const int rounds = std::atoi(argv[4]);
-  if (query != "intersect" && query != "occluded") {
-    std::fprintf(stderr, "query must be intersect or occluded, not %s\n", query.c_str());
+  if (query != "intersect" && query != "occluded" && query != "build") {
+    std::fprintf(stderr, "query must be intersect, occluded or build, not %s\n", query.c_str());
     return 2;
   }
   const RayFolder f = read_ray_folder(dir);
@@ -94,6 +97,7 @@ int main(int argc, char** argv) {
     resolve(handle, "sl_tree_build", lib.build, argv[i]);
     resolve(handle, "sl_intersect", lib.intersect, argv[i]);
     resolve(handle, "sl_occluded", lib.occluded, argv[i]);
+    resolve(handle, "sl_tree_release", lib.release, argv[i]);
     SlBuildOptions options;
     lib.options(&options);
     options.threads = 1;
@@ -110,7 +114,17 @@ int main(int argc, char** argv) {
     for (size_t j = 0; j < libs.size(); ++j) {
       Library& lib = libs[r % 2 ? libs.size() - 1 - j : j];
       const double start = thread_seconds();
-      if (query == "intersect")
+      if (query == "build") {
+        SlBuildOptions options;
+        lib.options(&options);
+        options.threads = 1;
+        SlTree* tree = nullptr;
+        if (lib.build(V.data(), int64_t(V.size() / 3), T.data(), int64_t(T.size() / 3), &options, nullptr, &tree)) {
+          std::fprintf(stderr, "the build failed\n");
+          return 1;
+        }
+        lib.release(tree);
+      } else if (query == "intersect")
         lib.intersect(lib.tree, n, O.data(), D.data(), tmin.data(), tmin_stride, tmax.data(), tmax_stride, algorithm, 1,
                       t.data(), prim.data(), u.data(), v.data(), nullptr);
       else
@@ -121,8 +135,11 @@ int main(int argc, char** argv) {
       if (seconds < lib.best) lib.best = seconds;
     }
   std::printf("%-28s", dir.substr(dir.find_last_of('/') + 1).c_str());
-  for (const Library& lib : libs) std::printf(" %.3f", double(n) / lib.best * 1e-6);
-  std::printf("  Mrays/s; ratios to the first:");
+  if (query == "build")
+    for (const Library& lib : libs) std::printf(" %.3f", lib.best / double(T.size() / 3) * 1e6);
+  else
+    for (const Library& lib : libs) std::printf(" %.3f", double(n) / lib.best * 1e-6);
+  std::printf(query == "build" ? "  s per M triangles (best); speed ratios to the first:" : "  Mrays/s; ratios to the first:");
   for (const Library& lib : libs) std::printf(" %.3f", libs[0].best / lib.best);
   std::printf("; median of the rounds' ratios:");
   for (const Library& lib : libs) {
