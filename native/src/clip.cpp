@@ -27,13 +27,17 @@ struct P3 {
 };
 
 // Sutherland-Hodgman against one axis-aligned plane; keeps the side where
-// sign * (x[axis] - plane) <= 0. A triangle clipped by 6 planes has at most 9 vertices.
-// Returns -1, writing nothing, when every vertex is kept: the output would equal the input.
-int clip_polygon(const P3* in, int n, P3* out, int axis, double plane, double sign) {
+// sign * (x[kAxis] - plane) <= 0, sign -1 for a voxel's lower plane, +1 for its upper one. A
+// triangle clipped by 6 planes has at most 9 vertices. Returns -1, writing nothing, when every
+// vertex is kept: the output would equal the input. One copy per plane of a voxel: with the
+// axis a variable, each new corner's three coordinates took a loop with a branch on the axis.
+template <int kAxis, bool kUpper>
+int clip_polygon(const P3* in, int n, P3* out, double plane) {
+  constexpr double sign = kUpper ? 1.0 : -1.0;
   double d[12];
   bool all_in = true;
   for (int i = 0; i < n; ++i) {
-    d[i] = sign * (in[i].c[axis] - plane);
+    d[i] = sign * (in[i].c[kAxis] - plane);
     all_in &= d[i] <= 0;
   }
   if (all_in) return -1;
@@ -49,10 +53,24 @@ int clip_polygon(const P3* in, int n, P3* out, int axis, double plane, double si
       // as a whole would be read back before its stores could be forwarded.
       const double s = da / (da - db);
       P3& p = out[m++];
-      for (int k = 0; k < 3; ++k) p.c[k] = k == axis ? plane : a.c[k] + s * (b.c[k] - a.c[k]);
+      p.c[0] = kAxis == 0 ? plane : a.c[0] + s * (b.c[0] - a.c[0]);
+      p.c[1] = kAxis == 1 ? plane : a.c[1] + s * (b.c[1] - a.c[1]);
+      p.c[2] = kAxis == 2 ? plane : a.c[2] + s * (b.c[2] - a.c[2]);
     }
   }
   return m;
+}
+
+// clip_polygon against plane q of `voxel`, in the order lo x, hi x, lo y, hi y, lo z, hi z.
+int clip_polygon_to(const P3* in, int n, P3* out, const Box& voxel, int q) {
+  switch (q) {
+    case 0: return clip_polygon<0, false>(in, n, out, voxel.lo[0]);
+    case 1: return clip_polygon<0, true>(in, n, out, voxel.hi[0]);
+    case 2: return clip_polygon<1, false>(in, n, out, voxel.lo[1]);
+    case 3: return clip_polygon<1, true>(in, n, out, voxel.hi[1]);
+    case 4: return clip_polygon<2, false>(in, n, out, voxel.lo[2]);
+    default: return clip_polygon<2, true>(in, n, out, voxel.hi[2]);
+  }
 }
 
 // The next float below / above a finite f, by its bits (std::nextafter is a libm call, and
@@ -140,7 +158,7 @@ struct Clipper {
     for (int q = first; q < last && n > 0; ++q) {
       const int k = q >> 1;
       if ((q & 1) ? reach_hi[k] < voxel.hi[k] : reach_lo[k] > voxel.lo[k]) continue;
-      const int m = (q & 1) ? clip_polygon(in, n, out, k, voxel.hi[k], 1.0) : clip_polygon(in, n, out, k, voxel.lo[k], -1.0);
+      const int m = clip_polygon_to(in, n, out, voxel, q);
       if (m < 0) continue;
       n = m;
       std::swap(in, out);
@@ -149,12 +167,20 @@ struct Clipper {
   // Bounds of the clipped polygon, rounded outward and kept within the fallback.
   Box bounds(const Prepared& tri, const Box& fallback) const {
     if (n == 0) return fallback;
-    double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
-    for (int i = 0; i < n; ++i)
-      for (int k = 0; k < 3; ++k) {
-        lo[k] = in[i].c[k] < lo[k] ? in[i].c[k] : lo[k];
-        hi[k] = in[i].c[k] > hi[k] ? in[i].c[k] : hi[k];
-      }
+    // Each bound in a variable of its own: as arrays indexed by axis, GCC kept them in memory,
+    // and every vertex waited on the stores of the one before.
+    double lo0 = in[0].c[0], lo1 = in[0].c[1], lo2 = in[0].c[2];
+    double hi0 = lo0, hi1 = lo1, hi2 = lo2;
+    for (int i = 1; i < n; ++i) {
+      const double x = in[i].c[0], y = in[i].c[1], z = in[i].c[2];
+      lo0 = x < lo0 ? x : lo0;
+      lo1 = y < lo1 ? y : lo1;
+      lo2 = z < lo2 ? z : lo2;
+      hi0 = x > hi0 ? x : hi0;
+      hi1 = y > hi1 ? y : hi1;
+      hi2 = z > hi2 ? z : hi2;
+    }
+    double lo[3] = {lo0, lo1, lo2}, hi[3] = {hi0, hi1, hi2};
     const double slack = clip_slack(tri);
     Box b;
     for (int k = 0; k < 3; ++k) {
