@@ -420,14 +420,19 @@ class Builder {
       const Event* ev = events[k].data();
       const size_t n = events[k].size();
       for (size_t i = 0; i < n;) {
-        // Count the events at this position by type (end, planar, start), in one pass.
+        // Count the events at this position by type, in one pass: planar ones in the low half
+        // of a word, start ones in the high half (each fewer than 2^31), the rest are ends.
+        // Counted in an array indexed by type, each event waited on the store of the one before.
+        static constexpr uint64_t kTypeStep[3] = {0, 1, uint64_t(1) << 32};  // end, planar, start
         const float p = ev[i].pos;
-        int64_t by_type[3] = {0, 0, 0};
+        const size_t first = i;
+        uint64_t by_type = 0;
         do {
-          ++by_type[ev[i].type()];
+          by_type += kTypeStep[ev[i].type()];
           ++i;
         } while (i < n && ev[i].pos == p);
-        const int64_t n_end = by_type[kEnd], n_planar = by_type[kPlanar], n_start = by_type[kStart];
+        const int64_t n_planar = int64_t(by_type & 0xffffffffu), n_start = int64_t(by_type >> 32);
+        const int64_t n_end = int64_t(i - first) - n_planar - n_start;
         nr -= n_planar + n_end;
         const double dp = double(p);
         if (dp > lo && dp < hi) {
