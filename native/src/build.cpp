@@ -162,19 +162,8 @@ class BufferPool {
   std::vector<EventList> free_[64 * kSteps];
 };
 
-// The events of triangle `tri` with bounds `b` (in a node), appended to the three lists.
-void add_events(std::vector<Event>* lists, uint32_t tri, const Box& b) {
-  for (int k = 0; k < 3; ++k) {
-    if (b.lo[k] == b.hi[k]) {
-      lists[k].push_back({b.lo[k], (kPlanar << 30) | tri});
-    } else {
-      lists[k].push_back({b.lo[k], (kStart << 30) | tri});
-      lists[k].push_back({b.hi[k], (kEnd << 30) | tri});
-    }
-  }
-}
-
-// The same, written at out[0], out[1], out[2], each moved past what it wrote.
+// The events of triangle `tri` with bounds `b` (in a node), written at out[0], out[1], out[2],
+// each moved past what it wrote.
 inline void put_events(Event** out, uint32_t tri, const Box& b) {
   for (int k = 0; k < 3; ++k) {
     if (b.lo[k] == b.hi[k]) {
@@ -802,15 +791,21 @@ void build_tree(Tree& tree, SlProgress* progress) {
   tree.leaf_prims.clear();
 
   if (!usable.empty()) {
+    // Written through pointers and cut to length after: push_back's capacity checks cost more.
     std::vector<Event> initial[3];
-    for (int k = 0; k < 3; ++k) initial[k].reserve(2 * usable.size());
+    Event* put[3];
+    for (int k = 0; k < 3; ++k) {
+      initial[k].resize(2 * usable.size());
+      put[k] = initial[k].data();
+    }
     for (uint32_t t : usable) {
       Box b;
       b.extend(tree.vertex(int32_t(t), 0));
       b.extend(tree.vertex(int32_t(t), 1));
       b.extend(tree.vertex(int32_t(t), 2));
-      add_events(initial, t, b);
+      put_events(put, t, b);
     }
+    for (int k = 0; k < 3; ++k) initial[k].resize(size_t(put[k] - initial[k].data()));
     unsigned hw = std::max(1u, std::thread::hardware_concurrency());
     int threads = opt.threads > 0 ? opt.threads : int(hw);
     EventLists events;
