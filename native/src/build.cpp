@@ -377,11 +377,22 @@ class Builder {
     }
   }
 
+  // The empty bonus goes only to a cut that leaves at least this share of the node's extent on
+  // its axis empty. Without the rule, with the default costs, the bonus made any sliver of empty
+  // space worth a cut for more than two triangles (bonus x (Ct + Ci p N) < Ci N for every p < 1),
+  // so a node could pass through chains of sliver cuts, one per axis and side, that bought
+  // nearly nothing. On rings-108k that tree reached the depth limit (29) with 9.0 triangle
+  // references per leaf against 4.1 with the rule (SAH cost 56.5 against 35.6). Shares 0.1,
+  // 0.25, 0.4 and 0.6 were measured (bench/README.md, "The empty bonus for real cuts only"):
+  // 0.6 lost tetra-1.0M its cuts of empty halves.
+  static constexpr double kEmptyCutShare = 0.25;
+
   // Takes the plane if it is strictly cheaper (the first of equal costs wins); a split
-  // leaving one side empty gets the empty bonus.
+  // leaving one side empty gets the empty bonus if that side is wide enough: extents are
+  // the children's along the axis, wide = kEmptyCutShare of the node's.
   static void consider(Split& best, int axis, float pos, bool planar_left, double cost, int64_t left_n,
-                       int64_t right_n, double bonus) {
-    if (left_n == 0 || right_n == 0) cost *= bonus;
+                       int64_t right_n, double bonus, double left_extent, double right_extent, double wide) {
+    if ((left_n == 0 && left_extent >= wide) || (right_n == 0 && right_extent >= wide)) cost *= bonus;
     if (cost < best.cost) {
       best.cost = cost;
       best.axis = axis;
@@ -404,6 +415,7 @@ class Builder {
       const double e1 = double(voxel.hi[k1]) - voxel.lo[k1], e2 = double(voxel.hi[k2]) - voxel.lo[k2];
       // Surface area of a child with extent L along k: cap + rim * L, as a fraction of the node's.
       const double cap = 2.0 * e1 * e2 * inv_area, rim = 2.0 * (e1 + e2) * inv_area;
+      const double wide = kEmptyCutShare * (hi - lo);
       // Signed counts: int64 -> double is one instruction, size_t -> double is not.
       int64_t nl = 0, nr = int64_t(count);
       const Event* ev = events[k].data();
@@ -425,13 +437,14 @@ class Builder {
         nr -= n_planar + n_end;
         const double dp = double(p);
         if (dp > lo && dp < hi) {
-          const double pl = cap + rim * (dp - lo), pr = cap + rim * (hi - dp);
+          const double left_extent = dp - lo, right_extent = hi - dp;
+          const double pl = cap + rim * left_extent, pr = cap + rim * right_extent;
           // Planar triangles to the left first, then (if any) to the right.
           consider(best, k, p, true, ct + ci * (pl * double(nl + n_planar) + pr * double(nr)), nl + n_planar, nr,
-                   bonus);
+                   bonus, left_extent, right_extent, wide);
           if (n_planar > 0)
             consider(best, k, p, false, ct + ci * (pl * double(nl) + pr * double(nr + n_planar)), nl,
-                     nr + n_planar, bonus);
+                     nr + n_planar, bonus, left_extent, right_extent, wide);
         } else if (n_planar > 0) {
           // A plane on the node's boundary holding planar triangles (a floor, a wall) cuts
           // them off into a flat cell, so rays through the rest of the node skip them. The

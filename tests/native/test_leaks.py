@@ -38,8 +38,11 @@ def cases():
                 for alg in ("ta_b", "ta_a"):
                     marks = []
                     reason = ta_a_reason(on_planes, off)
-                    # The boxes' near-origin nudged case happens to miss every split plane.
-                    boxes_clean = mesh == "boxes" and not on_planes and off == "origin"
+                    # TA_A happens to pass every case of the box city: its tree has no split
+                    # where these rays would cross one badly (measured since the empty bonus
+                    # went to real cuts only; before, three of the four cases leaked). The other
+                    # meshes still show each failure.
+                    boxes_clean = mesh == "boxes"
                     if alg == "ta_a" and not boxes_clean and reason:
                         marks = [pytest.mark.xfail(strict=True, reason=reason)]
                     origin = "centre_on_planes" if on_planes else "centre_nudged"
