@@ -38,6 +38,7 @@ struct Library {
   decltype(&sl_intersect) intersect = nullptr;
   decltype(&sl_occluded) occluded = nullptr;
   decltype(&sl_tree_release) release = nullptr;
+  SlBuildOptions build_options;  // the library's defaults, one thread
   SlTree* tree = nullptr;
   double best = 1e30;
   std::vector<double> seconds;  // per round
@@ -98,10 +99,10 @@ int main(int argc, char** argv) {
     resolve(handle, "sl_intersect", lib.intersect, argv[i]);
     resolve(handle, "sl_occluded", lib.occluded, argv[i]);
     resolve(handle, "sl_tree_release", lib.release, argv[i]);
-    SlBuildOptions options;
-    lib.options(&options);
-    options.threads = 1;
-    if (lib.build(V.data(), int64_t(V.size() / 3), T.data(), int64_t(T.size() / 3), &options, nullptr, &lib.tree)) {
+    lib.options(&lib.build_options);
+    lib.build_options.threads = 1;
+    if (lib.build(V.data(), int64_t(V.size() / 3), T.data(), int64_t(T.size() / 3), &lib.build_options, nullptr,
+                  &lib.tree)) {
       std::fprintf(stderr, "%s: the build failed\n", argv[i]);
       return 1;
     }
@@ -115,11 +116,9 @@ int main(int argc, char** argv) {
       Library& lib = libs[r % 2 ? libs.size() - 1 - j : j];
       const double start = thread_seconds();
       if (query == "build") {
-        SlBuildOptions options;
-        lib.options(&options);
-        options.threads = 1;
         SlTree* tree = nullptr;
-        if (lib.build(V.data(), int64_t(V.size() / 3), T.data(), int64_t(T.size() / 3), &options, nullptr, &tree)) {
+        if (lib.build(V.data(), int64_t(V.size() / 3), T.data(), int64_t(T.size() / 3), &lib.build_options, nullptr,
+                      &tree)) {
           std::fprintf(stderr, "the build failed\n");
           return 1;
         }
