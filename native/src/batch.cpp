@@ -58,15 +58,16 @@ float packet_spread(const Tree& tree) {
   return extent / 8.0f;
 }
 
-// Sets up the batch's rays ids[0 .. count); bit j of the result says ray ids[j] is valid
-// (setup_ray: it can hit something).
-unsigned setup_rays(const RayBatch& batch, const int64_t* ids, int count, Ray* rays) {
+// Sets up the batch's rays ids[0 .. count), with the tree's choice of t (precise_t); bit j of
+// the result says ray ids[j] is valid (setup_ray: it can hit something).
+unsigned setup_rays(const Tree& tree, const RayBatch& batch, const int64_t* ids, int count, Ray* rays) {
   unsigned valid = 0;
   for (int j = 0; j < count; ++j) {
     const int64_t i = ids[j];
     if (setup_ray(rays[j], batch.origins + 3 * i, batch.directions + 3 * i, bound(batch.tmin, batch.tmin_stride, i),
                   bound(batch.tmax, batch.tmax_stride, i)))
       valid |= 1u << j;
+    rays[j].fast_t = tree.options.precise_t == 0;
   }
   return valid;
 }
@@ -109,7 +110,7 @@ void run_rays(const Tree& tree, const RayBatch& batch, const TraceOrder& trace, 
   for (int64_t i = begin; i < end;) {
     const int count = int(std::min<int64_t>(group, end - i));
     for (int j = 0; j < count; ++j) ids[j] = order ? int64_t(order[i + j]) : i + j;
-    const unsigned valid = setup_rays(batch, ids, count, rays);
+    const unsigned valid = setup_rays(tree, batch, ids, count, rays);
 #if SL_EIGHT_LANES
     if (count == 8 && valid == 255u && trace_eight<Query>(tree, rays, spread, ids, write)) {
       i += count;

@@ -65,6 +65,7 @@ SlStatus check_options(const SlBuildOptions& o) {
   if (o.perfect_splits != 0 && o.perfect_splits != 1)
     return fail(SL_ERROR_INVALID_ARGUMENT, "perfect_splits must be 0 or 1");
   if (o.threads < 0) return fail(SL_ERROR_INVALID_ARGUMENT, "threads must be >= 0 (0 = all cores)");
+  if (o.precise_t != 0 && o.precise_t != 1) return fail(SL_ERROR_INVALID_ARGUMENT, "precise_t must be 0 or 1");
   if (!(std::isfinite(o.expected_rays) && o.expected_rays >= 0))
     return fail(SL_ERROR_INVALID_ARGUMENT, "expected_rays must be a finite number >= 0 (0 = any number)");
   if (sl::ray_box_given(o)) {
@@ -126,6 +127,7 @@ void sl_build_options_default(SlBuildOptions* o) {
   o->perfect_splits = 1;
   o->threads = 0;
   o->expected_rays = 0.0;
+  o->precise_t = 1;
   for (int k = 0; k < 3; ++k) {
     o->ray_box_min[k] = INFINITY;  // an empty box: rays go anywhere
     o->ray_box_max[k] = -INFINITY;

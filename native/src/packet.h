@@ -43,6 +43,7 @@ struct RayPacket {
   F tmin;
   int kx, ky, kz;
   bool left_first[3];      // d[k] > 0 in every lane: the left child is the near one
+  bool fast_t;             // the rays' Ray::fast_t (one tree's option: the same in every lane)
 };
 
 // How far the lanes' directions may differ, as the slopes d[kx] / d[kz] and d[ky] / d[kz]
@@ -95,6 +96,7 @@ SL_LANES_INLINE bool make_packet(RayPacket<L>& p, const Ray* rays, float spread)
   p.ox = p.o[p.kx];
   p.oy = p.o[p.ky];
   p.oz = p.o[p.kz];
+  p.fast_t = r[0].fast_t;
   return true;
 }
 
@@ -235,6 +237,38 @@ SL_LANES_INLINE void nearest_corners(const LaneEdges<typename L::F>& e, const fl
     base[k] = select_lanes(first, splat_lanes<F>(p0[k]), select_lanes(second, splat_lanes<F>(p1[k]), splat_lanes<F>(p2[k])));
 }
 
+// fast_t_hit for the lanes `m` (a tree with precise_t = 0): the same float operations in the
+// same order lane by lane, so each lane's t is the single ray's bit for bit. Returns the lanes
+// whose t lies in [tmin, tmax] and in the caller's bounds, their t in `t`.
+template <class L>
+SL_LANES_INLINE unsigned fast_t_lanes(const RayPacket<L>& p, const float* p0, const float* p1, const float* p2,
+                                      const LaneEdges<typename L::F>& e, const FloatPlane& fp,
+                                      const typename L::F& tmax, unsigned m, typename L::F& t) {
+  using F = typename L::F;
+  F tb[3];
+  nearest_corners<L>(e, p0, p1, p2, tb);
+  for (int k = 0; k < 3; ++k) tb[k] -= p.o[k];
+  const F n0 = splat_lanes<F>(fp.n[0]), n1 = splat_lanes<F>(fp.n[1]), n2 = splat_lanes<F>(fp.n[2]);
+  const F num = (n0 * tb[0] + n1 * tb[1]) + n2 * tb[2];
+  const F den = (n0 * p.d[0] + n1 * p.d[1]) + n2 * p.d[2];
+  t = num / den;
+  const typename L::I finite = fabs_lanes(t) < splat_lanes<F>(kInf);
+  if ((L::mask(finite) & m) != m) {  // the paper's t where the plane's is not finite
+    const int kz = p.kz;
+    const F sz = p.inv_d[kz];
+    const F Az = sz * (splat_lanes<F>(p0[kz]) - p.oz), Bz = sz * (splat_lanes<F>(p1[kz]) - p.oz),
+            Cz = sz * (splat_lanes<F>(p2[kz]) - p.oz);
+    t = select_lanes(finite, t, (e.U * Az + e.V * Bz + e.W * Cz) / (e.U + e.V + e.W));
+  }
+  m &= L::mask((t >= p.tmin) & (t <= tmax) & (t <= splat_lanes<F>(0x1p66f)));
+  for (unsigned left = m; left; left &= left - 1) {  // the caller's bounds, in double
+    const int i = __builtin_ctz(left);
+    const double t_user = double(t[i]) * p.t_unscale[i];
+    if (!(t_user >= p.tmin_user[i] && t_user <= p.tmax_user[i])) m &= ~(1u << i);
+  }
+  return m;
+}
+
 // The rest of the closest-hit test (hit_after_edges<true>) for the lanes `m` of a packet that
 // passed one triangle's edge test, two lanes at a time in double: the same float and double
 // operations lane by lane, in the same order (the library is built with -ffp-contract=off), so
@@ -252,7 +286,19 @@ SL_LANES_INLINE void closest_hits_of_lanes(ClosestHit* lane, const RayPacket<L>&
   const F det = e.U + e.V + e.W;
   F tmax;
   for (int i = 0; i < W; ++i) tmax[i] = lane[i].limit;
-  if (m) {
+  if (m && p.fast_t) {
+    F t;
+    const F u = e.V / det, v = e.W / det;
+    for (unsigned hit = fast_t_lanes<L>(p, p0, p1, p2, e, shared.get_float(), tmax, m, t); hit; hit &= hit - 1) {
+      const int i = __builtin_ctz(hit);
+      TriangleHit h;
+      h.t = t[i];
+      h.t_user = float(double(t[i]) * p.t_unscale[i]);
+      h.u = u[i];
+      h.v = v[i];
+      lane[i].take(id, h);
+    }
+  } else if (m) {
     F base[3];
     nearest_corners<L>(e, p0, p1, p2, base);
     const TrianglePlane& pl = shared.get();
@@ -318,7 +364,11 @@ SL_LANES_INLINE unsigned any_hits_of_lanes(AnyHit* lane, const RayPacket<L>& p, 
   unsigned one_by_one = lanes_to_finish<L>(lane, id, e, m);
   const F zero{};
   unsigned hit = 0;
-  if (m) {
+  if (m && p.fast_t) {
+    F tmax, t;
+    for (int i = 0; i < W; ++i) tmax[i] = p.ray[i].tmax;
+    hit = fast_t_lanes<L>(p, p0, p1, p2, e, shared.get_float(), tmax, m, t);
+  } else if (m) {
     const FloatPlane& fp = shared.get_float();
     const F n0 = splat_lanes<F>(fp.n[0]), n1 = splat_lanes<F>(fp.n[1]), n2 = splat_lanes<F>(fp.n[2]);
     const F m0 = splat_lanes<F>(fp.m[0]), m1 = splat_lanes<F>(fp.m[1]), m2 = splat_lanes<F>(fp.m[2]);

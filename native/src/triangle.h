@@ -32,6 +32,9 @@ struct Ray {
   // to keep the winding).
   int kx, ky, kz;
   float sx, sy, sz;
+  // The tree's precise_t = 0 (SlBuildOptions): a hit's t from the watertight paper's float
+  // formula instead of the plane in double (hit_after_edges). setup_ray leaves it false.
+  bool fast_t;
 };
 
 // std::frexp's exponent of a finite x > 0 (x = f 2^e with f in [0.5, 1)), read from the bits
@@ -134,6 +137,7 @@ inline bool setup_ray(Ray& r, const float* o, const float* d_in, float tmin, flo
   r.sx = d[kx] / d[kz];
   r.sy = d[ky] / d[kz];
   r.sz = r.inv_d[kz];  // 1 / d[kz]
+  r.fast_t = false;
   return true;
 }
 
@@ -474,6 +478,39 @@ struct ShearedCorners {
         edges(ax, ay, az, r.sx, r.sy) {}
 };
 
+// The rest of the hit test where the tree asks for the fast t (precise_t = 0): t from the
+// triangle's plane in float, num / den with num = n . (base - o) and den = n . d, n the float
+// normal of quick_t_verdict (float_plane) and base the corner nearest the origin, as the plane
+// in double takes it; as Embree computes t. Hit or miss is still the edge functions'
+// (watertight); only t, and so which of two nearly equal hits is nearer and whether a hit near
+// tmin or tmax counts, carries float's rounding: about 2^-22 of t where the plane in double
+// keeps 2^-25, and far more for rays that graze the plane or start next to it (bench/README.md
+// measures both). Where float finds the ray parallel to the plane (den = 0), or t overflows,
+// the watertight paper's t = (U Az + V Bz + W Cz) / det from the sheared corners stands in.
+// The packets' lanes repeat these float operations in this order (fast_t_lanes, packet.h).
+__attribute__((always_inline)) inline bool fast_t_hit(const Ray& r, const FloatPlane& fp, const float* base,
+                                                     const float* p0, const float* p1, const float* p2, float U,
+                                                     float V, float W, float det, float tmin, float tmax,
+                                                     TriangleHit& hit) {
+  const Float4 tb = load_point(base) - r.o4;
+  const float num = (fp.n[0] * tb[0] + fp.n[1] * tb[1]) + fp.n[2] * tb[2];
+  const float den = (fp.n[0] * r.d[0] + fp.n[1] * r.d[1]) + fp.n[2] * r.d[2];
+  float t = num / den;
+  if (!(std::fabs(t) < kInf)) {
+    const int kz = r.kz;
+    const float Az = r.sz * (p0[kz] - r.o[kz]), Bz = r.sz * (p1[kz] - r.o[kz]), Cz = r.sz * (p2[kz] - r.o[kz]);
+    t = (U * Az + V * Bz + W * Cz) / det;
+  }
+  if (!(t >= tmin && t <= tmax && t <= 0x1p66f)) return false;  // NaN fails; 2^66: as hit_after_edges
+  const double t_user = double(t) * r.t_unscale;
+  if (!(t_user >= r.tmin_user && t_user <= r.tmax_user)) return false;
+  hit.t = t;
+  hit.t_user = float(t_user);
+  hit.u = V / det;
+  hit.v = W / det;
+  return true;
+}
+
 // The hit test after the edge functions' first rejection: for t in [tmin, tmax]; returns true on
 // a hit and fills `hit`, except where kNeedT is false (an any-hit query reads no t) and the
 // float verdict (quick_t_verdict) already found one. `shared`, where not null, holds the
@@ -506,6 +543,9 @@ __attribute__((noinline)) bool hit_after_edges(const Ray& r, const float* p0, co
   // the plane, lost that offset against a corner 6e-7 away and got t = 0 for a true 1.)
   const float s0 = e.size[0], s1 = e.size[1], s2 = e.size[2];
   const float* base = s0 <= s1 ? (s0 <= s2 ? p0 : p2) : (s1 <= s2 ? p1 : p2);
+  if (r.fast_t)
+    return fast_t_hit(r, shared ? shared->get_float() : float_plane(p0, p1, p2), base, p0, p1, p2, U, V, W, det, tmin,
+                      tmax, hit);
   if constexpr (!kNeedT) {
     const FloatPlane fp = shared ? shared->get_float() : float_plane(p0, p1, p2);
     const TVerdict verdict = quick_t_verdict(r, fp, base, min_f(min_f(s0, s1), s2), tmin, tmax);

@@ -1,6 +1,8 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """Bad input raises ValueError or TypeError naming the problem; every numeric dtype and any
 strides are accepted and answer exactly as contiguous float32 does."""
+import ctypes
+
 import numpy as np
 import pytest
 
@@ -50,6 +52,8 @@ def test_bad_geometry(V, T, error, words):
     ({"threads": -1}, ValueError, "threads"),
     ({"threads": "2"}, TypeError, "threads"),
     ({"perfect_splits": "yes"}, TypeError, "perfect_splits"),
+    ({"precise_t": "no"}, TypeError, "precise_t"),
+    ({"precise_t": 0.5}, TypeError, "precise_t"),
     ({"traversal_cost": "1"}, TypeError, "traversal_cost"),
 ])
 def test_bad_build_options(small, options, error, words):
@@ -63,6 +67,24 @@ def test_build_option_extremes_that_are_allowed(small):
     for options in ({"empty_bonus": 0.0}, {"max_depth": 1}, {"max_leaf_size": 0}, {"threads": None},
                     {"perfect_splits": False}, {"max_depth": 100}):
         assert sk.KDTree(V, T, **options).stats["triangles"] == len(T)
+
+
+def test_library_refuses_an_option_the_wrapper_cannot_send(small):
+    """precise_t is 0 or 1 in the C ABI; the wrapper only sends a bool, so 2 is tried directly."""
+    from sightline_kd import _abi
+    lib = _abi.lib()
+    V = np.ascontiguousarray(small[0], np.float32)
+    T = np.ascontiguousarray(small[1], np.int32)
+    options = _abi.BuildOptionsC()
+    lib.sl_build_options_default(ctypes.byref(options))
+    assert options.precise_t == 1
+    options.precise_t = 2
+    handle = ctypes.c_void_p()
+    status = lib.sl_tree_build(V.ctypes.data_as(ctypes.POINTER(ctypes.c_float)), len(V),
+                               T.ctypes.data_as(ctypes.POINTER(ctypes.c_int32)), len(T), ctypes.byref(options),
+                               None, ctypes.byref(handle))
+    assert status == _abi.SL_ERROR_INVALID_ARGUMENT and not handle.value
+    assert b"precise_t must be 0 or 1" in lib.sl_last_error()
 
 
 def query_cases(n):

@@ -66,10 +66,15 @@ def camera_sets():
     yield "soup", soup, (0.5, -1.5, 0.5), (0.5, 0.5, 0.5)
 
 
+# Both ways of finding t (the build option precise_t): the packets' lanes repeat each.
+PRECISE_T = pytest.mark.parametrize("precise_t", [True, False], ids=["precise_t", "fast_t"])
+
+
+@PRECISE_T
 @pytest.mark.parametrize("name, mesh, eye, target", list(camera_sets()), ids=lambda v: v if isinstance(v, str) else "")
-def test_camera_packets_equal_single_rays(name, mesh, eye, target):
+def test_camera_packets_equal_single_rays(name, mesh, eye, target, precise_t):
     V, T = mesh
-    tree = sk.KDTree(V, T)
+    tree = sk.KDTree(V, T, precise_t=precise_t)
     O, D = nk_scenes.camera_rays(96, 72, eye, target)
     groups = packet_groups(O, D, tree, sk.packet_lanes())
     assert groups.mean() > 0.8, f"only {groups.mean():.0%} of the groups would be packets"
@@ -80,12 +85,13 @@ def test_camera_packets_equal_single_rays(name, mesh, eye, target):
     assert_same_as_single(tree, O, D, tmin=1e-3, tmax=tmax)
 
 
-def test_bake_grid_from_split_planes_is_exact_and_equal():
+@PRECISE_T
+def test_bake_grid_from_split_planes_is_exact_and_equal(precise_t):
     """Receivers on a regular grid lying exactly in the city's ground plane (a split plane),
     in row order like a bake, with shadow segments to one light: exact against the rational
     oracle, and equal to single rays."""
     boxes, V, T = nk_city.city()
-    tree = sk.KDTree(V, T)
+    tree = sk.KDTree(V, T, precise_t=precise_t)
     xs = np.linspace(-0.9, 8.9, 121, dtype=F32)
     gx, gy = np.meshgrid(xs, xs)
     O = np.column_stack([gx.ravel(), gy.ravel(), np.zeros(gx.size, F32)]).astype(F32)

@@ -9,7 +9,7 @@ import os
 import platform
 import sys
 
-ABI_VERSION = 3
+ABI_VERSION = 4
 
 SL_OK = 0
 SL_ERROR_INVALID_ARGUMENT = 1
@@ -32,6 +32,7 @@ class BuildOptionsC(ctypes.Structure):
         ("expected_rays", ctypes.c_double),
         ("ray_box_min", ctypes.c_float * 3),
         ("ray_box_max", ctypes.c_float * 3),
+        ("precise_t", ctypes.c_int32),
     ]
 
 
