@@ -91,8 +91,11 @@ bool triangle_finite(const Case& c, int prim) {
 }
 
 // Empty when the answer is acceptable; otherwise what is wrong with it.
+// The checks below for ray i's answer. With float_t (a tree built with precise_t = 0, whose t
+// carries float's rounding, not the margins of the plane in double the oracle allows), only
+// the sanity, must-miss and leak checks: hit or miss near tmin, tmax or a tie may then differ.
 std::string judge(const Case& c, const RayOracle& r, bool must_hit, size_t i, float t, int32_t prim,
-                  float u, float v, uint8_t occluded) {
+                  float u, float v, uint8_t occluded, bool float_t = false) {
   const int m = int(c.triangles.size() / 3);
   const float tmin = c.tmin[i], tmax = c.tmax[i];
   // Sanity, whatever the ray.
@@ -117,7 +120,7 @@ std::string judge(const Case& c, const RayOracle& r, bool must_hit, size_t i, fl
   }
   if (must_hit && prim < 0) return "leak: origin strictly inside a closed mesh, ray misses";
   if (must_hit && !occluded) return "leak: origin strictly inside a closed mesh, occluded says free";
-  if (r.ray_class != RAY_NORMAL) return "";
+  if (r.ray_class != RAY_NORMAL || float_t) return "";
   if (prim < 0 && r.sure_hits)
     return "lost hit: sure hit on triangle " + std::to_string(r.closest_sure) +
            fmt(" at t = %.9g (+- %.3g), engine says miss", r.closest_sure_t,
@@ -318,6 +321,37 @@ void check_sorted_batch(const Case& c, const SlTree* tree, const Batch reference
   }
 }
 
+// The same case on a tree built with precise_t = 0 (t from the float plane): the sanity, must-miss
+// and leak checks (judge's float_t), intersect and occluded hit alike, and packets answer bit
+// for bit as single rays.
+void check_float_t(const Case& c, const std::vector<RayOracle>& oracle, const std::vector<uint8_t>& must_hit) {
+  SlBuildOptions options = c.options;
+  options.precise_t = 0;
+  SlTree* tree = nullptr;
+  const SlStatus s = sl_tree_build(c.vertices.data(), int64_t(c.vertices.size() / 3), c.triangles.data(),
+                                   int64_t(c.triangles.size() / 3), &options, nullptr, &tree);
+  if (s != SL_OK || !tree) fail(c, "sl_tree_build with precise_t = 0 failed on valid input: " + status_text(s));
+  const size_t rays = c.ray_count();
+  const bool shared = !c.per_ray_bounds;
+  const Batch a = run(c, tree, c.origins, 0, rays, SL_ALGORITHM_TA_B, 1, shared);
+  for (size_t i = 0; i < rays; ++i) {
+    std::string why = judge(c, oracle[i], must_hit[i], i, a.t[i], a.prim[i], a.u[i], a.v[i], a.occluded[i], true);
+    if (why.empty() && (a.prim[i] >= 0) != bool(a.occluded[i]) &&
+        !(a.occluded[i] && only_hit_at_infinity(c, tree, i, SL_ALGORITHM_TA_B, shared)))
+      why = "intersect and occluded disagree";
+    if (!why.empty())
+      fail(c, "ta_b, precise_t = 0: " + why + "\n" + ray_text(c, i) +
+                  fmt("\nengine: t = %.9g prim = %.0f u = %.9g v = %.9g", a.t[i], a.prim[i], a.u[i], a.v[i]) +
+                  "\n" + oracle_text(oracle[i]));
+  }
+  const Batch b = run(c, tree, c.origins, 0, rays, SL_ALGORITHM_TA_B_SINGLE, 1, shared);
+  if (std::memcmp(a.t.data(), b.t.data(), rays * 4) || std::memcmp(a.prim.data(), b.prim.data(), rays * 4) ||
+      std::memcmp(a.u.data(), b.u.data(), rays * 4) || std::memcmp(a.v.data(), b.v.data(), rays * 4) ||
+      a.occluded != b.occluded)
+    fail(c, "ta_b, precise_t = 0: packets answer differently from single rays");
+  sl_tree_release(tree);
+}
+
 void check_case(const Case& c) {
   Counters& n = counters();
   ++n.cases;
@@ -423,6 +457,7 @@ void check_case(const Case& c) {
       fail(c, "ta_b: packets answer differently from single rays");
   }
   check_sorted_batch(c, tree, reference);
+  check_float_t(c, oracle, must_hit);
   if (c.probe_invalid) probe_invalid_arguments(c, tree);
   if (c.probe_cancel) probe_cancel(c, tree);
   sl_tree_release(tree);

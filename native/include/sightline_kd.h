@@ -63,8 +63,8 @@ typedef struct SlBuildOptions {
   float ray_box_max[3];
   /* 1 (the default): a hit's t from the triangle's plane in double, within about 2^-25 of the
    * true t, with a careful path for the hard cases (grazing rays, origins near the plane).
-   * 0: t from the watertight test's own float formula, as Embree computes it: faster where rays
-   * hit often, t off by float rounding (worst near grazing and for origins near the plane).
+   * 0: t from the triangle's plane in float, as Embree computes it: faster where rays hit often,
+   * t off by float rounding (worst for grazing rays and origins near the plane).
    * Hit or miss is the watertight edge test's in both. Like Embree's RTC_SCENE_FLAG_ROBUST, a
    * property of the tree that its queries use; the build is the same. */
   int32_t precise_t;

@@ -32,8 +32,8 @@ struct Ray {
   // to keep the winding).
   int kx, ky, kz;
   float sx, sy, sz;
-  // The tree's precise_t = 0 (SlBuildOptions): a hit's t from the watertight paper's float
-  // formula instead of the plane in double (hit_after_edges). setup_ray leaves it false.
+  // The tree's precise_t = 0 (SlBuildOptions): a hit's t from the triangle's plane in float
+  // instead of in double (fast_t_hit). setup_ray leaves it false.
   bool fast_t;
 };
 

@@ -1,6 +1,6 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""The build option precise_t=False: a hit's t from the watertight test's own float formula
-(as Embree computes it) instead of the triangle's plane in double. Hit or miss still comes from
+"""The build option precise_t=False: a hit's t from the triangle's plane in float (as
+Embree computes it) instead of the plane in double. Hit or miss still comes from
 the watertight edge test and the traversal is TA_B's, so the answers stay exact against the
 float64 oracle wherever t is not needed to float precision; only t itself is rougher. The
 packets' lanes repeat the single ray's float operations (test_packets runs both ways, on
@@ -10,7 +10,6 @@ import pytest
 
 import nk_oracle
 import nk_scenes
-from conftest import get_scene
 import sightline_kd as sk
 
 F32 = np.float32
@@ -31,8 +30,8 @@ def camera(name):
 
 
 @pytest.mark.parametrize("name", ["sphere", "torus", "box_city", "soup", "far_sphere"])
-def test_fast_t_is_exact_against_the_float64_oracle(name):
-    s = get_scene(name)
+def test_fast_t_is_exact_against_the_float64_oracle(name, scene_by_name):
+    s = scene_by_name(name)
     tree = sk.KDTree(s.V, s.T, precise_t=False)
     O, D = camera(name)
     hits = tree.intersect(O, D)
@@ -43,11 +42,11 @@ def test_fast_t_is_exact_against_the_float64_oracle(name):
 
 
 @pytest.mark.parametrize("name", ["sphere", "box_city", "soup"])
-def test_fast_t_changes_only_t(name):
+def test_fast_t_changes_only_t(name, scene_by_name):
     """Against the default tree over the same triangles: the same triangles hit (ties aside, where
     the two t differ by float rounding), t within float rounding of the plane's t, and t not
     bit for bit the default's (the option takes effect)."""
-    s = get_scene(name)
+    s = scene_by_name(name)
     O, D = camera(name)
     precise = s.tree.intersect(O, D)
     fast = sk.KDTree(s.V, s.T, precise_t=False).intersect(O, D)
@@ -62,3 +61,7 @@ def test_fast_t_changes_only_t(name):
     diff = np.nonzero(precise.hit & ~same)[0]
     t_other = nk_oracle.t_of(s.V, s.T, O[diff], D[diff], fast.prim[diff])
     assert np.allclose(t_other, precise.t[diff], rtol=1e-5, atol=0)
+
+
+def test_precise_t_is_the_default():
+    assert sk.default_build_options()["precise_t"] is True

@@ -161,8 +161,8 @@ class KDTree:
     the tree stops subdividing where a split would cost more to build than it saves those
     rays), ray_box (None, or (lo, hi) holding every ray segment to be traced: triangles that
     cannot meet it are left out; stats["culled_triangles"] counts them), precise_t (True: a
-    hit's t from the triangle's plane in double, the default; False: the watertight test's float
-    t, as Embree's, faster and off by float rounding; hit or miss is the edge test's in both;
+    hit's t from the triangle's plane in double, the default; False: t from the plane in float,
+    as Embree's, faster and off by float rounding; hit or miss is the edge test's in both;
     the build is the same). The tree is immutable
     and safe to query from many threads at once.
     """
