@@ -38,8 +38,9 @@ def _bounds(rays):
 
 
 class Sightline:
-    def __init__(self, algorithm="ta_b", threads=1, label=None, **build_options):
+    def __init__(self, algorithm="ta_b", threads=1, label=None, time_build=True, **build_options):
         self.algorithm, self.threads, self.options, self.label = algorithm, threads, build_options, label
+        self.time_build = time_build  # False: no one-core builds to time (a tree another engine times)
         self.tree = None
 
     @property
@@ -57,7 +58,7 @@ class Sightline:
         st = self.tree.stats
         # build_cpu_s: CPU seconds of all threads (independent of the machine's load)
         self.build_info = dict(build_s=st["build_seconds"], build_wall_s=wall, build_cpu_s=cpu, bytes=st["bytes"], stats=st)
-        if self.options.get("threads") is None:
+        if self.options.get("threads") is None and self.time_build:
             # the same tree on one core: its thread-CPU time is the build target's measure, the
             # median of three builds like every other time here (one build's time varies by up
             # to 1.4x between runs: 2.99, 2.40 and 2.20 s per million on room-97k)

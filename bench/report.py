@@ -115,6 +115,36 @@ LEAN = "sightline TAB, tree for its rays"  # built with expected_rays = the rays
 INDEPENDENT = "sightline TAB, independent 1-thread calls"
 
 
+# TA_B on a tree built with precise_t=False: t from the triangle's plane in float.
+FAST_T = "sightline TAB, float32 t"
+
+
+def precision_table(rows):
+    """The float32 t (FAST_T) against the default t from the plane in double, both TA_B on one
+    thread: speed over the default's per ray set (thread-CPU), and each one's errors, the worst
+    over the four sets (t error) and their sum (disagree + leaks)."""
+    idx = _index(rows)
+    out = []
+    for s in _scenes(rows):
+        precise = [idx.get((s, rs, "sightline TAB", 1)) for rs in RAYSETS]
+        fast = [idx.get((s, rs, FAST_T, 1)) for rs in RAYSETS]
+        if not all(precise) or not all(fast):
+            continue
+        ratios = [f["mrays_cpu"] / p["mrays_cpu"] if p.get("mrays_cpu") and f.get("mrays_cpu") else None
+                  for p, f in zip(precise, fast)]
+
+        def worst(rs_rows, key):
+            vals = [r.get(key) for r in rs_rows if r.get(key) is not None and not math.isnan(r.get(key))]
+            return max(vals) if vals else None
+
+        def wrong(rs_rows):
+            return sum(int(r.get("disagree") or 0) + int(r.get("leaks") or 0) for r in rs_rows)
+
+        out.append([s, *ratios, _geomean(ratios), worst(precise, "t_err_p99"), worst(fast, "t_err_p99"),
+                    worst(precise, "t_err_max"), worst(fast, "t_err_max"), wrong(precise), wrong(fast)])
+    return out
+
+
 def lean_table(rows):
     """The tree built for the rays it traces against the full tree and embreex: build, bytes,
     speed, and end to end: the build plus one set of rays (the count the tree was built for),
@@ -306,6 +336,16 @@ def markdown(rows, offset_rows, info, png, bake=None):
               "`1 core s per M` is the same tree built with `threads=1`, in that thread's CPU time.", "",
               _table(["scene", "triangles", "build s", "s per M triangles", "CPU s per M triangles",
                       "1 core s per M triangles", "bytes per triangle"], build_table(rows)), ""]
+        precision = precision_table(rows)
+        if precision:
+            L += ["## The triangle test's precision: float32 t against the plane in double (TA_B, 1 thread)", "",
+                  "A tree built with `precise_t=False` takes a hit's t from the triangle's plane in float, as "
+                  "Embree does, instead of the plane in double with its careful path for the hard cases (the "
+                  "default). Hit or miss is the same watertight edge test's. Speed: float32 t over "
+                  "the default, thread-CPU; t errors: relative, the worst of the four sets; wrong: disagree + "
+                  "leaks over the four sets.", "",
+                  _table(["scene", *RAYSETS, "geomean", "t err p99 double", "t err p99 float32", "t err max double",
+                          "t err max float32", "wrong double", "wrong float32"], precision), ""]
         lean = lean_table(rows)
         if lean:
             n = next(r["n_rays"] for r in rows if r["engine"] == LEAN)
@@ -329,9 +369,10 @@ def markdown(rows, offset_rows, info, png, bake=None):
     if sweep:
         L += ["## Build settings (TA_B, 1 thread)", "",
               _table(["scene", "rays", "settings", "Mrays/s CPU", "x embreex CPU", "build s", "bytes/tri", "disagree",
-                      "false hits", "leaks", "tree"],
+                      "false hits", "leaks", "t err p99", "t err max", "tree"],
                      [[r["scene"], r["rays"], r["settings"], r.get("mrays_cpu"), r.get("vs_embreex_cpu"), r["build_s"],
-                       r["bytes_per_tri"], r["disagree"], r["false_hits"], r["leaks"], r["note"]] for r in sweep]), ""]
+                       r["bytes_per_tri"], r["disagree"], r["false_hits"], r["leaks"], r.get("t_err_p99"),
+                       r.get("t_err_max"), r["note"]] for r in sweep]), ""]
     if offset_rows:
         L += ["## Shadow-ray offset strategies (point light, against the intended answer)", "",
               "The intended answer starts at the exact surface point and ignores the source triangle. "

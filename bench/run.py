@@ -64,10 +64,16 @@ def timed(engine_list, rs, runs):
             for e, (w, c, p, res) in out.items()}
 
 
+# The triangle test's precision: t from the triangle's plane in float (as Embree takes it)
+# instead of the plane in double with its careful path for the hard cases (the default).
+FAST_T = "float32 t (precise_t=0)"
+
+
 def sweep_settings(kind):
     base = [("default", {})]
     if kind == "short":
-        return base + [("Ci=6", dict(intersection_cost=6.0)), ("no perfect splits", dict(perfect_splits=False))]
+        return base + [("Ci=6", dict(intersection_cost=6.0)), ("no perfect splits", dict(perfect_splits=False)),
+                       (FAST_T, dict(precise_t=False))]
     # the defaults are traversal 1, intersection 0.4, empty bonus 0.5, leaf size 1
     return base + [
         ("Ci=0.3", dict(intersection_cost=0.3)),
@@ -83,6 +89,7 @@ def sweep_settings(kind):
         ("leaf=2", dict(max_leaf_size=2)),
         ("leaf=4", dict(max_leaf_size=4)),
         ("no perfect splits", dict(perfect_splits=False)),
+        (FAST_T, dict(precise_t=False)),
     ]
 
 
@@ -116,6 +123,8 @@ class Bench:
             eng.append(engines.Sightline("ta_b_single", threads=1))
             # A tree built for the number of rays each set has (expected_rays)
             eng.append(engines.Sightline("ta_b", threads=1, label=LEAN, expected_rays=float(self.cfg["rays"])))
+            # The float32 t (precise_t=False): the same tree, so its build is not timed again
+            eng.append(engines.Sightline("ta_b", threads=1, label=report.FAST_T, time_build=False, precise_t=False))
             if self.cores > 1:  # the machine's own ceiling for threads: independent calls at once
                 eng.append(engines.SightlineIndependent(self.cores))
         eng.append(engines.Embreex())
