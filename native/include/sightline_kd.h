@@ -48,6 +48,7 @@ typedef enum SlAlgorithm {
 typedef struct SlBuildOptions {
   float traversal_cost;    /* cost of one inner-node step */
   float intersection_cost; /* cost of one ray/triangle test */
+  float leaf_cost;         /* cost of visiting a leaf with triangles, beyond their tests (>= 0) */
   float empty_bonus;       /* in [0,1): discount of a split that cuts off empty space */
   int32_t max_leaf_size;   /* a node this small or smaller becomes a leaf without a sweep */
   int32_t max_depth;       /* safety limit; 0 picks 8 + 1.3 log2(triangles) as pbrt does */

@@ -265,7 +265,7 @@ class Builder {
     Split split;
     if (!leaf_without_sweep(count, depth)) split = find_split(events, voxel, count);
     if (split.axis >= 0 && !pays_for_its_build(split, voxel, count)) split.axis = -1;
-    if (split.axis < 0 || !(split.cost < double(opt_.intersection_cost) * double(count))) {
+    if (split.axis < 0 || !(split.cost < leaf_cost(count))) {
       make_leaf(scratch, out, events[0]);
       for (EventList& list : events) scratch.pool.give(list);
       return;
@@ -346,7 +346,7 @@ class Builder {
   bool pays_for_its_build(const Split& split, const Box& voxel, size_t count) const {
     if (rays_per_area_ <= 0.0) return true;  // no ray count given: the full SAH tree
     const double rays = rays_per_area_ * voxel.surface_area();
-    const double saving = double(opt_.intersection_cost) * double(count) - split.cost;
+    const double saving = leaf_cost(count) - split.cost;
     return rays * saving > kBuildStepsPerReference * double(count);
   }
 
@@ -356,6 +356,12 @@ class Builder {
   int max_depth_;
   int spawn_depth_;
   SlProgress* progress_;
+
+  // The SAH cost of a leaf of `count` triangles, in traversal steps: their tests, and the
+  // visit itself where it has any (an empty leaf costs the walk only its pop).
+  double leaf_cost(size_t count) const {
+    return count ? double(opt_.leaf_cost) + double(opt_.intersection_cost) * double(count) : 0.0;
+  }
 
   // Whether a node becomes a leaf without looking for a split.
   bool leaf_without_sweep(size_t count, int depth) const {
@@ -387,11 +393,15 @@ class Builder {
   // 0.6 lost tetra-1.0M its cuts of empty halves.
   static constexpr double kEmptyCutShare = 0.25;
 
-  // Takes the plane if it is strictly cheaper (the first of equal costs wins); a split
-  // leaving one side empty gets the empty bonus if that side is wide enough: extents are
-  // the children's along the axis, wide = kEmptyCutShare of the node's.
+  // Takes the plane if it is strictly cheaper (the first of equal costs wins); `cost` is the
+  // split's without the children's leaf visits, which are added here (cl, each child with
+  // triangles in proportion to its area share pl, pr); a split leaving one side empty gets the
+  // empty bonus if that side is wide enough: extents are the children's along the axis,
+  // wide = kEmptyCutShare of the node's.
   static void consider(Split& best, int axis, float pos, bool planar_left, double cost, int64_t left_n,
-                       int64_t right_n, double bonus, double left_extent, double right_extent, double wide) {
+                       int64_t right_n, double bonus, double left_extent, double right_extent, double wide,
+                       double cl, double pl, double pr) {
+    cost += cl * ((left_n > 0 ? pl : 0.0) + (right_n > 0 ? pr : 0.0));
     if ((left_n == 0 && left_extent >= wide) || (right_n == 0 && right_extent >= wide)) cost *= bonus;
     if (cost < best.cost) {
       best.cost = cost;
@@ -406,7 +416,7 @@ class Builder {
     const double area = voxel.surface_area();
     if (!(area > 0.0) || !std::isfinite(area)) return best;
     const double inv_area = 1.0 / area;
-    const double ct = opt_.traversal_cost, ci = opt_.intersection_cost;
+    const double ct = opt_.traversal_cost, ci = opt_.intersection_cost, cl = opt_.leaf_cost;
     const double bonus = 1.0 - double(opt_.empty_bonus);
     for (int k = 0; k < 3; ++k) {
       const double lo = voxel.lo[k], hi = voxel.hi[k];
@@ -441,17 +451,19 @@ class Builder {
           const double pl = cap + rim * left_extent, pr = cap + rim * right_extent;
           // Planar triangles to the left first, then (if any) to the right.
           consider(best, k, p, true, ct + ci * (pl * double(nl + n_planar) + pr * double(nr)), nl + n_planar, nr,
-                   bonus, left_extent, right_extent, wide);
+                   bonus, left_extent, right_extent, wide, cl, pl, pr);
           if (n_planar > 0)
             consider(best, k, p, false, ct + ci * (pl * double(nl) + pr * double(nr + n_planar)), nl,
-                     nr + n_planar, bonus, left_extent, right_extent, wide);
+                     nr + n_planar, bonus, left_extent, right_extent, wide, cl, pl, pr);
         } else if (n_planar > 0) {
           // A plane on the node's boundary holding planar triangles (a floor, a wall) cuts
           // them off into a flat cell, so rays through the rest of the node skip them. The
           // other child keeps the node's box, so it is costed without the empty bonus.
           const bool at_lo = dp == lo;
+          const int64_t n_rest = at_lo ? nr : nl;
           const double cost = ct + ci * (at_lo ? cap * double(n_planar) + double(nr)
-                                               : double(nl) + cap * double(n_planar));
+                                               : double(nl) + cap * double(n_planar)) +
+                              cl * (cap + (n_rest > 0 ? 1.0 : 0.0));
           if (cost < best.cost) {
             best.cost = cost;
             best.axis = k;
@@ -704,7 +716,7 @@ void collect_stats(const Tree& tree, uint32_t index, const Box& voxel, int depth
     ++s.leaves;
     if (n.prim_count() == 0) ++s.empty_leaves;
     s.triangle_refs += n.prim_count();
-    s.sah_cost += weight * tree.options.intersection_cost * n.prim_count();
+    if (n.prim_count()) s.sah_cost += weight * (tree.options.leaf_cost + tree.options.intersection_cost * n.prim_count());
     return;
   }
   s.sah_cost += weight * tree.options.traversal_cost;

@@ -57,6 +57,8 @@ SlStatus check_options(const SlBuildOptions& o) {
     return fail(SL_ERROR_INVALID_ARGUMENT, "traversal_cost must be a finite number > 0");
   if (!(std::isfinite(o.intersection_cost) && o.intersection_cost > 0))
     return fail(SL_ERROR_INVALID_ARGUMENT, "intersection_cost must be a finite number > 0");
+  if (!(std::isfinite(o.leaf_cost) && o.leaf_cost >= 0))
+    return fail(SL_ERROR_INVALID_ARGUMENT, "leaf_cost must be a finite number >= 0");
   if (!(o.empty_bonus >= 0 && o.empty_bonus < 1))
     return fail(SL_ERROR_INVALID_ARGUMENT, "empty_bonus must be in [0, 1)");
   if (o.max_leaf_size < 0) return fail(SL_ERROR_INVALID_ARGUMENT, "max_leaf_size must be >= 0");
@@ -121,6 +123,12 @@ void sl_build_options_default(SlBuildOptions* o) {
   // faster on gears-104k), in up to half the bytes, and builds up to 45 % faster
   // (`make bench-settings`, bench/README.md).
   o->intersection_cost = 0.4f;
+  // Entering a leaf (its list, the loop, the stop test, the stack pop and the walk's restart)
+  // costs about an inner-node step. Priced in, the SAH no longer splits where both children
+  // would be visited by nearly every ray through the parent: 1.024x on the geomean of the 96
+  // bench sets in-process (0.95x to 1.14x, 73 at 1.0 or more), 1 to 3 bytes per triangle
+  // fewer (bench/README.md, "A leaf's own cost").
+  o->leaf_cost = 1.0f;
   o->empty_bonus = 0.5f;
   o->max_leaf_size = 1;
   o->max_depth = 0;

@@ -323,7 +323,14 @@ struct ClosestHit : TriangleTests<ClosestHit> {
   }
   // A hit of triangle `id` in [tmin, limit]: kept if it is the closest so far.
   void take(int32_t id, const TriangleHit& h) {
-    // Ties at equal t go to the lower id so the answer does not depend on leaf order.
+    // Ties at equal t go to the lower id, so the answer does not depend on the order of a
+    // leaf's list or of the leaves before the hit's. Not across a leaf's exit: the walk stops at
+    // a hit with t <= t_exit (finished), and a tie lying exactly on that boundary, in the next
+    // leaf, is not looked at. Stopping only at t < t_exit would find it, at an extra leaf for
+    // every ray whose hit lies on its leaf's boundary (floors in split planes): 0.965x to
+    // 1.005x the speed on five sets of city, room and balls (lib_ab). It changed no answer on
+    // 48 of the bench's ray sets; the tie met 1 of 50,176 random rays on room-97k between two
+    // trees built with different costs.
     if (h.t < t || (h.t == t && id < prim)) {
       t = h.t;
       t_user = h.t_user;

@@ -53,6 +53,10 @@ def test_bad_geometry(V, T, error, words):
     ({"threads": "2"}, TypeError, "threads"),
     ({"perfect_splits": "yes"}, TypeError, "perfect_splits"),
     ({"precise_t": "no"}, TypeError, "precise_t"),
+    ({"leaf_cost": -1.0}, ValueError, "leaf_cost"),
+    ({"leaf_cost": float("nan")}, ValueError, "leaf_cost"),
+    ({"leaf_cost": float("inf")}, ValueError, "leaf_cost"),
+    ({"leaf_cost": "1"}, TypeError, "leaf_cost"),
     ({"precise_t": 0.5}, TypeError, "precise_t"),
     ({"traversal_cost": "1"}, TypeError, "traversal_cost"),
 ])
@@ -65,7 +69,7 @@ def test_bad_build_options(small, options, error, words):
 def test_build_option_extremes_that_are_allowed(small):
     V, T = small[0], small[1]
     for options in ({"empty_bonus": 0.0}, {"max_depth": 1}, {"max_leaf_size": 0}, {"threads": None},
-                    {"perfect_splits": False}, {"max_depth": 100}):
+                    {"perfect_splits": False}, {"max_depth": 100}, {"leaf_cost": 0.0}):
         assert sk.KDTree(V, T, **options).stats["triangles"] == len(T)
 
 

@@ -121,6 +121,6 @@ def test_stats_report_is_consistent(scene_by_name):
     assert st["bytes"] <= 8 * stored_nodes + 4 * st["triangle_refs"] + 12 * (len(s.V) + len(s.T))
     assert st["build_seconds"] >= 0 and st["sah_cost"] > 0
     assert np.allclose(st["bounds_min"], s.V.min(0)) and np.allclose(st["bounds_max"], s.V.max(0))
-    assert set(sk.default_build_options()) == {"traversal_cost", "intersection_cost", "empty_bonus",
+    assert set(sk.default_build_options()) == {"traversal_cost", "intersection_cost", "leaf_cost", "empty_bonus",
                                                "max_leaf_size", "max_depth", "perfect_splits", "threads",
                                                "expected_rays", "ray_box", "precise_t"}

@@ -24,6 +24,7 @@ class BuildOptionsC(ctypes.Structure):
     _fields_ = [
         ("traversal_cost", ctypes.c_float),
         ("intersection_cost", ctypes.c_float),
+        ("leaf_cost", ctypes.c_float),
         ("empty_bonus", ctypes.c_float),
         ("max_leaf_size", ctypes.c_int32),
         ("max_depth", ctypes.c_int32),

@@ -80,6 +80,7 @@ class Hits:
 BUILD_OPTION_TYPES = {
     "traversal_cost": float,
     "intersection_cost": float,
+    "leaf_cost": float,
     "empty_bonus": float,
     "max_leaf_size": int,
     "max_depth": int,
@@ -156,7 +157,7 @@ class KDTree:
     """SAH kd-tree over triangles, traversed with Havran's TA_B (or the TA_A baseline).
 
     KDTree(vertices (n,3), triangles (m,3), **build_options). Build options:
-    traversal_cost, intersection_cost, empty_bonus, max_leaf_size, max_depth,
+    traversal_cost, intersection_cost, leaf_cost, empty_bonus, max_leaf_size, max_depth,
     perfect_splits, threads (None or 0 = all cores), expected_rays (0 = any number; given,
     the tree stops subdividing where a split would cost more to build than it saves those
     rays), ray_box (None, or (lo, hi) holding every ray segment to be traced: triangles that
