@@ -148,6 +148,24 @@ def check_against_oracle(V, T, O, D, hits, tmin=0.0, tmax=np.inf, t_rel=1e-5):
     return int(ambiguous.sum())
 
 
+def assert_same_answers(V, T, a, b, ray_sets, occluded_tmax=1.5):
+    """Two trees over V, T (built with different options) answer alike: the same hits and t,
+    the same occlusion, and another triangle only where two meet at exactly the same t (an
+    edge or corner), on at most one ray in a thousand."""
+    for origins, directions in ray_sets:
+        ha, hb = a.intersect(origins, directions), b.intersect(origins, directions)
+        assert np.array_equal(ha.hit, hb.hit)
+        assert np.array_equal(ha.t, hb.t)
+        differ = np.nonzero(ha.prim != hb.prim)[0]
+        assert len(differ) <= len(origins) // 1000
+        if len(differ):
+            ta = t_of(V, T, origins[differ], directions[differ], ha.prim[differ])
+            tb = t_of(V, T, origins[differ], directions[differ], hb.prim[differ])
+            assert np.allclose(ta, tb, rtol=1e-6, atol=0)
+        assert np.array_equal(a.occluded(origins, directions, tmax=occluded_tmax),
+                              b.occluded(origins, directions, tmax=occluded_tmax))
+
+
 def embree_scene(V, T):
     import embreex.mesh_construction as mc
     import embreex.rtcore_scene as rs

@@ -39,18 +39,7 @@ def test_same_answers_as_the_full_tree(sphere, rays):
     full, lean = sk.KDTree(V, T), sk.KDTree(V, T, expected_rays=rays)
     O, D = nk_scenes.camera_rays(80, 60, (0.4, -3.0, 0.7), (0, 0, 0))
     R, S = nk_scenes.random_rays(5000, V.min(0), V.max(0), seed=4)
-    for origins, directions in ((O, D), (R, S)):
-        a, b = full.intersect(origins, directions), lean.intersect(origins, directions)
-        assert np.array_equal(a.hit, b.hit)
-        assert np.array_equal(a.t, b.t)
-        # A triangle can differ only where two triangles meet at exactly the same t (an edge).
-        differ = np.nonzero(a.prim != b.prim)[0]
-        assert len(differ) <= len(origins) // 1000
-        if len(differ):
-            ta = nk_oracle.t_of(V, T, origins[differ], directions[differ], a.prim[differ])
-            tb = nk_oracle.t_of(V, T, origins[differ], directions[differ], b.prim[differ])
-            assert np.allclose(ta, tb, rtol=1e-6, atol=0)
-        assert np.array_equal(full.occluded(origins, directions, tmax=1.5), lean.occluded(origins, directions, tmax=1.5))
+    nk_oracle.assert_same_answers(V, T, full, lean, ((O, D), (R, S)))
 
 
 @pytest.mark.parametrize("fam", ["floor", "walls", "floor_zero+", "walls_zero-", "floor_in_plane", "wall_in_plane"])
