@@ -254,6 +254,13 @@ struct Scratch {
   BufferPool pool;
 };
 
+// The SAH cost of a leaf of `count` triangles, in traversal steps: their tests, and the visit
+// itself where it has any (an empty leaf costs the walk only its pop). The build and the
+// stats' sah_cost (collect_stats) both use it.
+double sah_leaf_cost(const SlBuildOptions& o, size_t count) {
+  return count ? double(o.leaf_cost) + double(o.intersection_cost) * double(count) : 0.0;
+}
+
 class Builder {
  public:
   Builder(const Tree& tree, const SlBuildOptions& opt, int max_depth, int spawn_depth, SlProgress* progress)
@@ -357,11 +364,7 @@ class Builder {
   int spawn_depth_;
   SlProgress* progress_;
 
-  // The SAH cost of a leaf of `count` triangles, in traversal steps: their tests, and the
-  // visit itself where it has any (an empty leaf costs the walk only its pop).
-  double leaf_cost(size_t count) const {
-    return count ? double(opt_.leaf_cost) + double(opt_.intersection_cost) * double(count) : 0.0;
-  }
+  double leaf_cost(size_t count) const { return sah_leaf_cost(opt_, count); }
 
   // Whether a node becomes a leaf without looking for a split.
   bool leaf_without_sweep(size_t count, int depth) const {
@@ -716,7 +719,7 @@ void collect_stats(const Tree& tree, uint32_t index, const Box& voxel, int depth
     ++s.leaves;
     if (n.prim_count() == 0) ++s.empty_leaves;
     s.triangle_refs += n.prim_count();
-    if (n.prim_count()) s.sah_cost += weight * (tree.options.leaf_cost + tree.options.intersection_cost * n.prim_count());
+    s.sah_cost += weight * sah_leaf_cost(tree.options, n.prim_count());
     return;
   }
   s.sah_cost += weight * tree.options.traversal_cost;

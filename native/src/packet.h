@@ -286,24 +286,20 @@ SL_LANES_INLINE void closest_hits_of_lanes(ClosestHit* lane, const RayPacket<L>&
   const F det = e.U + e.V + e.W;
   F tmax;
   for (int i = 0; i < W; ++i) tmax[i] = lane[i].limit;
+  unsigned hit = 0;  // lanes whose hit stands, at t_of (user units t_user_of)
+  double t_of[W], t_user_of[W];
   if (m && p.fast_t) {
     F t;
-    const F u = e.V / det, v = e.W / det;
-    for (unsigned hit = fast_t_lanes<L>(p, p0, p1, p2, e, shared.get_float(), tmax, m, t); hit; hit &= hit - 1) {
-      const int i = __builtin_ctz(hit);
-      TriangleHit h;
-      h.t = t[i];
-      h.t_user = float(double(t[i]) * p.t_unscale[i]);
-      h.u = u[i];
-      h.v = v[i];
-      lane[i].take(id, h);
+    hit = fast_t_lanes<L>(p, p0, p1, p2, e, shared.get_float(), tmax, m, t);
+    for (unsigned left = hit; left; left &= left - 1) {
+      const int i = __builtin_ctz(left);
+      t_of[i] = t[i];
+      t_user_of[i] = double(t[i]) * p.t_unscale[i];
     }
   } else if (m) {
     F base[3];
     nearest_corners<L>(e, p0, p1, p2, base);
     const TrianglePlane& pl = shared.get();
-    unsigned hit = 0;
-    double t_of[W], t_user_of[W];
     for (int c = 0; c < W / 2; ++c) {
       const unsigned pair = (m >> (2 * c)) & 3u;
       if (!pair) continue;
@@ -328,17 +324,17 @@ SL_LANES_INLINE void closest_hits_of_lanes(ClosestHit* lane, const RayPacket<L>&
       std::memcpy(t_of + 2 * c, &t, sizeof t);
       std::memcpy(t_user_of + 2 * c, &t_user, sizeof t_user);
     }
-    if (hit) {
-      const F u = e.V / det, v = e.W / det;
-      for (; hit; hit &= hit - 1) {
-        const int i = __builtin_ctz(hit);
-        TriangleHit h;
-        h.t = float(t_of[i]);
-        h.t_user = float(t_user_of[i]);
-        h.u = u[i];
-        h.v = v[i];
-        lane[i].take(id, h);
-      }
+  }
+  if (hit) {
+    const F u = e.V / det, v = e.W / det;
+    for (; hit; hit &= hit - 1) {
+      const int i = __builtin_ctz(hit);
+      TriangleHit h;
+      h.t = float(t_of[i]);
+      h.t_user = float(t_user_of[i]);
+      h.u = u[i];
+      h.v = v[i];
+      lane[i].take(id, h);
     }
   }
   for (; one_by_one; one_by_one &= one_by_one - 1) {
