@@ -32,6 +32,14 @@ struct Batch {
   std::vector<uint8_t> occluded;
 };
 
+// True when two batches over the same rays answer alike bit for bit (t, prim, u, v, occluded).
+bool same_bits(const Batch& a, const Batch& b) {
+  const size_t bytes = a.t.size() * 4;
+  return b.t.size() == a.t.size() && !std::memcmp(a.t.data(), b.t.data(), bytes) &&
+         !std::memcmp(a.prim.data(), b.prim.data(), bytes) && !std::memcmp(a.u.data(), b.u.data(), bytes) &&
+         !std::memcmp(a.v.data(), b.v.data(), bytes) && a.occluded == b.occluded;
+}
+
 std::string fmt(const char* format, double a = 0, double b = 0, double c = 0, double d = 0) {
   char buf[256];
   std::snprintf(buf, sizeof buf, format, a, b, c, d);
@@ -81,6 +89,12 @@ std::string oracle_text(const RayOracle& r) {
            fmt(" (+- %.3g)", tv.uv_err) + (tv.numeric_trouble ? " numeric trouble" : "");
   }
   return out;
+}
+
+// Ray i, the engine's answer for it in batch b, and the oracle's verdict: a failure's report.
+std::string answer_text(const Case& c, const Batch& b, size_t i, const RayOracle& r) {
+  return ray_text(c, i) + fmt("\nengine: t = %.9g prim = %.0f u = %.9g v = %.9g", b.t[i], b.prim[i], b.u[i], b.v[i]) +
+         " occluded = " + std::to_string(b.occluded[i]) + "\n" + oracle_text(r);
 }
 
 bool triangle_finite(const Case& c, int prim) {
@@ -340,14 +354,10 @@ void check_float_t(const Case& c, const std::vector<RayOracle>& oracle, const st
         !(a.occluded[i] && only_hit_at_infinity(c, tree, i, SL_ALGORITHM_TA_B, shared)))
       why = "intersect and occluded disagree";
     if (!why.empty())
-      fail(c, "ta_b, precise_t = 0: " + why + "\n" + ray_text(c, i) +
-                  fmt("\nengine: t = %.9g prim = %.0f u = %.9g v = %.9g", a.t[i], a.prim[i], a.u[i], a.v[i]) +
-                  "\n" + oracle_text(oracle[i]));
+      fail(c, "ta_b, precise_t = 0: " + why + "\n" + answer_text(c, a, i, oracle[i]));
   }
   const Batch b = run(c, tree, c.origins, 0, rays, SL_ALGORITHM_TA_B_SINGLE, 1, shared);
-  if (std::memcmp(a.t.data(), b.t.data(), rays * 4) || std::memcmp(a.prim.data(), b.prim.data(), rays * 4) ||
-      std::memcmp(a.u.data(), b.u.data(), rays * 4) || std::memcmp(a.v.data(), b.v.data(), rays * 4) ||
-      a.occluded != b.occluded)
+  if (!same_bits(a, b))
     fail(c, "ta_b, precise_t = 0: packets answer differently from single rays");
   sl_tree_release(tree);
 }
@@ -426,9 +436,7 @@ void check_case(const Case& c) {
         ++n.ta_a_expected_other_skip;
         continue;
       }
-      fail(c, std::string(kAlgorithmName[alg]) + ": " + why + "\n" + ray_text(c, i) +
-                  fmt("\nengine: t = %.9g prim = %.0f u = %.9g v = %.9g", b.t[i], b.prim[i], b.u[i], b.v[i]) +
-                  " occluded = " + std::to_string(b.occluded[i]) + "\n" + oracle_text(oracle[i]));
+      fail(c, std::string(kAlgorithmName[alg]) + ": " + why + "\n" + answer_text(c, b, i, oracle[i]));
     }
     reference[alg] = b;
   }
@@ -440,9 +448,7 @@ void check_case(const Case& c) {
     for (auto [threads, shared_bounds] : variants) {
       if (!shared && !shared_bounds && threads == 1) continue;
       Batch b = run(c, tree, c.origins, 0, rays, alg, threads, shared_bounds);
-      if (std::memcmp(a.t.data(), b.t.data(), rays * 4) || std::memcmp(a.prim.data(), b.prim.data(), rays * 4) ||
-          std::memcmp(a.u.data(), b.u.data(), rays * 4) || std::memcmp(a.v.data(), b.v.data(), rays * 4) ||
-          a.occluded != b.occluded)
+      if (!same_bits(a, b))
         fail(c, std::string(kAlgorithmName[alg]) + ": results differ with threads = " + std::to_string(threads) +
                     (shared_bounds ? " (shared tmin/tmax)" : " (per-ray tmin/tmax)"));
     }
@@ -451,9 +457,7 @@ void check_case(const Case& c) {
   {
     const Batch& a = reference[SL_ALGORITHM_TA_B];
     Batch b = run(c, tree, c.origins, 0, rays, SL_ALGORITHM_TA_B_SINGLE, 1, shared);
-    if (std::memcmp(a.t.data(), b.t.data(), rays * 4) || std::memcmp(a.prim.data(), b.prim.data(), rays * 4) ||
-        std::memcmp(a.u.data(), b.u.data(), rays * 4) || std::memcmp(a.v.data(), b.v.data(), rays * 4) ||
-        a.occluded != b.occluded)
+    if (!same_bits(a, b))
       fail(c, "ta_b: packets answer differently from single rays");
   }
   check_sorted_batch(c, tree, reference);
