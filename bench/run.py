@@ -66,14 +66,14 @@ def timed(engine_list, rs, runs):
 
 # The triangle test's precision: t from the triangle's plane in float (as Embree takes it)
 # instead of the plane in double with its careful path for the hard cases (the default).
-FAST_T = "float32 t (precise_t=0)"
+FAST_T_SWEEP = "float32 t (precise_t=0)"
 
 
 def sweep_settings(kind):
     base = [("default", {})]
     if kind == "short":
         return base + [("Ci=6", dict(intersection_cost=6.0)), ("no perfect splits", dict(perfect_splits=False)),
-                       (FAST_T, dict(precise_t=False))]
+                       (FAST_T_SWEEP, dict(precise_t=False))]
     # the defaults are traversal 1, intersection 0.4, leaf 1, empty bonus 0.5, leaf size 1
     return base + [
         ("Ci=0.3", dict(intersection_cost=0.3)),
@@ -91,7 +91,7 @@ def sweep_settings(kind):
         ("leaf=2", dict(max_leaf_size=2)),
         ("leaf=4", dict(max_leaf_size=4)),
         ("no perfect splits", dict(perfect_splits=False)),
-        (FAST_T, dict(precise_t=False)),
+        (FAST_T_SWEEP, dict(precise_t=False)),
     ]
 
 
