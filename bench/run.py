@@ -74,7 +74,7 @@ def sweep_settings(kind):
     if kind == "short":
         return base + [("Ci=6", dict(intersection_cost=6.0)), ("no perfect splits", dict(perfect_splits=False)),
                        (FAST_T_SWEEP, dict(precise_t=False))]
-    # the defaults are traversal 1, intersection 0.4, leaf 1, empty bonus 0.5, leaf size 1
+    # the defaults are traversal 1, intersection 0.4, leaf 1, duplicate 0.2, empty bonus 0.5, leaf size 1
     return base + [
         ("Ci=0.3", dict(intersection_cost=0.3)),
         ("Ci=0.75", dict(intersection_cost=0.75)),
@@ -86,6 +86,8 @@ def sweep_settings(kind):
         ("Ct=15 Ci=20 (Mitsuba)", dict(traversal_cost=15.0, intersection_cost=20.0)),
         ("leaf cost 0 (the SAH before 2026-12-21)", dict(leaf_cost=0.0)),
         ("leaf cost 2", dict(leaf_cost=2.0)),
+        ("duplicate cost 0 (the plain SAH, before 2026-12-22)", dict(duplicate_cost=0.0)),
+        ("duplicate cost 1", dict(duplicate_cost=1.0)),
         ("empty bonus 0", dict(empty_bonus=0.0)),
         ("empty bonus 0.8", dict(empty_bonus=0.8)),
         ("leaf=2", dict(max_leaf_size=2)),

@@ -5,9 +5,10 @@
 //
 //   build_probe PREFIX [RUNS] [key=value ...]
 // PREFIX.V holds float32 vertices (n x 3), PREFIX.T int32 triangles (m x 3). Keys:
-// ct, ci, bonus, leaf, depth, perfect, threads, rays (the SlBuildOptions fields, rays for
-// expected_rays; threads=1 unless given). Prints: triangles, median CPU seconds, median and
-// least CPU s per million triangles, hashes, stats.
+// ct, ci, cl, dup, bonus, leaf, depth, perfect, threads, rays (the SlBuildOptions fields: cl
+// leaf_cost, dup duplicate_cost, leaf max_leaf_size, rays expected_rays; threads=1 unless
+// given). Prints: triangles, median CPU seconds, median and least CPU s per million triangles,
+// hashes, stats.
 #include <algorithm>
 #include <cstdio>
 #include <cstdlib>
@@ -80,6 +81,8 @@ bool set_option(SlBuildOptions& o, const char* arg) {
   double v = std::atof(eq + 1);
   if (key == "ct") o.traversal_cost = float(v);
   else if (key == "ci") o.intersection_cost = float(v);
+  else if (key == "cl") o.leaf_cost = float(v);
+  else if (key == "dup") o.duplicate_cost = float(v);
   else if (key == "bonus") o.empty_bonus = float(v);
   else if (key == "leaf") o.max_leaf_size = int32_t(v);
   else if (key == "depth") o.max_depth = int32_t(v);

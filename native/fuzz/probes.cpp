@@ -100,10 +100,11 @@ void probe_queries(const Case& c, const SlTree* tree) {
 }
 
 // Unusual options: the build either refuses them with a message or gives a correct tree.
+constexpr int kWeirdOptions = 20;
 void probe_options(const Case& c) {
   SlBuildOptions o = c.options;
   const float nan = NAN;
-  switch (c.weird_option % 18) {
+  switch (c.weird_option % kWeirdOptions) {
     case 0: o.traversal_cost = 0; break;
     case 1: o.traversal_cost = -1; break;
     case 2: o.traversal_cost = nan; break;
@@ -121,6 +122,8 @@ void probe_options(const Case& c) {
     case 14: o.perfect_splits = 2; break;
     case 15: o.precise_t = 2; break;
     case 16: o.leaf_cost = c.weird_option & 1 ? -1.0f : nan; break;
+    case 17: o.duplicate_cost = c.weird_option & 1 ? -1.0f : nan; break;
+    case 18: o.duplicate_cost = 1e30f; break;  // accepted: a split that duplicates is never taken
     default: o.threads = -1; break;
   }
   SlTree* tree = nullptr;
@@ -134,7 +137,7 @@ void probe_options(const Case& c) {
     return;
   }
   if (s != SL_OK || !tree)
-    fail(c, "sl_tree_build with unusual option " + std::to_string(c.weird_option % 18) + " returned status " +
+    fail(c, "sl_tree_build with unusual option " + std::to_string(c.weird_option % kWeirdOptions) + " returned status " +
                 std::to_string(int(s)));
   // Accepted: TA_B on this tree must still agree with the oracle on rays with sure answers.
   const size_t n = c.ray_count();
@@ -149,7 +152,7 @@ void probe_options(const Case& c) {
                  (prim[i] >= 0 && r.triangles[size_t(prim[i])].verdict == MISS) ||
                  (r.ray_class == RAY_MUST_MISS && prim[i] >= 0);
     if (wrong)
-      fail(c, "TA_B wrong on a tree built with unusual option " + std::to_string(c.weird_option % 18) + ": " +
+      fail(c, "TA_B wrong on a tree built with unusual option " + std::to_string(c.weird_option % kWeirdOptions) + ": " +
                   ray_text(c, i) + " prim " + std::to_string(prim[i]));
   }
   sl_tree_release(tree);

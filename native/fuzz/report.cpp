@@ -60,10 +60,11 @@ void fail(const Case& c, const std::string& what) {
 void dump_scene(const Case& c) {
   const SlBuildOptions& o = c.options;
   std::fprintf(stderr,
-               "mode %d, scale %g offset %g, options: traversal %g intersection %g empty_bonus %g "
-               "max_leaf_size %d max_depth %d perfect_splits %d threads %d\n",
+               "mode %d, scale %g offset %g, options: traversal %g intersection %g leaf %g duplicate %g "
+               "empty_bonus %g max_leaf_size %d max_depth %d perfect_splits %d threads %d\n",
                c.mode, c.scale, c.offset, double(o.traversal_cost), double(o.intersection_cost),
-               double(o.empty_bonus), o.max_leaf_size, o.max_depth, o.perfect_splits, o.threads);
+               double(o.leaf_cost), double(o.duplicate_cost), double(o.empty_bonus), o.max_leaf_size,
+               o.max_depth, o.perfect_splits, o.threads);
   print_floats("vertices", c.vertices);
   std::fprintf(stderr, "triangles (%zu):", c.triangles.size() / 3);
   for (size_t i = 0; i < c.triangles.size(); ++i)

@@ -27,7 +27,7 @@
 extern "C" {
 #endif
 
-#define SL_ABI_VERSION 4
+#define SL_ABI_VERSION 5
 
 typedef enum SlStatus {
   SL_OK = 0,
@@ -69,6 +69,13 @@ typedef struct SlBuildOptions {
    * Hit or miss is the watertight edge test's in both. Like Embree's RTC_SCENE_FLAG_ROBUST, a
    * property of the tree that its queries use; the build is the same. */
   int32_t precise_t;
+  /* Cost of each triangle that a split lists in both children (>= 0), in the same units as
+   * the costs above, per ray through the node. The SAH prices such a triangle only by the
+   * tests of the rays that enter each child; it does not see the larger tree (more nodes and
+   * lists to read, a longer build). Charged in nodes of at most 32 triangles only, so it never
+   * leaves more than 32 in a leaf the plain SAH would split. 0 is the plain SAH; the default
+   * 0.2 keeps a scene of long thin triangles from listing each of them in many leaves. */
+  float duplicate_cost;
 } SlBuildOptions;
 
 typedef struct SlTreeStats {

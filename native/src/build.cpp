@@ -396,16 +396,39 @@ class Builder {
   // 0.6 lost tetra-1.0M its cuts of empty halves.
   static constexpr double kEmptyCutShare = 0.25;
 
-  // Takes the plane if it is strictly cheaper (the first of equal costs wins); `cost` is the
-  // split's without the children's leaf visits, which are added here (cl, each child with
-  // triangles in proportion to its area share pl, pr); a split leaving one side empty gets the
-  // empty bonus if that side is wide enough: extents are the children's along the axis,
-  // wide = kEmptyCutShare of the node's.
-  static void consider(Split& best, int axis, float pos, bool planar_left, double cost, int64_t left_n,
-                       int64_t right_n, double bonus, double left_extent, double right_extent, double wide,
-                       double cl, double pl, double pr) {
-    cost += cl * ((left_n > 0 ? pl : 0.0) + (right_n > 0 ? pr : 0.0));
-    if ((left_n == 0 && left_extent >= wide) || (right_n == 0 && right_extent >= wide)) cost *= bonus;
+  // duplicate_cost is charged only in nodes of this many triangles or fewer, so it can merge at
+  // most this many into a leaf that the plain SAH would split. Higher up, a split that lists
+  // most triangles in both children can still pay off several levels down, which one node's
+  // sweep cannot see: on 3,000 long slivers crossing each other, priced at every node, the
+  // root stayed a leaf (SAH cost 662 against 79). Measured on 60 bench sets (bench/README.md,
+  // "A duplicate's cost"): 32 gives gears-104k 36.6 bytes per triangle (64.5 unpriced; 28.3
+  // priced everywhere) at the same ray speed as 128 and as pricing everywhere.
+  static constexpr size_t kDuplicatesPricedUpTo = 32;
+
+  // What a candidate plane on one axis of one node costs beyond its counts: fixed for the axis.
+  struct PlanePricing {
+    double ct, ci, cl;     // traversal, intersection and leaf costs
+    double duplicate;      // per triangle referenced by both children (duplicate_cost)
+    double bonus;          // 1 - empty_bonus
+    double cap, rim;       // a child's area share is cap + rim * its extent along the axis
+    double lo, hi;         // the node's extent along the axis
+    double wide;           // an empty side at least this wide earns the bonus (kEmptyCutShare)
+    int64_t count;         // the node's triangles
+  };
+
+  // Takes the plane at `pos` if it is strictly cheaper (the first of equal costs wins), with
+  // left_n and right_n triangles on its sides. The cost: one step, the children's tests and leaf
+  // visits (cl, each child with triangles) in proportion to their area shares, and each
+  // triangle both children list at duplicate_cost; times the empty bonus if a wide enough side
+  // is empty. The operations run in the order they had before duplicate_cost, so with it 0 a
+  // tree is the same bit for bit.
+  static void consider(Split& best, const PlanePricing& c, int axis, float pos, bool planar_left, int64_t left_n,
+                       int64_t right_n) {
+    const double left_extent = double(pos) - c.lo, right_extent = c.hi - double(pos);
+    const double pl = c.cap + c.rim * left_extent, pr = c.cap + c.rim * right_extent;
+    double cost = c.ct + c.ci * (pl * double(left_n) + pr * double(right_n));
+    cost += c.cl * ((left_n > 0 ? pl : 0.0) + (right_n > 0 ? pr : 0.0)) + c.duplicate * double(left_n + right_n - c.count);
+    if ((left_n == 0 && left_extent >= c.wide) || (right_n == 0 && right_extent >= c.wide)) cost *= c.bonus;
     if (cost < best.cost) {
       best.cost = cost;
       best.axis = axis;
@@ -428,7 +451,9 @@ class Builder {
       const double e1 = double(voxel.hi[k1]) - voxel.lo[k1], e2 = double(voxel.hi[k2]) - voxel.lo[k2];
       // Surface area of a child with extent L along k: cap + rim * L, as a fraction of the node's.
       const double cap = 2.0 * e1 * e2 * inv_area, rim = 2.0 * (e1 + e2) * inv_area;
-      const double wide = kEmptyCutShare * (hi - lo);
+      const double duplicate = count <= kDuplicatesPricedUpTo ? double(opt_.duplicate_cost) : 0.0;
+      const PlanePricing pricing{ct, ci, cl, duplicate, bonus, cap, rim, lo, hi,
+                                 kEmptyCutShare * (hi - lo), int64_t(count)};
       // Signed counts: int64 -> double is one instruction, size_t -> double is not.
       int64_t nl = 0, nr = int64_t(count);
       const Event* ev = events[k].data();
@@ -450,18 +475,14 @@ class Builder {
         nr -= n_planar + n_end;
         const double dp = double(p);
         if (dp > lo && dp < hi) {
-          const double left_extent = dp - lo, right_extent = hi - dp;
-          const double pl = cap + rim * left_extent, pr = cap + rim * right_extent;
           // Planar triangles to the left first, then (if any) to the right.
-          consider(best, k, p, true, ct + ci * (pl * double(nl + n_planar) + pr * double(nr)), nl + n_planar, nr,
-                   bonus, left_extent, right_extent, wide, cl, pl, pr);
-          if (n_planar > 0)
-            consider(best, k, p, false, ct + ci * (pl * double(nl) + pr * double(nr + n_planar)), nl,
-                     nr + n_planar, bonus, left_extent, right_extent, wide, cl, pl, pr);
+          consider(best, pricing, k, p, true, nl + n_planar, nr);
+          if (n_planar > 0) consider(best, pricing, k, p, false, nl, nr + n_planar);
         } else if (n_planar > 0) {
           // A plane on the node's boundary holding planar triangles (a floor, a wall) cuts
           // them off into a flat cell, so rays through the rest of the node skip them. The
-          // other child keeps the node's box, so it is costed without the empty bonus.
+          // other child keeps the node's box, so it is costed without the empty bonus. No
+          // triangle goes to both, so no duplicate cost.
           const bool at_lo = dp == lo;
           const int64_t n_rest = at_lo ? nr : nl;
           const double cost = ct + ci * (at_lo ? cap * double(n_planar) + double(nr)

@@ -68,6 +68,8 @@ SlStatus check_options(const SlBuildOptions& o) {
     return fail(SL_ERROR_INVALID_ARGUMENT, "perfect_splits must be 0 or 1");
   if (o.threads < 0) return fail(SL_ERROR_INVALID_ARGUMENT, "threads must be >= 0 (0 = all cores)");
   if (o.precise_t != 0 && o.precise_t != 1) return fail(SL_ERROR_INVALID_ARGUMENT, "precise_t must be 0 or 1");
+  if (!(std::isfinite(o.duplicate_cost) && o.duplicate_cost >= 0))
+    return fail(SL_ERROR_INVALID_ARGUMENT, "duplicate_cost must be a finite number >= 0");
   if (!(std::isfinite(o.expected_rays) && o.expected_rays >= 0))
     return fail(SL_ERROR_INVALID_ARGUMENT, "expected_rays must be a finite number >= 0 (0 = any number)");
   if (sl::ray_box_given(o)) {
@@ -136,6 +138,12 @@ void sl_build_options_default(SlBuildOptions* o) {
   o->threads = 0;
   o->expected_rays = 0.0;
   o->precise_t = 1;
+  // A split in a node of up to 32 triangles prices each triangle it lists in both children
+  // (build.cpp): gears-104k, whose long thin triangles sat in 7.0 leaves each, went from 64.5
+  // to 36.6 bytes per triangle and built 2.2x as fast; one-core builds 1.10x to 1.22x as fast
+  // elsewhere. Ray speed in-process on 60 bench sets: gears-104k 1.05x to 1.11x, grass 0.92x
+  // to 1.05x, the geomean 1.00x to 1.01x (bench/README.md, "A duplicate's cost").
+  o->duplicate_cost = 0.2f;
   for (int k = 0; k < 3; ++k) {
     o->ray_box_min[k] = INFINITY;  // an empty box: rays go anywhere
     o->ray_box_max[k] = -INFINITY;

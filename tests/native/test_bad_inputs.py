@@ -57,6 +57,10 @@ def test_bad_geometry(V, T, error, words):
     ({"leaf_cost": float("nan")}, ValueError, "leaf_cost"),
     ({"leaf_cost": float("inf")}, ValueError, "leaf_cost"),
     ({"leaf_cost": "1"}, TypeError, "leaf_cost"),
+    ({"duplicate_cost": -0.5}, ValueError, "duplicate_cost"),
+    ({"duplicate_cost": float("nan")}, ValueError, "duplicate_cost"),
+    ({"duplicate_cost": float("inf")}, ValueError, "duplicate_cost"),
+    ({"duplicate_cost": None}, TypeError, "duplicate_cost"),
     ({"precise_t": 0.5}, TypeError, "precise_t"),
     ({"traversal_cost": "1"}, TypeError, "traversal_cost"),
 ])
@@ -69,7 +73,8 @@ def test_bad_build_options(small, options, error, words):
 def test_build_option_extremes_that_are_allowed(small):
     V, T = small[0], small[1]
     for options in ({"empty_bonus": 0.0}, {"max_depth": 1}, {"max_leaf_size": 0}, {"threads": None},
-                    {"perfect_splits": False}, {"max_depth": 100}, {"leaf_cost": 0.0}):
+                    {"perfect_splits": False}, {"max_depth": 100}, {"leaf_cost": 0.0},
+                    {"duplicate_cost": 0.0}, {"duplicate_cost": 1e30}):
         assert sk.KDTree(V, T, **options).stats["triangles"] == len(T)
 
 

@@ -40,10 +40,12 @@ def cases():
                     reason = ta_a_reason(on_planes, off)
                     # TA_A happens to pass every case of the box city: its tree has no split
                     # where these rays would cross one badly (measured since the empty bonus
-                    # went to real cuts only; before, three of the four cases leaked). The other
-                    # meshes still show each failure.
-                    boxes_clean = mesh == "boxes"
-                    if alg == "ta_a" and not boxes_clean and reason:
+                    # went to real cuts only; before, three of the four cases leaked). Nor does
+                    # it leak through the torus's vertices from a nudged centre near the origin
+                    # since the tree prices duplicated triangles (duplicate_cost): no split lies
+                    # on a vertex those rays aim at. The other cases still show each failure.
+                    ta_a_clean = mesh == "boxes" or (mesh == "torus" and not on_planes and off == "origin")
+                    if alg == "ta_a" and not ta_a_clean and reason:
                         marks = [pytest.mark.xfail(strict=True, reason=reason)]
                     origin = "centre_on_planes" if on_planes else "centre_nudged"
                     yield pytest.param(mesh, on_planes, off, alg, marks=marks, id=f"{mesh}-{origin}-{off}-{alg}")

@@ -9,7 +9,7 @@ import os
 import platform
 import sys
 
-ABI_VERSION = 4
+ABI_VERSION = 5
 
 SL_OK = 0
 SL_ERROR_INVALID_ARGUMENT = 1
@@ -34,6 +34,7 @@ class BuildOptionsC(ctypes.Structure):
         ("ray_box_min", ctypes.c_float * 3),
         ("ray_box_max", ctypes.c_float * 3),
         ("precise_t", ctypes.c_int32),
+        ("duplicate_cost", ctypes.c_float),
     ]
 
 

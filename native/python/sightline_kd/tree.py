@@ -88,6 +88,7 @@ BUILD_OPTION_TYPES = {
     "threads": int,
     "expected_rays": float,
     "precise_t": bool,
+    "duplicate_cost": float,
 }
 
 
@@ -164,7 +165,8 @@ class KDTree:
     cannot meet it are left out; stats["culled_triangles"] counts them), precise_t (True: a
     hit's t from the triangle's plane in double, the default; False: t from the plane in float,
     as Embree's, faster and off by float rounding; hit or miss is the edge test's in both;
-    the build is the same). The tree is immutable
+    the build is the same), duplicate_cost (the SAH's price of each triangle a split lists in
+    both children, >= 0; 0 is the plain SAH). The tree is immutable
     and safe to query from many threads at once.
     """
 
