@@ -3,6 +3,7 @@
 (planes the SAH build splits at), with an exact answer from nk_oracle.segment_meets_boxes."""
 import numpy as np
 
+import nk_oracle
 import nk_scenes
 
 F32 = np.float32
@@ -118,3 +119,16 @@ def oracle_boxes(boxes, kind):
     """Boxes whose closed volume a segment must meet to be occluded. In-plane floor rays slide
     over the floor's top face, which is coplanar and so never hit: leave the floor out."""
     return boxes[1:] if kind == "floor_in_plane" else boxes
+
+
+def assert_ta_b_exact(kind, build, tmin=1e-4):
+    """TA_B, on the tree build(V, T, ray_count) over the city, answers the family `kind` of
+    split-plane rays exactly as the boxes' closed volumes do, any hit and closest hit alike.
+    Returns the tree."""
+    boxes, V, T = city()
+    O, D, tmax = family(kind, boxes)
+    tree = build(V, T, len(O))
+    truth, _ = nk_oracle.segment_meets_boxes(O, D, tmin, tmax, oracle_boxes(boxes, kind))
+    assert int((tree.occluded(O, D, tmin=tmin, tmax=tmax) != truth).sum()) == 0
+    assert int((tree.intersect(O, D, tmin=tmin, tmax=tmax).hit != truth).sum()) == 0
+    return tree

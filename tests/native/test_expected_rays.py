@@ -44,14 +44,9 @@ def test_same_answers_as_the_full_tree(sphere, rays):
 
 @pytest.mark.parametrize("fam", ["floor", "walls", "floor_zero+", "walls_zero-", "floor_in_plane", "wall_in_plane"])
 def test_lean_tree_keeps_ta_b_exact_on_split_planes(fam):
-    boxes, V, T = nk_city.city()
-    tmin = 1e-4
-    O, D, tmax = nk_city.family(fam, boxes)
-    tree = sk.KDTree(V, T, expected_rays=len(O))
-    assert tree.stats["leaves"] < sk.KDTree(V, T).stats["leaves"]
-    truth, _ = nk_oracle.segment_meets_boxes(O, D, tmin, tmax, nk_city.oracle_boxes(boxes, fam))
-    assert int((tree.occluded(O, D, tmin=tmin, tmax=tmax) != truth).sum()) == 0
-    assert int((tree.intersect(O, D, tmin=tmin, tmax=tmax).hit != truth).sum()) == 0
+    lean = nk_city.assert_ta_b_exact(fam, lambda V, T, rays: sk.KDTree(V, T, expected_rays=rays))
+    _, V, T = nk_city.city()
+    assert lean.stats["leaves"] < sk.KDTree(V, T).stats["leaves"]
 
 
 @pytest.mark.parametrize("bad", [-1.0, np.nan, np.inf])

@@ -37,10 +37,4 @@ def test_same_answers_as_the_default_tree(torus, leaf_cost):
 
 @pytest.mark.parametrize("fam", ["floor", "walls", "floor_in_plane", "wall_in_plane"])
 def test_coarse_tree_keeps_ta_b_exact_on_split_planes(fam):
-    boxes, V, T = nk_city.city()
-    tmin = 1e-4
-    O, D, tmax = nk_city.family(fam, boxes)
-    tree = sk.KDTree(V, T, leaf_cost=4.0)
-    truth, _ = nk_oracle.segment_meets_boxes(O, D, tmin, tmax, nk_city.oracle_boxes(boxes, fam))
-    assert int((tree.occluded(O, D, tmin=tmin, tmax=tmax) != truth).sum()) == 0
-    assert int((tree.intersect(O, D, tmin=tmin, tmax=tmax).hit != truth).sum()) == 0
+    nk_city.assert_ta_b_exact(fam, lambda V, T, _: sk.KDTree(V, T, leaf_cost=4.0))
