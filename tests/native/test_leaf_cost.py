@@ -2,7 +2,6 @@
 """Build option leaf_cost: the SAH's price of entering a leaf with triangles, beyond their tests.
 A higher price makes fewer, larger leaves; it changes the tree, never the answers: the same hits
 and t as any other tree, and TA_B still exact on the split-plane hard cases."""
-import numpy as np
 import pytest
 
 import nk_city
