@@ -2,6 +2,9 @@
 """Operators of the installed zip against an exact analytic oracle: a grid under a box, lit by
 a point light of radius 0 and seen by a camera. Vertices whose segment to the light (or the
 camera) crosses the box get 0, the others 1; vertices near a boundary are left out."""
+import importlib.util
+import os
+
 import bpy
 import numpy as np
 import pytest
@@ -9,11 +12,20 @@ from bpy_extras.object_utils import world_to_camera_view
 from mathutils import Vector
 
 import addon_scenes as scenes
+from addon_env import ROOT
 from addon_jobs import camera_job, light_job
 
 LIGHT = (0.3, 0.2, 4.0)
 BOX = ((-0.5, -0.5, 0.5), (0.5, 0.5, 1.5))
 MARGIN = 2e-3
+
+
+def bench_bake_check():
+    """bench/bake_check.py, loaded from its file: its reference needs only bpy and mathutils."""
+    spec = importlib.util.spec_from_file_location("bench_bake_check", os.path.join(ROOT, "bench", "bake_check.py"))
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
 
 
 @pytest.fixture
@@ -260,28 +272,18 @@ def test_large_camera_bake_gives_the_same_values(oracle_scene):
 def test_light_visibility_matches_mathutils_under_a_curved_occluder(empty_scene):
     """A subdivided monkey over the grid: no analytic oracle, so mathutils' own BVHTree casts
     the reference, from every vertex (1e-4 up) to the light over the monkey's evaluated
-    world-space triangles. Every vertex must agree (bench/bake_check.py makes the same check on
-    the bench's 100k-vertex bake scene, where Cycles' SHADOW bake does not)."""
-    from mathutils.bvhtree import BVHTree
+    world-space triangles. Every vertex must agree. The reference is bench/bake_check.py's,
+    which makes the same check on the bench's 100k-vertex bake scene, where Cycles' SHADOW
+    bake does not."""
     g = scenes.grid(n=41)
     bpy.ops.mesh.primitive_monkey_add(size=1.6, location=(0.1, -0.2, 1.2))
-    monkey = bpy.context.active_object
-    monkey.modifiers.new("subsurf", "SUBSURF").levels = 1
-    scenes.point_light(location=LIGHT, radius=0.0)
+    bpy.context.active_object.modifiers.new("subsurf", "SUBSURF").levels = 1
+    light = scenes.point_light(location=LIGHT, radius=0.0)
     scenes.select_only(g)
     assert bpy.ops.sightline.bake_light_visibility(samples=1) == {"FINISHED"}
     ours = scenes.color_values(g, "LightVisibility")[:, 0]
 
-    depsgraph = bpy.context.evaluated_depsgraph_get()
-    mesh = monkey.evaluated_get(depsgraph).to_mesh()
-    mesh.calc_loop_triangles()
-    world = monkey.matrix_world
-    bvh = BVHTree.FromPolygons([world @ v.co for v in mesh.vertices], [tuple(t.vertices) for t in mesh.loop_triangles])
-    light = Vector(LIGHT)
-    expected = np.empty(len(ours))
-    for i, p in enumerate(scenes.mesh_world_vertices(g)):
-        start = Vector(p) + Vector((0.0, 0.0, 1e-4))
-        to_light = light - start
-        expected[i] = bvh.ray_cast(start, to_light.normalized(), to_light.length)[0] is None
+    expected = bench_bake_check().reference_visibility(bpy.context.scene, g, light)
+    assert len(expected) == len(ours)
     assert 0.05 < 1 - expected.mean() < 0.6  # a real shadow, and light around it
     np.testing.assert_array_equal(ours, expected)
