@@ -458,44 +458,81 @@ class Builder {
       int64_t nl = 0, nr = int64_t(count);
       const Event* ev = events[k].data();
       const size_t n = events[k].size();
-      for (size_t i = 0; i < n;) {
-        // Count the events at this position by type, in one pass: planar ones in the low half
-        // of a word, start ones in the high half (each fewer than 2^31), the rest are ends.
-        // Counted in an array indexed by type, each event waited on the store of the one before.
-        static constexpr uint64_t kTypeStep[3] = {0, 1, uint64_t(1) << 32};  // end, planar, start
-        const float p = ev[i].pos;
-        const size_t first = i;
-        uint64_t by_type = 0;
-        do {
-          by_type += kTypeStep[ev[i].type()];
-          ++i;
-        } while (i < n && ev[i].pos == p);
-        const int64_t n_planar = int64_t(by_type & 0xffffffffu), n_start = int64_t(by_type >> 32);
-        const int64_t n_end = int64_t(i - first) - n_planar - n_start;
-        nr -= n_planar + n_end;
-        const double dp = double(p);
-        if (dp > lo && dp < hi) {
-          // Planar triangles to the left first, then (if any) to the right.
-          consider(best, pricing, k, p, true, nl + n_planar, nr);
-          if (n_planar > 0) consider(best, pricing, k, p, false, nl, nr + n_planar);
-        } else if (n_planar > 0) {
-          // A plane on the node's boundary holding planar triangles (a floor, a wall) cuts
-          // them off into a flat cell, so rays through the rest of the node skip them. The
-          // other child keeps the node's box, so it is costed without the empty bonus. No
-          // triangle goes to both, so no duplicate cost.
-          const bool at_lo = dp == lo;
-          const int64_t n_rest = at_lo ? nr : nl;
-          const double cost = ct + ci * (at_lo ? cap * double(n_planar) + double(nr)
-                                               : double(nl) + cap * double(n_planar)) +
-                              cl * (cap + (n_rest > 0 ? 1.0 : 0.0));
-          if (cost < best.cost) {
-            best.cost = cost;
-            best.axis = k;
-            best.pos = p;
-            best.planar_left = at_lo;
+      // A position's events, counted by type in one word: planar ones in the low half, start
+      // ones in the high half (each fewer than 2^31), the rest are ends. Counted in an array
+      // indexed by type, each event waited on the store of the one before.
+      static constexpr uint64_t kTypeStep[3] = {0, 1, uint64_t(1) << 32};  // end, planar, start
+      // 64 events at a time, in two passes. The first, without a branch, keeps the running
+      // counts after each event and marks the events that end a position's run; the second
+      // costs the plane at each mark. A loop that ended where the position changed branched on
+      // the data (a quarter of the runs hold more than one event) and held a quarter of the
+      // build's mispredicted branches (callgrind --branch-sim, tree-115k). The planes are
+      // costed as before, in the same order, so the tree is the same bit for bit.
+      uint64_t running = 0, before_run = 0;  // the counts after the last event seen, and before this run
+      size_t run_start = 0;
+      for (size_t chunk = 0; chunk < n; chunk += 64) {
+        const size_t len = std::min<size_t>(64, n - chunk);
+        uint64_t counts[64];
+        uint64_t run_ends = 0;
+        // The list is sorted, so a run ends where the next position is greater (-0 and +0
+        // are one position, as they are to ==); the list's last event ends the last run.
+        const bool list_ends = chunk + len == n;
+        const size_t with_next = list_ends ? len - 1 : len;
+        size_t j = 0;
+        for (; j + 4 <= with_next; j += 4) {  // four positions compared at once
+          const Event* e = ev + chunk + j;
+          const Float4 here{e[0].pos, e[1].pos, e[2].pos, e[3].pos}, next{e[1].pos, e[2].pos, e[3].pos, e[4].pos};
+          run_ends |= uint64_t(lane_mask(here < next)) << j;
+          for (int u = 0; u < 4; ++u) {
+            running += kTypeStep[e[u].type()];
+            counts[j + u] = running;
           }
         }
-        nl += n_start + n_planar;
+        for (; j < with_next; ++j) {
+          const size_t i = chunk + j;
+          running += kTypeStep[ev[i].type()];
+          counts[j] = running;
+          run_ends |= uint64_t(ev[i].pos < ev[i + 1].pos) << j;
+        }
+        if (list_ends) {
+          running += kTypeStep[ev[n - 1].type()];
+          counts[len - 1] = running;
+          run_ends |= uint64_t(1) << (len - 1);
+        }
+        for (; run_ends != 0; run_ends &= run_ends - 1) {
+          const int j = __builtin_ctzll(run_ends);
+          const size_t last = chunk + size_t(j);
+          const uint64_t by_type = counts[j] - before_run;  // no borrow: each half only grows
+          before_run = counts[j];
+          const int64_t n_planar = int64_t(by_type & 0xffffffffu), n_start = int64_t(by_type >> 32);
+          const int64_t n_end = int64_t(last + 1 - run_start) - n_planar - n_start;
+          const float p = ev[run_start].pos;  // the run's first, as before: of -0 and +0 in one run, the sign it had
+          run_start = last + 1;
+          nr -= n_planar + n_end;
+          const double dp = double(p);
+          if (dp > lo && dp < hi) {
+            // Planar triangles to the left first, then (if any) to the right.
+            consider(best, pricing, k, p, true, nl + n_planar, nr);
+            if (n_planar > 0) consider(best, pricing, k, p, false, nl, nr + n_planar);
+          } else if (n_planar > 0) {
+            // A plane on the node's boundary holding planar triangles (a floor, a wall) cuts
+            // them off into a flat cell, so rays through the rest of the node skip them. The
+            // other child keeps the node's box, so it is costed without the empty bonus. No
+            // triangle goes to both, so no duplicate cost.
+            const bool at_lo = dp == lo;
+            const int64_t n_rest = at_lo ? nr : nl;
+            const double cost = ct + ci * (at_lo ? cap * double(n_planar) + double(nr)
+                                                 : double(nl) + cap * double(n_planar)) +
+                                cl * (cap + (n_rest > 0 ? 1.0 : 0.0));
+            if (cost < best.cost) {
+              best.cost = cost;
+              best.axis = k;
+              best.pos = p;
+              best.planar_left = at_lo;
+            }
+          }
+          nl += n_start + n_planar;
+        }
       }
     }
     return best;
