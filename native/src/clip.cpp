@@ -47,53 +47,43 @@ int clip_polygon(const P3* in, int n, P3* out, double plane) {
     const P3& a = in[i];
     const P3& b = in[j];
     const double da = d[i], db = d[j];
-    if (da <= 0) out[m++] = a;
-    if ((da < 0 && db > 0) || (da > 0 && db < 0)) {
-      // Written in place, coordinate by coordinate: a point built on the stack and copied
-      // as a whole would be read back before its stores could be forwarded.
-      const double s = da / (da - db);
-      P3& p = out[m++];
-      p.c[0] = kAxis == 0 ? plane : a.c[0] + s * (b.c[0] - a.c[0]);
-      p.c[1] = kAxis == 1 ? plane : a.c[1] + s * (b.c[1] - a.c[1]);
-      p.c[2] = kAxis == 2 ? plane : a.c[2] + s * (b.c[2] - a.c[2]);
-    }
+    // Without a branch (which side a corner lies on is the data's): both candidates are
+    // written, each into the next free slot, and kept by moving on past it. The buffers have
+    // room for the slot past the last corner that this may write (Clipper's buffers).
+    out[m] = a;
+    m += da <= 0;
+    const bool crosses = ((da < 0) & (db > 0)) | ((da > 0) & (db < 0));
+    // Written in place, coordinate by coordinate: a point built on the stack and copied as a
+    // whole would be read back before its stores could be forwarded. Where the edge does not
+    // cross, s may be infinite or NaN: that point is not kept.
+    const double s = da / (da - db);
+    P3& p = out[m];
+    p.c[0] = kAxis == 0 ? plane : a.c[0] + s * (b.c[0] - a.c[0]);
+    p.c[1] = kAxis == 1 ? plane : a.c[1] + s * (b.c[1] - a.c[1]);
+    p.c[2] = kAxis == 2 ? plane : a.c[2] + s * (b.c[2] - a.c[2]);
+    m += crosses;
   }
   return m;
 }
 
-// clip_polygon against plane q of `voxel`, in the order lo x, hi x, lo y, hi y, lo z, hi z.
-int clip_polygon_to(const P3* in, int n, P3* out, const Box& voxel, int q) {
-  switch (q) {
-    case 0: return clip_polygon<0, false>(in, n, out, voxel.lo[0]);
-    case 1: return clip_polygon<0, true>(in, n, out, voxel.hi[0]);
-    case 2: return clip_polygon<1, false>(in, n, out, voxel.lo[1]);
-    case 3: return clip_polygon<1, true>(in, n, out, voxel.hi[1]);
-    case 4: return clip_polygon<2, false>(in, n, out, voxel.lo[2]);
-    default: return clip_polygon<2, true>(in, n, out, voxel.hi[2]);
-  }
-}
-
-// The next float below / above a finite f, by its bits (std::nextafter is a libm call, and
-// these run for every clipped triangle).
-inline float step_down(float f) {
-  if (f == 0.0f) return -std::numeric_limits<float>::denorm_min();
+// float(x) rounded towards -inf (x finite): float(x), or the next float below it where that
+// lies above x, by the bits (std::nextafter is a libm call, and these run for every clipped
+// triangle). Without a branch: whether float(x) rounded up or down is a coin toss, and as
+// branches these were a tenth of the build's mispredicted ones (callgrind --branch-sim).
+inline float round_down(double x) {
+  const float f = float(x);
   uint32_t b;
   std::memcpy(&b, &f, 4);
-  b = f > 0.0f ? b - 1 : b + 1;
-  std::memcpy(&f, &b, 4);
-  return f;
+  // The float below f: one step of the magnitude up for a negative f, down for a positive
+  // one, and -denorm_min below either zero.
+  const uint32_t below = (b & 0x7fffffffu) == 0 ? 0x80000001u : (b & 0x80000000u) ? b + 1 : b - 1;
+  const uint32_t out = double(f) > x ? below : b;
+  float r;
+  std::memcpy(&r, &out, 4);
+  return r;
 }
-inline float step_up(float f) { return -step_down(-f); }
-
-// float(x) rounded towards -inf / +inf (x finite).
-inline float round_down(double x) {
-  float f = float(x);
-  return double(f) > x ? step_down(f) : f;
-}
-inline float round_up(double x) {
-  float f = float(x);
-  return double(f) < x ? step_up(f) : f;
-}
+// float(x) rounded towards +inf (x finite): the mirror image, since rounding to nearest is.
+inline float round_up(double x) { return -round_down(-x); }
 
 }  // namespace
 
@@ -134,7 +124,9 @@ inline double clip_slack(const Prepared& tri) { return 1e-14 * tri.magnitude; }
 
 // A polygon being clipped plane by plane, between two buffers.
 struct Clipper {
-  P3 buf_a[12], buf_b[12];
+  // Nine corners at most (above), and room to spare: clip_polygon may write one slot past its
+  // last corner.
+  P3 buf_a[13], buf_b[13];
   P3* in = buf_a;
   P3* out = buf_b;
   int n = 0;
@@ -153,16 +145,26 @@ struct Clipper {
     }
   }
   // Planes [first, last) of the voxel, in the order lo x, hi x, lo y, hi y, lo z, hi z. A plane
-  // that keeps every vertex leaves the polygon as it is.
+  // that keeps every vertex leaves the polygon as it is. Each plane is its own call, not one
+  // call switched on the plane, whose jump was all of the build's mispredicted indirect
+  // branches (callgrind --branch-sim: 0.53M on tree-115k; the time did not change measurably).
   void planes(const Box& voxel, int first, int last) {
-    for (int q = first; q < last && n > 0; ++q) {
-      const int k = q >> 1;
-      if ((q & 1) ? reach_hi[k] < voxel.hi[k] : reach_lo[k] > voxel.lo[k]) continue;
-      const int m = clip_polygon_to(in, n, out, voxel, q);
-      if (m < 0) continue;
-      n = m;
-      std::swap(in, out);
-    }
+    plane<0, false>(voxel.lo[0], first, last);
+    plane<0, true>(voxel.hi[0], first, last);
+    plane<1, false>(voxel.lo[1], first, last);
+    plane<1, true>(voxel.hi[1], first, last);
+    plane<2, false>(voxel.lo[2], first, last);
+    plane<2, true>(voxel.hi[2], first, last);
+  }
+  template <int kAxis, bool kUpper>
+  void plane(double at, int first, int last) {
+    constexpr int q = 2 * kAxis + int(kUpper);
+    if (q < first || q >= last || n == 0) return;
+    if (kUpper ? reach_hi[kAxis] < at : reach_lo[kAxis] > at) return;
+    const int m = clip_polygon<kAxis, kUpper>(in, n, out, at);
+    if (m < 0) return;
+    n = m;
+    std::swap(in, out);
   }
   // Bounds of the clipped polygon, rounded outward and kept within the fallback.
   Box bounds(const Prepared& tri, const Box& fallback) const {
