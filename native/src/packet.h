@@ -52,8 +52,22 @@ struct RayPacket {
 // -9 % on balls-10k random; camera rays and shadow rays to one light differ far less.
 constexpr float kPacketSlopeSpread = 0.25f;
 
-// True when the rays at `rays` can travel as a packet (then fills p): see the conditions at
-// the top. `spread` bounds how far apart the origins may be, per axis.
+// True when rays a and b (set up by setup_ray) could travel in one packet: make_packet's
+// conditions for two lanes. One dominant axis (kx and ky follow from it and the sign of
+// d[kz]), no zero direction component and one sign per axis, origins within `spread` of each
+// other on every axis, and the slopes sx, sy within kPacketSlopeSpread. ray_order.cpp asks it
+// of neighbours in a sample of a batch, to choose the batch's order.
+inline bool could_share_packet(const Ray& a, const Ray& b, float spread) {
+  if (a.kz != b.kz) return false;
+  for (int k = 0; k < 3; ++k) {
+    if (a.d[k] == 0.0f || b.d[k] == 0.0f || (a.d[k] > 0.0f) != (b.d[k] > 0.0f)) return false;
+    if (!(std::fabs(a.o[k] - b.o[k]) <= spread)) return false;
+  }
+  return std::fabs(a.sx - b.sx) <= kPacketSlopeSpread && std::fabs(a.sy - b.sy) <= kPacketSlopeSpread;
+}
+
+// True when the rays at `rays` can travel as a packet (then fills p): could_share_packet for
+// every lane against lane 0. `spread` bounds how far apart the origins may be, per axis.
 // The lanes are filled first and then tested all at once: the tests lane by lane were 31
 // instructions a ray and a branch each.
 template <class L>

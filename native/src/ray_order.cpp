@@ -26,28 +26,18 @@ constexpr int kDigitBits = (kKeyBits + 2) / 3;  // three passes
 // The axis of d's largest component, as setup_ray picks it (triangle.h).
 int dominant_axis(const float* d) { return sl::dominant_axis(std::fabs(d[0]), std::fabs(d[1]), std::fabs(d[2])); }
 
-// True when two rays could share a packet (make_packet): no zero direction component, one
-// sign per axis, one dominant axis, slopes and origins close.
-bool could_share_packet(const float* oa, const float* da, const float* ob, const float* db, float spread) {
-  const int kz = dominant_axis(da);
-  if (dominant_axis(db) != kz) return false;
-  for (int k = 0; k < 3; ++k) {
-    if (da[k] == 0.0f || db[k] == 0.0f || (da[k] > 0.0f) != (db[k] > 0.0f)) return false;
-    if (!(std::fabs(oa[k] - ob[k]) <= spread)) return false;
-    if (k != kz && !(std::fabs(da[k] / da[kz] - db[k] / db[kz]) <= kPacketSlopeSpread)) return false;
-  }
-  return true;
-}
-
 // True when at least half of the pairs of batch rays (first(i), second(i)), i < pairs, could
-// share a packet.
+// share a packet (could_share_packet). Only origins and directions count: the rays are set
+// up over [0, inf], and one that cannot be set up (a zero or non-finite direction or origin)
+// shares with none.
 template <class First, class Second>
 bool mostly_coherent(const RayBatch& b, int64_t pairs, First first, Second second, float spread) {
   int64_t coherent = 0;
   for (int64_t i = 0; i < pairs; ++i) {
     const int64_t x = first(i), y = second(i);
-    coherent += could_share_packet(b.origins + 3 * x, b.directions + 3 * x, b.origins + 3 * y, b.directions + 3 * y,
-                                   spread);
+    Ray rx, ry;
+    coherent += setup_ray(rx, b.origins + 3 * x, b.directions + 3 * x, 0.0f, kInf) &&
+                setup_ray(ry, b.origins + 3 * y, b.directions + 3 * y, 0.0f, kInf) && could_share_packet(rx, ry, spread);
   }
   return 2 * coherent >= pairs;
 }
