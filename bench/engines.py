@@ -61,14 +61,17 @@ class Sightline:
         if self.options.get("threads") is None and self.time_build:
             # the same tree on one core: its thread-CPU time is the build target's measure, the
             # median of three builds like every other time here (one build's time varies by up
-            # to 1.4x between runs: 2.99, 2.40 and 2.20 s per million on room-97k)
-            times = []
-            for _ in range(3):
-                c0 = time.thread_time()
-                sk.KDTree(V, T, **{**self.options, "threads": 1}).close()
-                times.append(time.thread_time() - c0)
-            self.build_info["build_1core_s"] = statistics.median(times)
+            # to 1.4x between runs: 2.99, 2.40 and 2.20 s per million on room-97k); the bench
+            # times it twice more later in the run (one_core_build_s, Bench.retime_builds)
+            self.build_info["build_1core_s"] = statistics.median(self.one_core_build_s(V, T) for _ in range(3))
         return self.build_info
+
+    def one_core_build_s(self, V, T):
+        """Thread-CPU seconds of one build of this engine's tree with threads=1."""
+        import sightline_kd as sk
+        c0 = time.thread_time()
+        sk.KDTree(V, T, **{**self.options, "threads": 1}).close()
+        return time.thread_time() - c0
 
     def run(self, rays):
         return trace(self.tree, rays, self.algorithm, self.threads)

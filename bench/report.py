@@ -333,7 +333,10 @@ def markdown(rows, offset_rows, info, png, bake=None):
               "<= 40 bytes per triangle)", "",
               "`build s` is the tree's own wall-clock figure on all cores; `CPU s per M` counts the CPU time "
               "of all the process's threads during that build, which the machine's load does not change; "
-              "`1 core s per M` is the same tree built with `threads=1`, in that thread's CPU time.", "",
+              "`1 core s per M` is the same tree built with `threads=1`, in that thread's CPU time: the median "
+              "of three times in the run, the median of three builds at the scene's turn and one build in each "
+              "of two rounds over all scenes after the last, so that a slow spell of the shared machine at one "
+              "of them does not set the figure.", "",
               _table(["scene", "triangles", "build s", "s per M triangles", "CPU s per M triangles",
                       "1 core s per M triangles", "bytes per triangle"], build_table(rows)), ""]
         precision = precision_table(rows)

@@ -105,6 +105,7 @@ class Bench:
         self.have_sightline = sightline_available()
         self.cores = os.cpu_count() or 1
         self.work = tempfile.mkdtemp(prefix="sightline-bench-")
+        self.timed_builds = []  # (scene, engine) whose one-core build retime_builds times again
 
     def row(self, scene, rs, engine_name, threads, settings, mrays, build, err, note=""):
         r = dict(scene=scene.label, family=scene.name, triangles=len(scene.T), rays=rs.name, n_rays=len(rs),
@@ -153,6 +154,8 @@ class Bench:
             except Exception as exc:  # a failing engine is reported, not fatal
                 print(f"  {e.name}: build failed: {exc}", file=sys.stderr)
         eng = [e for e in eng if e in builds]
+        if first is not None and "build_1core_s" in first.build_info:
+            self.timed_builds.append((scene, first))
         mu = None
         if len(scene.T) <= self.cfg["mathutils_max_tris"] and not self.args.no_mathutils:
             mu = engines.Mathutils()
@@ -221,6 +224,24 @@ class Bench:
             r["vs_embreex"] = mrays / ref if ref else None
             r["mrays_cpu"] = mrays_cpu
             r["vs_embreex_cpu"] = mrays_cpu / ref_cpu if ref_cpu else None
+
+    def retime_builds(self, rounds=2):
+        """Times each scene's default one-core build once per round, the rounds after the last
+        scene, and reports the median of three times in the run: the scene's own (the median of
+        its three builds then) and these. A slow spell of the shared machine lasts seconds to
+        minutes and would slow all three builds of one scene; in one run at 316f1a0 it put
+        tree-115k at 3.57 s per million against 2.19 to 2.26 for the same library before and
+        after it."""
+        late = {id(e): [] for _, e in self.timed_builds}
+        for _ in range(rounds):
+            for scene, e in self.timed_builds:
+                late[id(e)].append(e.one_core_build_s(scene.V, scene.T))
+        for scene, e in self.timed_builds:
+            first = e.build_info["build_1core_s"]
+            e.build_info["build_1core_s"] = statistics.median([first, *late[id(e)]])
+            for r in self.rows:  # the rows took the first figure when they were made
+                if r["scene"] == scene.label and r.get("build_1core_s") == first:
+                    r["build_1core_s"] = e.build_info["build_1core_s"]
 
     def sweep(self):
         if not self.have_sightline:
@@ -320,6 +341,7 @@ def main(argv=None):
         for n in names:
             for size in sizes[n]:
                 bench.scene(n, size)
+        bench.retime_builds()
         if not args.no_sweep:
             bench.sweep()
             if bench.have_sightline:
