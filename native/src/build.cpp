@@ -555,6 +555,20 @@ class Builder {
     else overlap_bounds_split(p0, p1, p2, left_voxel, right_voxel, left, right);
   }
 
+  // The first of the n sorted events at or after s (kAfter false), or after s (kAfter true),
+  // by a binary search without branches (which way each step goes is a coin toss).
+  template <bool kAfter>
+  static size_t first_event(const Event* ev, size_t n, float s) {
+    if (n == 0) return 0;
+    const Event* first = ev;
+    for (size_t len = n; len > 1;) {
+      const size_t half = len / 2;
+      first = (kAfter ? !(s < first[half].pos) : first[half].pos < s) ? first + half : first;
+      len -= half;
+    }
+    return size_t(first - ev) + size_t(kAfter ? !(s < first->pos) : first->pos < s);
+  }
+
   // Marks every triangle of the node kLeftOnly or kRightOnly, or leaves it kBoth where it
   // straddles the plane, from its events on the split axis; counts the one-sided ones and
   // lists the straddling ones in `both`.
@@ -564,27 +578,42 @@ class Builder {
     size_t n_left = 0, n_right = 0;
     // A non-planar triangle is marked by at most one of its two events (both would need
     // min == max == s), a planar one by its only event, so these count triangles.
-    for (const Event& e : axis_events) {
+    // The events before the plane, at it and after it are taken apart, so that the loops over
+    // the first and the last need not branch on an event's type: that branch was a tenth of
+    // the build's mispredicted branches (callgrind --branch-sim, tree-115k).
+    const Event* ev = axis_events.data();
+    const size_t n = axis_events.size();
+    const size_t at = first_event<false>(ev, n, s), after = first_event<true>(ev, n, s);
+    // Before the plane: an end or a planar event puts its triangle on the left; a start
+    // marks nothing. No triangle is marked right yet, so setting the bit is enough.
+    for (size_t i = 0; i < at; ++i) {
+      const uint32_t left = ev[i].type() != kStart;
+      side[ev[i].tri()] |= uint8_t(left);
+      n_left += left;
+    }
+    for (size_t i = at; i < after; ++i) {  // in the plane
+      const Event& e = ev[i];
       const uint32_t t = e.tri(), type = e.type();
       if (type == kEnd) {
-        if (e.pos <= s) {
-          side[t] = kLeftOnly;
-          ++n_left;
-        } else if (side[t] == kBoth) {
-          // Ends beyond the plane and its start (sorted before) did not mark it right: it
-          // starts before the plane.
-          both.push_back(t);
-        }
+        side[t] = kLeftOnly;
+        ++n_left;
       } else if (type == kStart) {
-        if (e.pos >= s) {
-          side[t] = kRightOnly;
-          ++n_right;
-        }
+        side[t] = kRightOnly;
+        ++n_right;
       } else {
-        const bool to_left = e.pos < s || (e.pos == s && split.planar_left);
-        side[t] = to_left ? kLeftOnly : kRightOnly;
-        ++(to_left ? n_left : n_right);
+        side[t] = split.planar_left ? kLeftOnly : kRightOnly;
+        ++(split.planar_left ? n_left : n_right);
       }
+    }
+    // After the plane: a start or a planar event puts its triangle on the right. An end whose
+    // start (sorted before) did not mark it right starts before the plane: it straddles.
+    for (size_t i = after; i < n; ++i) {
+      const uint32_t t = ev[i].tri();
+      const bool end = ev[i].type() == kEnd;
+      const uint8_t was = side[t];
+      if (end & (was == kBoth)) both.push_back(t);
+      side[t] = end ? was : uint8_t(kRightOnly);
+      n_right += !end;
     }
     left_only = n_left;
     right_only = n_right;
