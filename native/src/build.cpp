@@ -76,6 +76,15 @@ struct Split {
   float pos = 0.0f;
   bool planar_left = true;  // where triangles lying in the plane go
   double cost = INFINITY;
+  // Takes the plane if it is strictly cheaper: of equal costs, the first offered stays.
+  void offer(double plane_cost, int plane_axis, float plane_pos, bool plane_planar_left) {
+    if (plane_cost < cost) {
+      cost = plane_cost;
+      axis = plane_axis;
+      pos = plane_pos;
+      planar_left = plane_planar_left;
+    }
+  }
 };
 
 // Working memory of one build thread, kept from node to node.
@@ -263,12 +272,7 @@ class Builder {
     double cost = c.ct + c.ci * (pl * double(left_n) + pr * double(right_n));
     cost += c.cl * ((left_n > 0 ? pl : 0.0) + (right_n > 0 ? pr : 0.0)) + c.duplicate * double(left_n + right_n - c.count);
     if ((left_n == 0 && left_extent >= c.wide) || (right_n == 0 && right_extent >= c.wide)) cost *= c.bonus;
-    if (cost < best.cost) {
-      best.cost = cost;
-      best.axis = axis;
-      best.pos = pos;
-      best.planar_left = planar_left;
-    }
+    best.offer(cost, axis, pos, planar_left);
   }
 
   Split find_split(const EventLists& events, const Box& voxel, size_t count) const {
@@ -310,29 +314,21 @@ class Builder {
         uint64_t run_ends = 0;
         // The list is sorted, so a run ends where the next position is greater (-0 and +0
         // are one position, as they are to ==); the list's last event ends the last run.
+        const Event* e = ev + chunk;
+        for (size_t j = 0; j < len; ++j) {
+          running += kTypeStep[e[j].type()];
+          counts[j] = running;
+        }
         const bool list_ends = chunk + len == n;
         const size_t with_next = list_ends ? len - 1 : len;
         size_t j = 0;
         for (; j + 4 <= with_next; j += 4) {  // four positions compared at once
-          const Event* e = ev + chunk + j;
-          const Float4 here{e[0].pos, e[1].pos, e[2].pos, e[3].pos}, next{e[1].pos, e[2].pos, e[3].pos, e[4].pos};
+          const Float4 here{e[j].pos, e[j + 1].pos, e[j + 2].pos, e[j + 3].pos};
+          const Float4 next{e[j + 1].pos, e[j + 2].pos, e[j + 3].pos, e[j + 4].pos};
           run_ends |= uint64_t(lane_mask(here < next)) << j;
-          for (int u = 0; u < 4; ++u) {
-            running += kTypeStep[e[u].type()];
-            counts[j + u] = running;
-          }
         }
-        for (; j < with_next; ++j) {
-          const size_t i = chunk + j;
-          running += kTypeStep[ev[i].type()];
-          counts[j] = running;
-          run_ends |= uint64_t(ev[i].pos < ev[i + 1].pos) << j;
-        }
-        if (list_ends) {
-          running += kTypeStep[ev[n - 1].type()];
-          counts[len - 1] = running;
-          run_ends |= uint64_t(1) << (len - 1);
-        }
+        for (; j < with_next; ++j) run_ends |= uint64_t(e[j].pos < e[j + 1].pos) << j;
+        if (list_ends) run_ends |= uint64_t(1) << (len - 1);
         for (; run_ends != 0; run_ends &= run_ends - 1) {
           const int j = __builtin_ctzll(run_ends);
           const size_t last = chunk + size_t(j);
@@ -358,12 +354,7 @@ class Builder {
             const double cost = ct + ci * (at_lo ? cap * double(n_planar) + double(nr)
                                                  : double(nl) + cap * double(n_planar)) +
                                 cl * (cap + (n_rest > 0 ? 1.0 : 0.0));
-            if (cost < best.cost) {
-              best.cost = cost;
-              best.axis = k;
-              best.pos = p;
-              best.planar_left = at_lo;
-            }
+            best.offer(cost, k, p, at_lo);
           }
           nl += n_start + n_planar;
         }
@@ -417,7 +408,7 @@ class Builder {
     // the build's mispredicted branches (callgrind --branch-sim, tree-115k).
     const Event* ev = axis_events.data();
     const size_t n = axis_events.size();
-    const size_t at = first_event<false>(ev, n, s), after = first_event<true>(ev, n, s);
+    const size_t at = first_event<false>(ev, n, s), after = at + first_event<true>(ev + at, n - at, s);
     // Before the plane: an end or a planar event puts its triangle on the left; a start
     // marks nothing. No triangle is marked right yet, so setting the bit is enough.
     for (size_t i = 0; i < at; ++i) {
