@@ -232,13 +232,13 @@ class Bench:
         minutes and would slow all three builds of one scene; in one run at 316f1a0 it put
         tree-115k at 3.57 s per million against 2.19 to 2.26 for the same library before and
         after it."""
-        late = {id(e): [] for _, e in self.timed_builds}
+        late = [[] for _ in self.timed_builds]
         for _ in range(rounds):
-            for scene, e in self.timed_builds:
-                late[id(e)].append(e.one_core_build_s(scene.V, scene.T))
-        for scene, e in self.timed_builds:
+            for times, (scene, e) in zip(late, self.timed_builds):
+                times.append(e.one_core_build_s(scene.V, scene.T))
+        for times, (scene, e) in zip(late, self.timed_builds):
             first = e.build_info["build_1core_s"]
-            e.build_info["build_1core_s"] = statistics.median([first, *late[id(e)]])
+            e.build_info["build_1core_s"] = statistics.median([first, *times])
             for r in self.rows:  # the rows took the first figure when they were made
                 if r["scene"] == scene.label and r.get("build_1core_s") == first:
                     r["build_1core_s"] = e.build_info["build_1core_s"]
