@@ -28,6 +28,7 @@
 #include <stdexcept>
 #include <system_error>
 #include <thread>
+#include <utility>
 #include <vector>
 
 #include "clip.h"
@@ -76,13 +77,17 @@ struct Split {
   float pos = 0.0f;
   bool planar_left = true;  // where triangles lying in the plane go
   double cost = INFINITY;
+  int64_t left_n = 0, right_n = 0;  // the triangles each child gets, as classify will count them
   // Takes the plane if it is strictly cheaper: of equal costs, the first offered stays.
-  void offer(double plane_cost, int plane_axis, float plane_pos, bool plane_planar_left) {
+  void offer(double plane_cost, int plane_axis, float plane_pos, bool plane_planar_left, int64_t plane_left_n,
+             int64_t plane_right_n) {
     if (plane_cost < cost) {
       cost = plane_cost;
       axis = plane_axis;
       pos = plane_pos;
       planar_left = plane_planar_left;
+      left_n = plane_left_n;
+      right_n = plane_right_n;
     }
   }
 };
@@ -126,7 +131,17 @@ class Builder {
 
     EventLists left, right;
     size_t left_count = 0, right_count = 0;
-    split_events(scratch, events, split, depth + 1, left_voxel, right_voxel, left, right, left_count, right_count);
+    if (split.left_n == 0 || split.right_n == 0) {
+      // A cut of empty space: one child gets every triangle, none straddles, so its lists are
+      // the node's own, in order (perfect splits clip straddlers only). They are handed on
+      // as they are; classifying and copying them took a sixth to a fifth of the build on tree
+      // and suzanne, where a node often cuts off empty space on several sides in turn.
+      const bool all_right = split.left_n == 0;
+      for (int a = 0; a < 3; ++a) std::swap(all_right ? right[a] : left[a], events[a]);
+      (all_right ? right_count : left_count) = count;
+    } else {
+      split_events(scratch, events, split, depth + 1, left_voxel, right_voxel, left, right, left_count, right_count);
+    }
 
     const uint32_t index = uint32_t(out.nodes.size());
     out.nodes.push_back(KdNode::inner(split.axis, split.pos));
@@ -272,7 +287,7 @@ class Builder {
     double cost = c.ct + c.ci * (pl * double(left_n) + pr * double(right_n));
     cost += c.cl * ((left_n > 0 ? pl : 0.0) + (right_n > 0 ? pr : 0.0)) + c.duplicate * double(left_n + right_n - c.count);
     if ((left_n == 0 && left_extent >= c.wide) || (right_n == 0 && right_extent >= c.wide)) cost *= c.bonus;
-    best.offer(cost, axis, pos, planar_left);
+    best.offer(cost, axis, pos, planar_left, left_n, right_n);
   }
 
   Split find_split(const EventLists& events, const Box& voxel, size_t count) const {
@@ -354,7 +369,7 @@ class Builder {
             const double cost = ct + ci * (at_lo ? cap * double(n_planar) + double(nr)
                                                  : double(nl) + cap * double(n_planar)) +
                                 cl * (cap + (n_rest > 0 ? 1.0 : 0.0));
-            best.offer(cost, k, p, at_lo);
+            best.offer(cost, k, p, at_lo, at_lo ? n_planar : n_rest, at_lo ? n_rest : n_planar);
           }
           nl += n_start + n_planar;
         }
