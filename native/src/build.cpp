@@ -6,9 +6,10 @@
 // type order end < planar < start. A sweep over them gives, at every candidate plane, how
 // many triangles lie on each side, so the best SAH plane of a node costs O(n). The lists of
 // the children are split off the parent's in O(n), keeping their order; only triangles that
-// straddle the plane are clipped to each child voxel ("perfect splits"), and their few new
-// events are sorted and merged in. The tree stops subdividing where no split pays. The
-// events, their lists and the root's sort are in events.h.
+// straddle the plane are clipped to each child voxel ("perfect splits"); where that moved
+// one of their events, the new one is sorted and merged in, the others are kept where they
+// are. The tree stops subdividing where no split pays. The events, their lists and the root's
+// sort are in events.h.
 //
 // Which side a triangle goes to, for a split at s on axis k:
 //   max[k] <= s, non-planar  -> left        min[k] >= s, non-planar -> right
@@ -47,7 +48,14 @@ constexpr int kHardDepthLimit = 100;  // traversal stacks hold 128 points
 
 using namespace build_events;
 
-enum : uint8_t { kBoth = 0, kLeftOnly = 1, kRightOnly = 2 };
+// A triangle's flags while its node is split (Scratch::side): bits 0 and 1 its side, kBoth
+// (0) where it straddles the plane; for a straddler, from bit kKeepBits on, four bits per
+// axis a (at kKeepBits + 4a) say which of the node's own events of it a child keeps, because
+// its bounds there did not change: the low event (start or planar) and the end, in the left
+// child, then the same in the right one.
+using Side = uint16_t;
+enum : Side { kBoth = 0, kLeftOnly = 1, kRightOnly = 2 };
+constexpr int kKeepBits = 4;
 
 struct Subtree {
   std::vector<KdNode> nodes;
@@ -92,15 +100,69 @@ struct Split {
   }
 };
 
+// A triangle's bounds in a node, as its events there have them. No initialisers: a table of
+// them is not written when it is allocated, only where it is used.
+struct PlainBox {
+  float lo[3], hi[3];
+};
+
 // Working memory of one build thread, kept from node to node.
 struct Scratch {
-  explicit Scratch(size_t triangles) : side(triangles, kBoth) {}
-  std::vector<uint8_t> side;  // by triangle id; kBoth outside split_events
+  explicit Scratch(size_t triangles) : side(triangles, kBoth), bounds(new PlainBox[triangles]) {}
+  std::vector<Side> side;  // by triangle id; kBoth outside split_events
+  // By triangle id, for every triangle of the node being built: its bounds there. A straddler
+  // gets its left child's bounds when the node is split, and its right child's ones (waiting
+  // in right_bounds, a stack) once the left subtree is built; no other entry changes.
+  std::unique_ptr<PlainBox[]> bounds;
+  struct Deferred {
+    uint32_t tri;
+    PlainBox box;
+  };
+  std::vector<Deferred> right_bounds;
   std::vector<uint32_t> both, ids;
   EventList new_left[3], new_right[3];
   std::vector<uint64_t> keys;
   BufferPool pool;
 };
+
+// Bit for bit: an event kept for one at -0 where the child's own would be at +0 could move a
+// split plane's sign, and the tree would no longer be the same as with every event new.
+inline bool same_bits(float a, float b) {
+  uint32_t x, y;
+  std::memcpy(&x, &a, 4);
+  std::memcpy(&y, &b, 4);
+  return x == y;
+}
+
+// put_events for triangle `tri` with bounds `b` in a child, where its node's events have it at
+// `was`: an event that the node already holds, at the same position and of the same type, is
+// not written (the child keeps the node's own, which is in order already). Returns the kept
+// ones as Side bits for the left child (shift them by 2 for the right one).
+inline uint32_t put_changed_events(Event** out, uint32_t tri, const Box& b, const PlainBox& was) {
+  uint32_t keep = 0;
+  for (int k = 0; k < 3; ++k) {
+    const bool was_flat = was.lo[k] == was.hi[k];
+    if (b.lo[k] == b.hi[k]) {
+      if (was_flat && same_bits(b.lo[k], was.lo[k])) {
+        keep |= 1u << (kKeepBits + 4 * k);
+      } else {
+        *out[k]++ = {b.lo[k], (kPlanar << 30) | tri};
+      }
+      continue;
+    }
+    const bool keep_lo = !was_flat && same_bits(b.lo[k], was.lo[k]);
+    const bool keep_hi = !was_flat && same_bits(b.hi[k], was.hi[k]);
+    keep |= (uint32_t(keep_lo) | uint32_t(keep_hi) << 1) << (kKeepBits + 4 * k);
+    if (!keep_lo) *out[k]++ = {b.lo[k], (kStart << 30) | tri};
+    if (!keep_hi) *out[k]++ = {b.hi[k], (kEnd << 30) | tri};
+  }
+  return keep;
+}
+
+inline void set_box(PlainBox& to, const Box& from) {
+  std::memcpy(to.lo, from.lo, sizeof to.lo);
+  std::memcpy(to.hi, from.hi, sizeof to.hi);
+}
 
 // The SAH cost of a leaf of `count` triangles, in traversal steps: their tests, and the visit
 // itself where it has any (an empty leaf costs the walk only its pop). The build and the
@@ -131,6 +193,7 @@ class Builder {
 
     EventLists left, right;
     size_t left_count = 0, right_count = 0;
+    const size_t deferred = scratch.right_bounds.size();  // this node's right bounds go on from here
     if (split.left_n == 0 || split.right_n == 0) {
       // A cut of empty space: one child gets every triangle, none straddles, so its lists are
       // the node's own, in order (perfect splits clip straddlers only). They are handed on
@@ -151,20 +214,24 @@ class Builder {
       std::thread worker;
       bool spawned = false;
       try {
-        worker = std::thread([&] {
+        // The right subtree's working memory, with the bounds of its triangles copied here,
+        // before this thread's left subtree changes them.
+        std::unique_ptr<Scratch> own(new Scratch(tree_.triangle_count()));
+        hand_over_bounds(scratch, *own, right[0], deferred);
+        worker = std::thread([&, mine = std::move(own)] {  // freed with the lambda, if no thread starts
           try {
-            Scratch own(tree_.triangle_count());
-            build(own, right_tree, right, right_voxel, depth + 1, right_count);
+            build(*mine, right_tree, right, right_voxel, depth + 1, right_count);
           } catch (...) {
             failure = std::current_exception();
           }
         });
         spawned = true;
       } catch (...) {
-        // No thread to be had (std::system_error, or std::bad_alloc for its state): build
-        // serially below.
+        // No thread to be had (std::system_error, or std::bad_alloc for its state or its
+        // working memory): build serially below.
       }
       if (spawned) {
+        scratch.right_bounds.resize(deferred);
         std::exception_ptr own;
         try {
           build(scratch, out, left, left_voxel, depth + 1, left_count);
@@ -185,6 +252,9 @@ class Builder {
     }
     build(scratch, out, left, left_voxel, depth + 1, left_count);
     const bool left_empty = drop_if_empty_leaf(out, index + 1);
+    for (size_t i = deferred; i < scratch.right_bounds.size(); ++i)
+      scratch.bounds[scratch.right_bounds[i].tri] = scratch.right_bounds[i].box;
+    scratch.right_bounds.resize(deferred);
     const uint32_t right_index = uint32_t(out.nodes.size());
     out.nodes[index].set_above_child(left_empty ? KdNode::kLeftEmpty : right_index);
     build(scratch, out, right, right_voxel, depth + 1, right_count);
@@ -412,7 +482,7 @@ class Builder {
   // Marks every triangle of the node kLeftOnly or kRightOnly, or leaves it kBoth where it
   // straddles the plane, from its events on the split axis; counts the one-sided ones and
   // lists the straddling ones in `both`.
-  static void classify(const EventList& axis_events, const Split& split, uint8_t* side, size_t& left_only,
+  static void classify(const EventList& axis_events, const Split& split, Side* side, size_t& left_only,
                        size_t& right_only, std::vector<uint32_t>& both) {
     const float s = split.pos;
     size_t n_left = 0, n_right = 0;
@@ -428,7 +498,7 @@ class Builder {
     // marks nothing. No triangle is marked right yet, so setting the bit is enough.
     for (size_t i = 0; i < at; ++i) {
       const uint32_t left = ev[i].type() != kStart;
-      side[ev[i].tri()] |= uint8_t(left);
+      side[ev[i].tri()] |= Side(left);
       n_left += left;
     }
     for (size_t i = at; i < after; ++i) {  // in the plane
@@ -450,33 +520,36 @@ class Builder {
     for (size_t i = after; i < n; ++i) {
       const uint32_t t = ev[i].tri();
       const bool end = ev[i].type() == kEnd;
-      const uint8_t was = side[t];
+      const Side was = side[t];
       if (end & (was == kBoth)) both.push_back(t);
-      side[t] = end ? was : uint8_t(kRightOnly);
+      side[t] = end ? was : Side(kRightOnly);
       n_right += !end;
     }
     left_only = n_left;
     right_only = n_right;
   }
 
-  // The child's lists on one axis: the parent's events of its one-sided triangles (already
-  // in order) merged, in the same pass, with the sorted `extra` events of the clipped
-  // straddling ones (each followed by a sentinel that no event sorts after). A child with t
-  // one-sided triangles keeps at most 2t of them, so no counting pass is needed. No two
-  // events of a list compare equal (one per triangle and type): any merge gives this order.
+  // The child's lists on one axis (`axis`): the parent's events of its one-sided triangles,
+  // and those of the straddling ones that the child keeps (their Side bits; all already in
+  // order), merged, in the same pass, with the sorted `extra` events of the straddling ones
+  // that moved (each list followed by a sentinel that no event sorts after). A child with t
+  // one-sided triangles of `straddling` keeps at most 2 (t + straddling) events, so no counting
+  // pass is needed. No two events of a list compare equal (one per triangle and type): any
+  // merge gives this order.
   // With kReset (for the split axis, filled last) it also sets every flag back to kBoth,
   // at each triangle's last event on that axis (its end or planar event: a start lies
   // strictly before its end), which spares a pass.
   // Out of line: inlined into build(), its loop's code (and count) changed with edits elsewhere.
   template <bool kReset>
-  __attribute__((noinline)) static void fill_children(const EventList& parent, uint8_t* side, BufferPool& pool,
-                                                      size_t left_only, size_t right_only,
+  __attribute__((noinline)) static void fill_children(const EventList& parent, Side* side, BufferPool& pool, int axis,
+                                                      size_t left_only, size_t right_only, size_t straddling,
                                                       const EventList& extra_left, const EventList& extra_right,
                                                       EventList& left, EventList& right) {
     // One slot more than can be kept: every event is stored to both sides, and only the
     // side it belongs to moves on (no branch to mispredict on a random side).
-    left = pool.take(extra_left.size() + std::min(parent.size(), 2 * left_only) + 1);
-    right = pool.take(extra_right.size() + std::min(parent.size(), 2 * right_only) + 1);
+    left = pool.take(extra_left.size() + std::min(parent.size(), 2 * (left_only + straddling)) + 1);
+    right = pool.take(extra_right.size() + std::min(parent.size(), 2 * (right_only + straddling)) + 1);
+    const uint32_t keep_shift = uint32_t(kKeepBits + 4 * axis);
     Event* l = left.data();
     Event* r = right.data();
     const Event* xl = extra_left.data();
@@ -498,13 +571,16 @@ class Builder {
         limit = min_f(xl->pos, xr->pos);
       }
       const uint32_t tri = key & 0x3fffffffu, sd = side[tri];
-      if (kReset) side[tri] = key >> 30 == kStart ? uint8_t(sd) : uint8_t(kBoth);
+      if (kReset) side[tri] = key >> 30 == kStart ? Side(sd) : Side(kBoth);
       std::memcpy(l, &word, sizeof word);
       std::memcpy(r, &word, sizeof word);
       // The steps from the sides' bits, not from comparisons, which the compiler made a
       // branch on a side that is often a coin toss.
-      l += sd & 1u;
-      r += sd >> 1;
+      // A straddler's event moves on where its child keeps it: the bit for an end one above
+      // the one for a start or planar one.
+      const uint32_t kept = sd >> (keep_shift + uint32_t(key < (kPlanar << 30)));
+      l += (sd | kept) & 1u;
+      r += ((sd >> 1) | (kept >> 2)) & 1u;
     }
     l = std::copy(xl, extra_left.end(), l);
     r = std::copy(xr, extra_right.end(), r);
@@ -557,7 +633,7 @@ class Builder {
   void split_events(Scratch& scratch, EventLists& events, const Split& split, int child_depth,
                     const Box& left_voxel, const Box& right_voxel, EventLists& left, EventLists& right,
                     size_t& left_count, size_t& right_count) const {
-    uint8_t* side = scratch.side.data();
+    Side* side = scratch.side.data();
     const int k = split.axis;
     size_t left_only = 0, right_only = 0;
     // Straddling triangles, once each. Their order does not matter: their new events are
@@ -569,8 +645,8 @@ class Builder {
     right_count = right_only + both.size();
     const bool left_leaf = leaf_without_sweep(left_count, child_depth);
     const bool right_leaf = leaf_without_sweep(right_count, child_depth);
-    // New events of the shared triangles, clipped to each child, sorted, each list with room
-    // for its sentinel.
+    // New events of the shared triangles, clipped to each child, where they moved; sorted,
+    // each list with room for its sentinel.
     EventList* new_left = scratch.new_left;
     EventList* new_right = scratch.new_right;
     Event* put_left[3];
@@ -581,18 +657,38 @@ class Builder {
       put_left[a] = new_left[a].data();
       put_right[a] = new_right[a].data();
     }
+    // Only the events that moved are new: about half of them on the split axis (a child's
+    // bounds change there on the plane's side only) and 56 to 69 % on the others kept the
+    // node's own (tree-115k, gears-104k, suzanne-63k), which then need no sort.
+    PlainBox* bounds = scratch.bounds.get();
     for (uint32_t t : both) {
+      const PlainBox was = bounds[t];
+      uint32_t keep = 0;
       if (!left_leaf && !right_leaf) {
         Box lb, rb;
         child_bounds(t, k, left_voxel, right_voxel, lb, rb);
-        put_events(put_left, t, lb);
-        put_events(put_right, t, rb);
-        continue;
+        keep = put_changed_events(put_left, t, lb, was) | put_changed_events(put_right, t, rb, was) << 2;
+        set_box(bounds[t], lb);
+        scratch.right_bounds.push_back({t, {}});
+        set_box(scratch.right_bounds.back().box, rb);
+      } else {
+        if (left_leaf) {
+          *put_left[0]++ = {-kInf, (kStart << 30) | t};
+        } else {
+          const Box lb = one_child_bounds(t, left_voxel);
+          keep = put_changed_events(put_left, t, lb, was);
+          set_box(bounds[t], lb);
+        }
+        if (right_leaf) {
+          *put_right[0]++ = {-kInf, (kStart << 30) | t};
+        } else {
+          const Box rb = one_child_bounds(t, right_voxel);
+          keep |= put_changed_events(put_right, t, rb, was) << 2;
+          scratch.right_bounds.push_back({t, {}});
+          set_box(scratch.right_bounds.back().box, rb);
+        }
       }
-      if (left_leaf) *put_left[0]++ = {-kInf, (kStart << 30) | t};
-      else put_events(put_left, t, one_child_bounds(t, left_voxel));
-      if (right_leaf) *put_right[0]++ = {-kInf, (kStart << 30) | t};
-      else put_events(put_right, t, one_child_bounds(t, right_voxel));
+      side[t] = Side(keep);
     }
     for (int a = 0; a < 3; ++a) {
       finish_extra(new_left[a], put_left[a], scratch.keys);
@@ -601,16 +697,25 @@ class Builder {
     const bool only_axis0 = left_leaf && right_leaf;
     for (int a = 0; a < 3; ++a)
       if (a != k && !(only_axis0 && a != 0))
-        fill_children<false>(events[a], side, scratch.pool, left_only, right_only, new_left[a], new_right[a], left[a],
-                             right[a]);
+        fill_children<false>(events[a], side, scratch.pool, a, left_only, right_only, both.size(), new_left[a],
+                             new_right[a], left[a], right[a]);
     // The split axis last: it sets the flags back for the next node.
     if (!only_axis0 || k == 0) {
-      fill_children<true>(events[k], side, scratch.pool, left_only, right_only, new_left[k], new_right[k], left[k],
-                          right[k]);
+      fill_children<true>(events[k], side, scratch.pool, k, left_only, right_only, both.size(), new_left[k],
+                          new_right[k], left[k], right[k]);
     } else {
       for (const Event& e : events[k]) side[e.tri()] = kBoth;
     }
     for (EventList& list : events) scratch.pool.give(list);
+  }
+
+  // Fills `to`'s bounds for the triangles of a right child about to be built on another thread
+  // (its axis-0 list, each triangle by its start or planar event): this thread's, then the
+  // child's own bounds of the straddlers, deferred from `deferred` on.
+  static void hand_over_bounds(const Scratch& from, Scratch& to, const EventList& right_axis0, size_t deferred) {
+    for (const Event& e : right_axis0)
+      if (e.type() != kEnd) to.bounds[e.tri()] = from.bounds[e.tri()];
+    for (size_t i = deferred; i < from.right_bounds.size(); ++i) to.bounds[from.right_bounds[i].tri] = from.right_bounds[i].box;
   }
 
   // Whether the subtree just built from node `start` on is one empty leaf; then it is removed
@@ -753,12 +858,14 @@ void build_tree(Tree& tree, SlProgress* progress) {
       initial[k].resize(2 * usable.size());
       put[k] = initial[k].data();
     }
+    Scratch scratch(count);
     for (uint32_t t : usable) {
       Box b;
       b.extend(tree.vertex(int32_t(t), 0));
       b.extend(tree.vertex(int32_t(t), 1));
       b.extend(tree.vertex(int32_t(t), 2));
       put_events(put, t, b);
+      set_box(scratch.bounds[t], b);  // the root's events are the triangles' own bounds
     }
     for (int k = 0; k < 3; ++k) initial[k].resize(size_t(put[k] - initial[k].data()));
     unsigned hw = std::max(1u, std::thread::hardware_concurrency());
@@ -796,7 +903,6 @@ void build_tree(Tree& tree, SlProgress* progress) {
     Subtree out;
     Builder builder(tree, opt, max_depth, spawn_depth, progress);
     builder.plan_for_rays(opt.expected_rays, bounds.surface_area());
-    Scratch scratch(count);
     builder.build(scratch, out, events, bounds, 0, usable.size());
     // The empty leaf goes first (kdtree.h), the tree after it.
     Subtree whole;
