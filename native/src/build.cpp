@@ -481,9 +481,9 @@ class Builder {
 
   // Marks every triangle of the node kLeftOnly or kRightOnly, or leaves it kBoth where it
   // straddles the plane, from its events on the split axis; counts the one-sided ones and
-  // lists the straddling ones in `both`.
+  // lists the `straddling` ones at the start of `both`.
   static void classify(const EventList& axis_events, const Split& split, Side* side, size_t& left_only,
-                       size_t& right_only, std::vector<uint32_t>& both) {
+                       size_t& right_only, std::vector<uint32_t>& both, size_t& straddling) {
     const float s = split.pos;
     size_t n_left = 0, n_right = 0;
     // A non-planar triangle is marked by at most one of its two events (both would need
@@ -516,17 +516,24 @@ class Builder {
       }
     }
     // After the plane: a start or a planar event puts its triangle on the right. An end whose
-    // start (sorted before) did not mark it right starts before the plane: it straddles.
+    // start (sorted before) did not mark it right starts before the plane: it straddles. Each
+    // triangle is written to `both` and kept by moving on, without a branch on whether it
+    // straddles (7 % of tree-115k's mispredicted build branches as a push_back).
+    if (both.size() < n - after) both.resize(n - after);
+    uint32_t* listed = both.data();
+    size_t m = 0;
     for (size_t i = after; i < n; ++i) {
       const uint32_t t = ev[i].tri();
       const bool end = ev[i].type() == kEnd;
       const Side was = side[t];
-      if (end & (was == kBoth)) both.push_back(t);
+      listed[m] = t;
+      m += end & (was == kBoth);
       side[t] = end ? was : Side(kRightOnly);
       n_right += !end;
     }
     left_only = n_left;
     right_only = n_right;
+    straddling = m;
   }
 
   // The child's lists on one axis (`axis`): the parent's events of its one-sided triangles,
@@ -636,13 +643,13 @@ class Builder {
     Side* side = scratch.side.data();
     const int k = split.axis;
     size_t left_only = 0, right_only = 0;
-    // Straddling triangles, once each. Their order does not matter: their new events are
-    // sorted.
-    std::vector<uint32_t>& both = scratch.both;
-    both.clear();
-    classify(events[k], split, side, left_only, right_only, both);
-    left_count = left_only + both.size();
-    right_count = right_only + both.size();
+    // Straddling triangles, once each, the first `straddling` of `both`. Their order does not
+    // matter: their new events are sorted.
+    size_t straddling = 0;
+    classify(events[k], split, side, left_only, right_only, scratch.both, straddling);
+    const uint32_t* both = scratch.both.data();
+    left_count = left_only + straddling;
+    right_count = right_only + straddling;
     const bool left_leaf = leaf_without_sweep(left_count, child_depth);
     const bool right_leaf = leaf_without_sweep(right_count, child_depth);
     // New events of the shared triangles, clipped to each child, where they moved; sorted,
@@ -652,8 +659,8 @@ class Builder {
     Event* put_left[3];
     Event* put_right[3];
     for (int a = 0; a < 3; ++a) {
-      new_left[a].resize_discard(2 * both.size() + 1);
-      new_right[a].resize_discard(2 * both.size() + 1);
+      new_left[a].resize_discard(2 * straddling + 1);
+      new_right[a].resize_discard(2 * straddling + 1);
       put_left[a] = new_left[a].data();
       put_right[a] = new_right[a].data();
     }
@@ -661,7 +668,8 @@ class Builder {
     // bounds change there on the plane's side only) and 56 to 69 % on the others kept the
     // node's own (tree-115k, gears-104k, suzanne-63k), which then need no sort.
     PlainBox* bounds = scratch.bounds.get();
-    for (uint32_t t : both) {
+    for (size_t i = 0; i < straddling; ++i) {
+      const uint32_t t = both[i];
       const PlainBox was = bounds[t];
       uint32_t keep = 0;
       if (!left_leaf && !right_leaf) {
@@ -697,11 +705,11 @@ class Builder {
     const bool only_axis0 = left_leaf && right_leaf;
     for (int a = 0; a < 3; ++a)
       if (a != k && !(only_axis0 && a != 0))
-        fill_children<false>(events[a], side, scratch.pool, a, left_only, right_only, both.size(), new_left[a],
+        fill_children<false>(events[a], side, scratch.pool, a, left_only, right_only, straddling, new_left[a],
                              new_right[a], left[a], right[a]);
     // The split axis last: it sets the flags back for the next node.
     if (!only_axis0 || k == 0) {
-      fill_children<true>(events[k], side, scratch.pool, k, left_only, right_only, both.size(), new_left[k],
+      fill_children<true>(events[k], side, scratch.pool, k, left_only, right_only, straddling, new_left[k],
                           new_right[k], left[k], right[k]);
     } else {
       for (const Event& e : events[k]) side[e.tri()] = kBoth;
