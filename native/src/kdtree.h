@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 // The kd-tree: node layout, leaf lists and the geometry it was built over.
 #pragma once
+#include <cstddef>
 #include <cstdint>
 #include <cstring>
 #include <exception>
@@ -70,19 +71,31 @@ struct LeafList {
   uint32_t count;
 };
 
+// A triangle's three corners in 8 bytes: the index of the first in Tree::vertices, and the
+// other two as steps from it.
+struct TriangleCorners {
+  int32_t first;
+  int16_t step[2];
+};
+static_assert(sizeof(TriangleCorners) == 8, "TriangleCorners must stay 8 bytes");
+
 struct Tree {
   static constexpr uint32_t kRoot = 1;
 
   std::vector<KdNode> nodes;        // nodes[0]: the empty leaf, nodes[1]: the root (kdtree.h)
   std::vector<uint32_t> leaf_prims; // leaf triangle lists
-  // The geometry, indexed: each vertex some triangle uses, once (x, y, z floats, in the
-  // caller's order), and three indices into it per triangle, in input order. A copy of the
+  // The geometry, indexed: each vertex some triangle uses, once (x, y, z floats), in the order
+  // the triangles first use them, and each triangle's corners in that (TriangleCorners, in
+  // input order). In that order a triangle's corners lie within a 16-bit step of each other
+  // on every bench scene, and on all but 1.3 % of a Suzanne subdivided to 1.0M triangles by
+  // Blender (12 % in Blender's own vertex order); a triangle whose corners do not gets three
+  // vertices of its own at the end (the same coordinates, so the same answers), and the leaf
+  // test reads every triangle alike, without a branch. A copy of the
   // corners per triangle (36 bytes) would save the leaf test one dependent load: 1 to 5 % of a
-  // ray's instructions (callgrind) and about 3 % of its time (an in-process A/B), against 18
-  // bytes per triangle more on a closed mesh (two triangles per vertex); a soup that shares no
-  // vertices takes 12 bytes per triangle more this way.
+  // ray's instructions (callgrind) and about 3 % of its time (an in-process A/B), against 22
+  // bytes per triangle more on a closed mesh (two triangles per vertex).
   std::vector<float> vertices;     // and one float of padding (leaf_filter.h)
-  std::vector<int32_t> corner_index;
+  std::vector<TriangleCorners> corners;
   Box bounds;                       // of the non-degenerate triangles
   Box4 bounds4;                     // the same, for clip_to_box
   SlBuildOptions options;
@@ -93,16 +106,17 @@ struct Tree {
     if (n == 1) return {&node.word, 1};
     return {leaf_prims.data() + (n ? node.word : 0), n};
   }
-  size_t triangle_count() const { return corner_index.size() / 3; }
+  size_t triangle_count() const { return corners.size(); }
   const float* vertex(int32_t triangle, int corner) const {
-    return vertices.data() + 3 * size_t(corner_index[3 * size_t(triangle) + corner]);
+    const TriangleCorners& c = corners[size_t(triangle)];
+    return vertices.data() + 3 * (ptrdiff_t(c.first) + (corner == 0 ? 0 : c.step[corner - 1]));
   }
-  // The vertices' and indices' bytes (the one float of padding left out).
-  size_t geometry_bytes() const { return vertices.size() / 3 * 3 * sizeof(float) + corner_index.size() * sizeof(int32_t); }
+  // The vertices' and corners' bytes (the one float of padding left out).
+  size_t geometry_bytes() const { return vertices.size() / 3 * 3 * sizeof(float) + corners.size() * sizeof(TriangleCorners); }
 };
 
-// Fills tree.vertices and tree.corner_index from the caller's arrays (indices already checked
-// to lie in [0, vertex_count)); vertices no triangle uses are left out.
+// Fills tree.vertices and tree.corners from the caller's arrays (indices already checked to
+// lie in [0, vertex_count)); vertices no triangle uses are left out.
 void set_geometry(Tree& tree, const float* vertices, int64_t vertex_count, const int32_t* triangles,
                   int64_t triangle_count);
 

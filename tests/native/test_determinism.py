@@ -117,8 +117,10 @@ def test_stats_report_is_consistent(scene_by_name):
     assert st["triangle_refs"] >= len(s.T)
     # Empty children are not stored: one shared empty leaf stands for them all (kdtree.h).
     stored_nodes = st["nodes"] - st["empty_leaves"] + 1
-    assert st["empty_leaves"] > 0 and st["bytes"] >= 8 * stored_nodes + 12 * len(s.T)
-    assert st["bytes"] <= 8 * stored_nodes + 4 * st["triangle_refs"] + 12 * (len(s.V) + len(s.T))
+    # Nodes, leaf lists, 12 bytes per vertex and 8 per triangle's corners (kdtree.h); the
+    # sphere's corners lie within a 16-bit step of each other, so no vertex is stored twice.
+    assert st["empty_leaves"] > 0 and st["bytes"] >= 8 * stored_nodes + 12 * len(s.V) + 8 * len(s.T)
+    assert st["bytes"] <= 8 * stored_nodes + 4 * st["triangle_refs"] + 12 * len(s.V) + 8 * len(s.T)
     assert st["build_seconds"] >= 0 and st["sah_cost"] > 0
     assert np.allclose(st["bounds_min"], s.V.min(0)) and np.allclose(st["bounds_max"], s.V.max(0))
     assert set(sk.default_build_options()) == {"traversal_cost", "intersection_cost", "leaf_cost", "empty_bonus",

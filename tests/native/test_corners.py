@@ -1,0 +1,81 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""The tree keeps each triangle's corners as a first vertex and two 16-bit steps, with the
+vertices in the order the triangles first use them (kdtree.h). A triangle whose corners lie
+farther apart than that gets vertices of its own: it must answer exactly as a soup that gives
+every triangle its own three vertices."""
+import numpy as np
+import pytest
+
+import nk_scenes
+import sightline_kd as sk
+
+FIELDS = ("t", "prim", "u", "v")
+
+
+def first_use_steps(T):
+    """Each triangle's largest step from its first corner, with vertices numbered by first use."""
+    order = {}
+    for v in T.ravel():
+        order.setdefault(int(v), len(order))
+    renumbered = np.vectorize(order.__getitem__)(T)
+    return np.abs(renumbered[:, 1:] - renumbered[:, :1]).max(1)
+
+
+@pytest.fixture(scope="module")
+def long_torus():
+    # 3000 x 12 vertices: the seam's triangles join the last ring to the first, 35,988 vertices back.
+    V, T = nk_scenes.torus(3000, 12, R=1.0, r=0.05)
+    steps = first_use_steps(T)
+    seam = np.flatnonzero(steps > 32767)
+    assert len(seam) == 24 and (steps <= 32767).sum() == len(T) - 24  # the case under test does occur
+    return V, T, seam
+
+
+def rays_at(V, T, tris, rng):
+    """Rays from above each listed triangle to a random point inside it, and random rays."""
+    w = rng.dirichlet((1, 1, 1), len(tris)).astype(np.float32)
+    targets = np.einsum("nk,nkc->nc", w, V[T[tris]])
+    O = targets + np.float32([0.0, 0.0, 1.0])
+    O2, D2 = nk_scenes.random_rays(20_000, V.min(0), V.max(0), seed=5)
+    return np.vstack([O, O2]).astype(np.float32), np.vstack([targets - O, D2]).astype(np.float32)
+
+
+def test_far_corners_answer_as_a_soup(long_torus, algorithm):
+    V, T, seam = long_torus
+    soup_V, soup_T = V[T].reshape(-1, 3), np.arange(3 * len(T), dtype=np.int32).reshape(-1, 3)
+    mesh, soup = sk.KDTree(V, T), sk.KDTree(soup_V, soup_T)
+    rng = np.random.default_rng(8)
+    aimed = np.repeat(seam, 40)
+    O, D = rays_at(V, T, aimed, rng)
+    a, b = mesh.intersect(O, D, algorithm=algorithm), soup.intersect(O, D, algorithm=algorithm)
+    for f in FIELDS:
+        assert np.array_equal(getattr(a, f).view(np.int32), getattr(b, f).view(np.int32)), f
+    # The aimed rays reach the seam from above: most hit a seam triangle first (the torus' top).
+    assert np.isin(a.prim[: len(aimed)], seam).mean() > 0.4
+    assert a.hit[len(aimed):].sum() > 500
+    tmax = rng.random(len(O)).astype(np.float32) * 2
+    assert np.array_equal(mesh.occluded(O, D, tmax=tmax, algorithm=algorithm),
+                          soup.occluded(O, D, tmax=tmax, algorithm=algorithm))
+    # The same tree over the same coordinates, with 4 bytes per triangle less for a mesh's corners.
+    ms, ss = mesh.stats, soup.stats
+    for key in ("nodes", "leaves", "triangle_refs", "max_depth"):
+        assert ms[key] == ss[key], key
+    assert ms["bytes"] < ss["bytes"]
+
+
+def test_vertex_order_and_unused_vertices_do_not_change_answers(scene_by_name, algorithm):
+    # Vertices shuffled and padded with unused ones: renumbered by first use, the same tree.
+    s = scene_by_name("torus")
+    rng = np.random.default_rng(11)
+    extra = rng.random((500, 3)).astype(np.float32) * 50
+    perm = rng.permutation(len(s.V) + len(extra))
+    V_all = np.vstack([s.V, extra])
+    inverse = np.empty_like(perm)
+    inverse[perm] = np.arange(len(perm))
+    shuffled = sk.KDTree(V_all[perm], inverse[s.T].astype(np.int32))
+    O, D = nk_scenes.random_rays(20_000, s.V.min(0), s.V.max(0), seed=12)
+    a, b = s.tree.intersect(O, D, algorithm=algorithm), shuffled.intersect(O, D, algorithm=algorithm)
+    assert a.hit.sum() > 1000
+    for f in FIELDS:
+        assert np.array_equal(getattr(a, f).view(np.int32), getattr(b, f).view(np.int32)), f
+    assert s.tree.stats["bytes"] == shuffled.stats["bytes"]
