@@ -100,25 +100,38 @@ struct Split {
   }
 };
 
-// A triangle's bounds in a node, as its events there have them. No initialisers: a table of
-// them is not written when it is allocated, only where it is used.
+// A triangle's bounds in a node, as its events there have them.
 struct PlainBox {
   float lo[3], hi[3];
 };
 
+inline void set_box(PlainBox& to, const Box& from) {
+  std::memcpy(to.lo, from.lo, sizeof to.lo);
+  std::memcpy(to.hi, from.hi, sizeof to.hi);
+}
+
+constexpr int32_t kOwnBounds = -1;  // Scratch::slot: no split above clipped the triangle
+
 // Working memory of one build thread, kept from node to node.
 struct Scratch {
-  explicit Scratch(size_t triangles) : side(triangles, kBoth), bounds(new PlainBox[triangles]) {}
+  explicit Scratch(size_t triangles) : side(triangles, kBoth), slot(new int32_t[triangles]) {}
   std::vector<Side> side;  // by triangle id; kBoth outside split_events
-  // By triangle id, for every triangle of the node being built: its bounds there. A straddler
-  // gets its left child's bounds when the node is split, and its right child's ones (waiting
-  // in right_bounds, a stack) once the left subtree is built; no other entry changes.
-  std::unique_ptr<PlainBox[]> bounds;
+  // By triangle id, for every triangle of the node being built: where `clipped` holds its
+  // bounds there, or kOwnBounds where no split above clipped it (its events are then its own
+  // bounds). Other entries are stale and never read; none is written before it is needed.
+  std::unique_ptr<int32_t[]> slot;
+  // A stack. A node pushes its straddlers' bounds in both children, and drops them, with all
+  // its subtree pushed, once its subtree is built. A straddler's slot points to its left
+  // child's bounds while the left subtree is built, then (right_slots) to its right child's.
+  // Kept per clipped straddler, not per triangle: a table of every triangle's bounds per
+  // build thread took a 2M-triangle soup's two-thread build from 161 to 373 MiB above its
+  // inputs.
+  std::vector<PlainBox> clipped;
   struct Deferred {
     uint32_t tri;
-    PlainBox box;
+    int32_t slot;
   };
-  std::vector<Deferred> right_bounds;
+  std::vector<Deferred> right_slots;
   std::vector<uint32_t> both, ids;
   EventList new_left[3], new_right[3];
   std::vector<uint64_t> keys;
@@ -159,9 +172,16 @@ inline uint32_t put_changed_events(Event** out, uint32_t tri, const Box& b, cons
   return keep;
 }
 
-inline void set_box(PlainBox& to, const Box& from) {
-  std::memcpy(to.lo, from.lo, sizeof to.lo);
-  std::memcpy(to.hi, from.hi, sizeof to.hi);
+// Pushes `box` onto s.clipped; returns its slot.
+inline int32_t push_clipped(Scratch& s, const PlainBox& box) {
+  if (s.clipped.size() >= size_t(INT32_MAX)) throw std::length_error("too many clipped triangles");
+  s.clipped.push_back(box);
+  return int32_t(s.clipped.size() - 1);
+}
+inline int32_t push_clipped(Scratch& s, const Box& box) {
+  PlainBox b;
+  set_box(b, box);
+  return push_clipped(s, b);
 }
 
 // The SAH cost of a leaf of `count` triangles, in traversal steps: their tests, and the visit
@@ -193,7 +213,7 @@ class Builder {
 
     EventLists left, right;
     size_t left_count = 0, right_count = 0;
-    const size_t deferred = scratch.right_bounds.size();  // this node's right bounds go on from here
+    const size_t clipped_mark = scratch.clipped.size(), deferred = scratch.right_slots.size();
     if (split.left_n == 0 || split.right_n == 0) {
       // A cut of empty space: one child gets every triangle, none straddles, so its lists are
       // the node's own, in order (perfect splits clip straddlers only). They are handed on
@@ -231,7 +251,7 @@ class Builder {
         // working memory): build serially below.
       }
       if (spawned) {
-        scratch.right_bounds.resize(deferred);
+        scratch.right_slots.resize(deferred);
         std::exception_ptr own;
         try {
           build(scratch, out, left, left_voxel, depth + 1, left_count);
@@ -247,18 +267,20 @@ class Builder {
                                          : right_empty ? KdNode::kEmptyChild
                                                        : uint32_t(out.nodes.size()));
         append(out, right_tree);
+        scratch.clipped.resize(clipped_mark);
         return;
       }
     }
     build(scratch, out, left, left_voxel, depth + 1, left_count);
     const bool left_empty = drop_if_empty_leaf(out, index + 1);
-    for (size_t i = deferred; i < scratch.right_bounds.size(); ++i)
-      scratch.bounds[scratch.right_bounds[i].tri] = scratch.right_bounds[i].box;
-    scratch.right_bounds.resize(deferred);
+    for (size_t i = deferred; i < scratch.right_slots.size(); ++i)
+      scratch.slot[scratch.right_slots[i].tri] = scratch.right_slots[i].slot;
+    scratch.right_slots.resize(deferred);
     const uint32_t right_index = uint32_t(out.nodes.size());
     out.nodes[index].set_above_child(left_empty ? KdNode::kLeftEmpty : right_index);
     build(scratch, out, right, right_voxel, depth + 1, right_count);
     if (!left_empty && drop_if_empty_leaf(out, right_index)) out.nodes[index].set_above_child(KdNode::kEmptyChild);
+    scratch.clipped.resize(clipped_mark);
   }
 
   // With a known number of rays to trace, a split must also repay building it: see
@@ -667,33 +689,30 @@ class Builder {
     // Only the events that moved are new: about half of them on the split axis (a child's
     // bounds change there on the plane's side only) and 56 to 69 % on the others kept the
     // node's own (tree-115k, gears-104k, suzanne-63k), which then need no sort.
-    PlainBox* bounds = scratch.bounds.get();
     for (size_t i = 0; i < straddling; ++i) {
       const uint32_t t = both[i];
-      const PlainBox was = bounds[t];
+      const PlainBox was = node_bounds(scratch, t);
       uint32_t keep = 0;
       if (!left_leaf && !right_leaf) {
         Box lb, rb;
         child_bounds(t, k, left_voxel, right_voxel, lb, rb);
         keep = put_changed_events(put_left, t, lb, was) | put_changed_events(put_right, t, rb, was) << 2;
-        set_box(bounds[t], lb);
-        scratch.right_bounds.push_back({t, {}});
-        set_box(scratch.right_bounds.back().box, rb);
+        scratch.slot[t] = push_clipped(scratch, lb);
+        scratch.right_slots.push_back({t, push_clipped(scratch, rb)});
       } else {
         if (left_leaf) {
           *put_left[0]++ = {-kInf, (kStart << 30) | t};
         } else {
           const Box lb = one_child_bounds(t, left_voxel);
           keep = put_changed_events(put_left, t, lb, was);
-          set_box(bounds[t], lb);
+          scratch.slot[t] = push_clipped(scratch, lb);
         }
         if (right_leaf) {
           *put_right[0]++ = {-kInf, (kStart << 30) | t};
         } else {
           const Box rb = one_child_bounds(t, right_voxel);
           keep |= put_changed_events(put_right, t, rb, was) << 2;
-          scratch.right_bounds.push_back({t, {}});
-          set_box(scratch.right_bounds.back().box, rb);
+          scratch.right_slots.push_back({t, push_clipped(scratch, rb)});
         }
       }
       side[t] = Side(keep);
@@ -717,13 +736,28 @@ class Builder {
     for (EventList& list : events) scratch.pool.give(list);
   }
 
-  // Fills `to`'s bounds for the triangles of a right child about to be built on another thread
-  // (its axis-0 list, each triangle by its start or planar event): this thread's, then the
-  // child's own bounds of the straddlers, deferred from `deferred` on.
+  // Triangle t's bounds in the node being built (Scratch::slot).
+  PlainBox node_bounds(const Scratch& s, uint32_t t) const {
+    const int32_t i = s.slot[t];
+    if (i != kOwnBounds) return s.clipped[size_t(i)];
+    Box b;
+    for (int c = 0; c < 3; ++c) b.extend(tree_.vertex(int32_t(t), c));
+    PlainBox own;
+    set_box(own, b);
+    return own;
+  }
+
+  // Gives `to` the bounds of the triangles of a right child about to be built on another
+  // thread (its axis-0 list, each triangle by its start or planar event): this thread's, then,
+  // for the straddlers, the child's own, deferred from `deferred` on.
   static void hand_over_bounds(const Scratch& from, Scratch& to, const EventList& right_axis0, size_t deferred) {
-    for (const Event& e : right_axis0)
-      if (e.type() != kEnd) to.bounds[e.tri()] = from.bounds[e.tri()];
-    for (size_t i = deferred; i < from.right_bounds.size(); ++i) to.bounds[from.right_bounds[i].tri] = from.right_bounds[i].box;
+    for (const Event& e : right_axis0) {
+      if (e.type() == kEnd) continue;
+      const int32_t i = from.slot[e.tri()];
+      to.slot[e.tri()] = i == kOwnBounds ? kOwnBounds : push_clipped(to, from.clipped[size_t(i)]);
+    }
+    for (size_t i = deferred; i < from.right_slots.size(); ++i)
+      to.slot[from.right_slots[i].tri] = push_clipped(to, from.clipped[size_t(from.right_slots[i].slot)]);
   }
 
   // Whether the subtree just built from node `start` on is one empty leaf; then it is removed
@@ -890,8 +924,8 @@ void build_tree(Tree& tree, SlProgress* progress) {
       b.extend(tree.vertex(int32_t(t), 1));
       b.extend(tree.vertex(int32_t(t), 2));
       put_events(put, t, b);
-      set_box(scratch.bounds[t], b);  // the root's events are the triangles' own bounds
     }
+    std::fill(scratch.slot.get(), scratch.slot.get() + count, kOwnBounds);  // the root's events are their own bounds
     for (int k = 0; k < 3; ++k) initial[k].resize(size_t(put[k] - initial[k].data()));
     unsigned hw = std::max(1u, std::thread::hardware_concurrency());
     int threads = opt.threads > 0 ? opt.threads : int(hw);
