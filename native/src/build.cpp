@@ -172,9 +172,20 @@ inline uint32_t put_changed_events(Event** out, uint32_t tri, const Box& b, cons
   return keep;
 }
 
-// Pushes `box` onto s.clipped; returns its slot.
+// Room for `more` elements at the end of v, growing it geometrically (a reserve of the exact
+// size at every node would move it every time).
+template <class T>
+void reserve_more(std::vector<T>& v, size_t more) {
+  if (v.capacity() < v.size() + more) v.reserve(std::max(2 * v.capacity(), v.size() + more));
+}
+// Makes room on s.clipped for `more` boxes, whose slots must fit an int32_t; then
+// push_clipped does not allocate (in a loop, its push_back's growth was not inlined).
+inline void reserve_clipped(Scratch& s, size_t more) {
+  if (s.clipped.size() + more > size_t(INT32_MAX)) throw std::length_error("too many clipped triangles");
+  reserve_more(s.clipped, more);
+}
+// Pushes `box` onto s.clipped (with room reserved); returns its slot.
 inline int32_t push_clipped(Scratch& s, const PlainBox& box) {
-  if (s.clipped.size() >= size_t(INT32_MAX)) throw std::length_error("too many clipped triangles");
   s.clipped.push_back(box);
   return int32_t(s.clipped.size() - 1);
 }
@@ -689,6 +700,8 @@ class Builder {
     // Only the events that moved are new: about half of them on the split axis (a child's
     // bounds change there on the plane's side only) and 56 to 69 % on the others kept the
     // node's own (tree-115k, gears-104k, suzanne-63k), which then need no sort.
+    reserve_clipped(scratch, 2 * straddling);
+    reserve_more(scratch.right_slots, straddling);
     for (size_t i = 0; i < straddling; ++i) {
       const uint32_t t = both[i];
       const PlainBox was = node_bounds(scratch, t);
@@ -751,6 +764,7 @@ class Builder {
   // thread (its axis-0 list, each triangle by its start or planar event): this thread's, then,
   // for the straddlers, the child's own, deferred from `deferred` on.
   static void hand_over_bounds(const Scratch& from, Scratch& to, const EventList& right_axis0, size_t deferred) {
+    reserve_clipped(to, right_axis0.size() + (from.right_slots.size() - deferred));
     for (const Event& e : right_axis0) {
       if (e.type() == kEnd) continue;
       const int32_t i = from.slot[e.tri()];
