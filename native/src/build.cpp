@@ -124,8 +124,8 @@ struct Scratch {
   // its subtree pushed, once its subtree is built. A straddler's slot points to its left
   // child's bounds while the left subtree is built, then (right_slots) to its right child's.
   // Kept per clipped straddler, not per triangle: a table of every triangle's bounds per
-  // build thread took a 2M-triangle soup's two-thread build from 161 to 373 MiB above its
-  // inputs.
+  // build thread took a 2M-triangle soup's two-thread build from 161 to 361 MiB above its
+  // inputs (221 MiB this way).
   std::vector<PlainBox> clipped;
   struct Deferred {
     uint32_t tri;
@@ -227,9 +227,10 @@ class Builder {
     const size_t clipped_mark = scratch.clipped.size(), deferred = scratch.right_slots.size();
     if (split.left_n == 0 || split.right_n == 0) {
       // A cut of empty space: one child gets every triangle, none straddles, so its lists are
-      // the node's own, in order (perfect splits clip straddlers only). They are handed on
-      // as they are; classifying and copying them took a sixth to a fifth of the build on tree
-      // and suzanne, where a node often cuts off empty space on several sides in turn.
+      // the node's own, in order (perfect splits clip straddlers only). They are handed on as
+      // they are. On tree and suzanne, where a node often cuts off empty space on several sides
+      // in turn, such cuts took 17 to 21 % of the build's node time, most of it classifying
+      // and copying lists that did not change; handed on, those builds ran 7 to 11 % faster.
       const bool all_right = split.left_n == 0;
       for (int a = 0; a < 3; ++a) std::swap(all_right ? right[a] : left[a], events[a]);
       (all_right ? right_count : left_count) = count;
@@ -697,9 +698,9 @@ class Builder {
       put_left[a] = new_left[a].data();
       put_right[a] = new_right[a].data();
     }
-    // Only the events that moved are new: about half of them on the split axis (a child's
-    // bounds change there on the plane's side only) and 56 to 69 % on the others kept the
-    // node's own (tree-115k, gears-104k, suzanne-63k), which then need no sort.
+    // Only the events that moved are new. On the split axis half of them keep the node's
+    // position (a child's bounds change only on the plane's side), on the others 56 to 69 %
+    // (tree-115k, gears-104k, suzanne-63k); those stay where they are and need no sort.
     reserve_clipped(scratch, 2 * straddling);
     reserve_more(scratch.right_slots, straddling);
     for (size_t i = 0; i < straddling; ++i) {
