@@ -49,13 +49,15 @@ constexpr int kHardDepthLimit = 100;  // traversal stacks hold 128 points
 using namespace build_events;
 
 // A triangle's flags while its node is split (Scratch::side): bits 0 and 1 its side, kBoth
-// (0) where it straddles the plane; for a straddler, from bit kKeepBits on, four bits per
-// axis a (at kKeepBits + 4a) say which of the node's own events of it a child keeps, because
-// its bounds there did not change: the low event (start or planar) and the end, in the left
-// child, then the same in the right one.
-using Side = uint16_t;
+// (0) where it straddles the plane; for a straddler, while one axis's lists are filled, the
+// four bits from kKeepBits on say which of the node's own events of it on that axis a child
+// keeps, because its bounds there did not change: the low event (start or planar) and the end
+// in the left child, then the same in the right one (Scratch::keeps holds all three axes').
+// One byte: every event reads its triangle's, in a random order where triangle ids do not
+// follow space, and as 16 bits, all axes at once, a 3M-triangle soup built 6 % slower.
+using Side = uint8_t;
 enum : Side { kBoth = 0, kLeftOnly = 1, kRightOnly = 2 };
-constexpr int kKeepBits = 4;
+constexpr int kKeepBits = 2;
 
 struct Subtree {
   std::vector<KdNode> nodes;
@@ -133,6 +135,7 @@ struct Scratch {
   };
   std::vector<Deferred> right_slots;
   std::vector<uint32_t> both, ids;
+  std::vector<uint16_t> keeps;  // by straddler, as `both` lists them: put_changed_events' bits
   EventList new_left[3], new_right[3];
   std::vector<uint64_t> keys;
   BufferPool pool;
@@ -150,14 +153,15 @@ inline bool same_bits(float a, float b) {
 // put_events for triangle `tri` with bounds `b` in a child, where its node's events have it at
 // `was`: an event that the node already holds, at the same position and of the same type, is
 // not written (the child keeps the node's own, which is in order already). Returns the kept
-// ones as Side bits for the left child (shift them by 2 for the right one).
+// ones, four bits for axis k at 4k: the low event and the end, for the left child (shift them
+// by 2 for the right one).
 inline uint32_t put_changed_events(Event** out, uint32_t tri, const Box& b, const PlainBox& was) {
   uint32_t keep = 0;
   for (int k = 0; k < 3; ++k) {
     const bool was_flat = was.lo[k] == was.hi[k];
     if (b.lo[k] == b.hi[k]) {
       if (was_flat && same_bits(b.lo[k], was.lo[k])) {
-        keep |= 1u << (kKeepBits + 4 * k);
+        keep |= 1u << (4 * k);
       } else {
         *out[k]++ = {b.lo[k], (kPlanar << 30) | tri};
       }
@@ -165,7 +169,7 @@ inline uint32_t put_changed_events(Event** out, uint32_t tri, const Box& b, cons
     }
     const bool keep_lo = !was_flat && same_bits(b.lo[k], was.lo[k]);
     const bool keep_hi = !was_flat && same_bits(b.hi[k], was.hi[k]);
-    keep |= (uint32_t(keep_lo) | uint32_t(keep_hi) << 1) << (kKeepBits + 4 * k);
+    keep |= (uint32_t(keep_lo) | uint32_t(keep_hi) << 1) << (4 * k);
     if (!keep_lo) *out[k]++ = {b.lo[k], (kStart << 30) | tri};
     if (!keep_hi) *out[k]++ = {b.hi[k], (kEnd << 30) | tri};
   }
@@ -570,7 +574,7 @@ class Builder {
     straddling = m;
   }
 
-  // The child's lists on one axis (`axis`): the parent's events of its one-sided triangles,
+  // The child's lists on one axis: the parent's events of its one-sided triangles,
   // and those of the straddling ones that the child keeps (their Side bits; all already in
   // order), merged, in the same pass, with the sorted `extra` events of the straddling ones
   // that moved (each list followed by a sentinel that no event sorts after). A child with t
@@ -582,7 +586,7 @@ class Builder {
   // strictly before its end), which spares a pass.
   // Out of line: inlined into build(), its loop's code (and count) changed with edits elsewhere.
   template <bool kReset>
-  __attribute__((noinline)) static void fill_children(const EventList& parent, Side* side, BufferPool& pool, int axis,
+  __attribute__((noinline)) static void fill_children(const EventList& parent, Side* side, BufferPool& pool,
                                                       size_t left_only, size_t right_only, size_t straddling,
                                                       const EventList& extra_left, const EventList& extra_right,
                                                       EventList& left, EventList& right) {
@@ -590,7 +594,6 @@ class Builder {
     // side it belongs to moves on (no branch to mispredict on a random side).
     left = pool.take(extra_left.size() + std::min(parent.size(), 2 * (left_only + straddling)) + 1);
     right = pool.take(extra_right.size() + std::min(parent.size(), 2 * (right_only + straddling)) + 1);
-    const uint32_t keep_shift = uint32_t(kKeepBits + 4 * axis);
     Event* l = left.data();
     Event* r = right.data();
     const Event* xl = extra_left.data();
@@ -619,7 +622,7 @@ class Builder {
       // branch on a side that is often a coin toss.
       // A straddler's event moves on where its child keeps it: the bit for an end one above
       // the one for a start or planar one.
-      const uint32_t kept = sd >> (keep_shift + uint32_t(key < (kPlanar << 30)));
+      const uint32_t kept = sd >> (kKeepBits + uint32_t(key < (kPlanar << 30)));
       l += (sd | kept) & 1u;
       r += ((sd >> 1) | (kept >> 2)) & 1u;
     }
@@ -703,6 +706,8 @@ class Builder {
     // (tree-115k, gears-104k, suzanne-63k); those stay where they are and need no sort.
     reserve_clipped(scratch, 2 * straddling);
     reserve_more(scratch.right_slots, straddling);
+    if (scratch.keeps.size() < straddling) scratch.keeps.resize(straddling);
+    uint16_t* keeps = scratch.keeps.data();
     for (size_t i = 0; i < straddling; ++i) {
       const uint32_t t = both[i];
       const PlainBox was = node_bounds(scratch, t);
@@ -729,20 +734,27 @@ class Builder {
           scratch.right_slots.push_back({t, push_clipped(scratch, rb)});
         }
       }
-      side[t] = Side(keep);
+      keeps[i] = uint16_t(keep);
     }
     for (int a = 0; a < 3; ++a) {
       finish_extra(new_left[a], put_left[a], scratch.keys);
       finish_extra(new_right[a], put_right[a], scratch.keys);
     }
-    const bool only_axis0 = left_leaf && right_leaf;
+    // A straddler's keep bits for axis a, into its Side byte before that axis is filled.
+    auto keep_flags_for = [&](int a) {
+      for (size_t i = 0; i < straddling; ++i) side[both[i]] = Side(((keeps[i] >> (4 * a)) & 0xFu) << kKeepBits);
+    };
+    const bool only_axis0 = left_leaf && right_leaf;  // then nothing is kept: keeps are 0
     for (int a = 0; a < 3; ++a)
-      if (a != k && !(only_axis0 && a != 0))
-        fill_children<false>(events[a], side, scratch.pool, a, left_only, right_only, straddling, new_left[a],
+      if (a != k && !(only_axis0 && a != 0)) {
+        keep_flags_for(a);
+        fill_children<false>(events[a], side, scratch.pool, left_only, right_only, straddling, new_left[a],
                              new_right[a], left[a], right[a]);
+      }
     // The split axis last: it sets the flags back for the next node.
     if (!only_axis0 || k == 0) {
-      fill_children<true>(events[k], side, scratch.pool, k, left_only, right_only, straddling, new_left[k],
+      keep_flags_for(k);
+      fill_children<true>(events[k], side, scratch.pool, left_only, right_only, straddling, new_left[k],
                           new_right[k], left[k], right[k]);
     } else {
       for (const Event& e : events[k]) side[e.tri()] = kBoth;
