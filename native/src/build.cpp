@@ -48,16 +48,16 @@ constexpr int kHardDepthLimit = 100;  // traversal stacks hold 128 points
 
 using namespace build_events;
 
-// A triangle's flags while its node is split (Scratch::side): bits 0 and 1 its side, kBoth
-// (0) where it straddles the plane; for a straddler, while one axis's lists are filled, the
-// four bits from kKeepBits on say which of the node's own events of it on that axis a child
-// keeps, because its bounds there did not change: the low event (start or planar) and the end
-// in the left child, then the same in the right one (Scratch::keeps holds all three axes').
-// One byte: every event reads its triangle's, in a random order where triangle ids do not
-// follow space, and as 16 bits, all axes at once, a 3M-triangle soup built 6 % slower.
+// A triangle's flags while its node is split (Scratch::side): which of its node's events on
+// the axis being filled each child takes, one bit per event type (end, planar, start: the
+// shift is the type), bits 0 to 2 for the left child and 3 to 5 for the right one. A
+// one-sided triangle has all three of its side's; a straddler (kBoth, 0, after classify) has,
+// while one axis's lists are filled, those of the events its children keep because its
+// bounds there did not change (Scratch::keeps holds all three axes'). One byte: every event
+// reads its triangle's, in a random order where triangle ids do not follow space; with 16
+// bits, all axes at once, a 3M-triangle soup built 6 % slower.
 using Side = uint8_t;
-enum : Side { kBoth = 0, kLeftOnly = 1, kRightOnly = 2 };
-constexpr int kKeepBits = 2;
+enum : Side { kBoth = 0, kLeftOnly = 7, kRightOnly = 7 << 3 };
 
 struct Subtree {
   std::vector<KdNode> nodes;
@@ -536,7 +536,7 @@ class Builder {
     // marks nothing. No triangle is marked right yet, so setting the bit is enough.
     for (size_t i = 0; i < at; ++i) {
       const uint32_t left = ev[i].type() != kStart;
-      side[ev[i].tri()] |= Side(left);
+      side[ev[i].tri()] |= Side(left * kLeftOnly);
       n_left += left;
     }
     for (size_t i = at; i < after; ++i) {  // in the plane
@@ -600,7 +600,8 @@ class Builder {
     const Event* xr = extra_right.data();
     // Below `limit` (the smaller of the next extra positions) no extra event can come first.
     float limit = min_f(xl->pos, xr->pos);
-    static_assert(kLeftOnly == 1 && kRightOnly == 2, "the sides' bits are the steps below");
+    static_assert(kEnd == 0 && kPlanar == 1 && kStart == 2 && kLeftOnly == 7 && kRightOnly == 7 << 3,
+                  "an event's type is the shift to its Side bits");
     static_assert(sizeof(Event) == sizeof(uint64_t), "an event is copied as one word");
     for (const Event& e : parent) {
       // One load: the event as a word, its key the high half (little-endian: see the top). Stored
@@ -620,11 +621,9 @@ class Builder {
       std::memcpy(r, &word, sizeof word);
       // The steps from the sides' bits, not from comparisons, which the compiler made a
       // branch on a side that is often a coin toss.
-      // A straddler's event moves on where its child keeps it: the bit for an end one above
-      // the one for a start or planar one.
-      const uint32_t kept = sd >> (kKeepBits + uint32_t(key < (kPlanar << 30)));
-      l += (sd | kept) & 1u;
-      r += ((sd >> 1) | (kept >> 2)) & 1u;
+      const uint32_t type = key >> 30;
+      l += (sd >> type) & 1u;
+      r += (sd >> (type + 3)) & 1u;
     }
     l = std::copy(xl, extra_left.end(), l);
     r = std::copy(xr, extra_right.end(), r);
@@ -740,9 +739,13 @@ class Builder {
       finish_extra(new_left[a], put_left[a], scratch.keys);
       finish_extra(new_right[a], put_right[a], scratch.keys);
     }
-    // A straddler's keep bits for axis a, into its Side byte before that axis is filled.
+    // A straddler's keep bits for axis a (low event, end; left, then right), into its Side
+    // byte before that axis is filled: the low event is the planar or the start one.
     auto keep_flags_for = [&](int a) {
-      for (size_t i = 0; i < straddling; ++i) side[both[i]] = Side(((keeps[i] >> (4 * a)) & 0xFu) << kKeepBits);
+      for (size_t i = 0; i < straddling; ++i) {
+        const uint32_t k4 = keeps[i] >> (4 * a);
+        side[both[i]] = Side(((k4 >> 1) & 1u) | (k4 & 1u) * 6u | ((k4 >> 3) & 1u) << 3 | ((k4 >> 2) & 1u) * 48u);
+      }
     };
     const bool only_axis0 = left_leaf && right_leaf;  // then nothing is kept: keeps are 0
     for (int a = 0; a < 3; ++a)
