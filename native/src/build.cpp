@@ -58,6 +58,7 @@ using namespace build_events;
 // bits, all axes at once, a 3M-triangle soup built 6 % slower.
 using Side = uint8_t;
 enum : Side { kBoth = 0, kLeftOnly = 7, kRightOnly = 7 << 3 };
+constexpr int kSideBitsPerAxis = 6;  // Scratch::keeps: a straddler's Side byte for axis a at 6a
 
 struct Subtree {
   std::vector<KdNode> nodes;
@@ -135,7 +136,7 @@ struct Scratch {
   };
   std::vector<Deferred> right_slots;
   std::vector<uint32_t> both, ids;
-  std::vector<uint16_t> keeps;  // by straddler, as `both` lists them: put_changed_events' bits
+  std::vector<uint32_t> keeps;  // by straddler, as `both` lists them: its Side bits for each axis
   EventList new_left[3], new_right[3];
   std::vector<uint64_t> keys;
   BufferPool pool;
@@ -153,15 +154,14 @@ inline bool same_bits(float a, float b) {
 // put_events for triangle `tri` with bounds `b` in a child, where its node's events have it at
 // `was`: an event that the node already holds, at the same position and of the same type, is
 // not written (the child keeps the node's own, which is in order already). Returns the kept
-// ones, four bits for axis k at 4k: the low event and the end, for the left child (shift them
-// by 2 for the right one).
+// ones as the left child's Side bits for axis k at 6k (shift them by 3 for the right child).
 inline uint32_t put_changed_events(Event** out, uint32_t tri, const Box& b, const PlainBox& was) {
   uint32_t keep = 0;
   for (int k = 0; k < 3; ++k) {
     const bool was_flat = was.lo[k] == was.hi[k];
     if (b.lo[k] == b.hi[k]) {
       if (was_flat && same_bits(b.lo[k], was.lo[k])) {
-        keep |= 1u << (4 * k);
+        keep |= 1u << (kPlanar + kSideBitsPerAxis * k);
       } else {
         *out[k]++ = {b.lo[k], (kPlanar << 30) | tri};
       }
@@ -169,7 +169,7 @@ inline uint32_t put_changed_events(Event** out, uint32_t tri, const Box& b, cons
     }
     const bool keep_lo = !was_flat && same_bits(b.lo[k], was.lo[k]);
     const bool keep_hi = !was_flat && same_bits(b.hi[k], was.hi[k]);
-    keep |= (uint32_t(keep_lo) | uint32_t(keep_hi) << 1) << (4 * k);
+    keep |= (uint32_t(keep_lo) << kStart | uint32_t(keep_hi) << kEnd) << (kSideBitsPerAxis * k);
     if (!keep_lo) *out[k]++ = {b.lo[k], (kStart << 30) | tri};
     if (!keep_hi) *out[k]++ = {b.hi[k], (kEnd << 30) | tri};
   }
@@ -706,7 +706,7 @@ class Builder {
     reserve_clipped(scratch, 2 * straddling);
     reserve_more(scratch.right_slots, straddling);
     if (scratch.keeps.size() < straddling) scratch.keeps.resize(straddling);
-    uint16_t* keeps = scratch.keeps.data();
+    uint32_t* keeps = scratch.keeps.data();
     for (size_t i = 0; i < straddling; ++i) {
       const uint32_t t = both[i];
       const PlainBox was = node_bounds(scratch, t);
@@ -714,7 +714,7 @@ class Builder {
       if (!left_leaf && !right_leaf) {
         Box lb, rb;
         child_bounds(t, k, left_voxel, right_voxel, lb, rb);
-        keep = put_changed_events(put_left, t, lb, was) | put_changed_events(put_right, t, rb, was) << 2;
+        keep = put_changed_events(put_left, t, lb, was) | put_changed_events(put_right, t, rb, was) << 3;
         scratch.slot[t] = push_clipped(scratch, lb);
         scratch.right_slots.push_back({t, push_clipped(scratch, rb)});
       } else {
@@ -729,23 +729,19 @@ class Builder {
           *put_right[0]++ = {-kInf, (kStart << 30) | t};
         } else {
           const Box rb = one_child_bounds(t, right_voxel);
-          keep |= put_changed_events(put_right, t, rb, was) << 2;
+          keep |= put_changed_events(put_right, t, rb, was) << 3;
           scratch.right_slots.push_back({t, push_clipped(scratch, rb)});
         }
       }
-      keeps[i] = uint16_t(keep);
+      keeps[i] = keep;
     }
     for (int a = 0; a < 3; ++a) {
       finish_extra(new_left[a], put_left[a], scratch.keys);
       finish_extra(new_right[a], put_right[a], scratch.keys);
     }
-    // A straddler's keep bits for axis a (low event, end; left, then right), into its Side
-    // byte before that axis is filled: the low event is the planar or the start one.
+    // A straddler's Side byte for axis a, set before that axis is filled.
     auto keep_flags_for = [&](int a) {
-      for (size_t i = 0; i < straddling; ++i) {
-        const uint32_t k4 = keeps[i] >> (4 * a);
-        side[both[i]] = Side(((k4 >> 1) & 1u) | (k4 & 1u) * 6u | ((k4 >> 3) & 1u) << 3 | ((k4 >> 2) & 1u) * 48u);
-      }
+      for (size_t i = 0; i < straddling; ++i) side[both[i]] = Side((keeps[i] >> (kSideBitsPerAxis * a)) & 63u);
     };
     const bool only_axis0 = left_leaf && right_leaf;  // then nothing is kept: keeps are 0
     for (int a = 0; a < 3; ++a)
