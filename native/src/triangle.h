@@ -124,7 +124,10 @@ inline bool setup_ray(Ray& r, const float* o, const float* d_in, float tmin, flo
   // vanishes for any origin with a coordinate beyond 2^-40 (1e-12). A fuzzer finding: an
   // origin 2.4e-38 from one split plane and 9e-38 from another, whose crossings both
   // underflowed to t = -0, skipped the cell between them and a triangle in it (tmin < 0).
-  r.max_abs_o = max_f(abs_o[0], max_f(abs_o[1], abs_o[2])) + 0x1p-128f * r.max_abs_d;
+  // 2^-128 is itself subnormal, and a subnormal operand costs this CPU a slow path of its own
+  // (1.02x to 1.11x the speed of whole ray sets without it, lib_ab): so two steps of 2^-64,
+  // each exact, as max|d| lies in [2^63, 2^64] (and the product in [2^-65, 2^-64]).
+  r.max_abs_o = max_f(abs_o[0], max_f(abs_o[1], abs_o[2])) + (0x1p-64f * r.max_abs_d) * 0x1p-64f;
   const int kz = dominant_axis(abs_d[0], abs_d[1], abs_d[2]);
   // kx, ky: the next two axes after kz, swapped where d[kz] < 0 so the winding is kept; from a
   // table, not a branch (random rays' signs are coin tosses).
