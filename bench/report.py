@@ -13,7 +13,7 @@ RAYSETS = ("camera", "shadow_point", "shadow_area", "random")
 SEED_TAB_TAA = "1.54 to 2.10"
 COLUMNS = ["scene", "family", "triangles", "rays", "n_rays", "engine", "threads", "settings", "mrays", "vs_embreex",
            "mrays_cpu", "vs_embreex_cpu", "process_cpu_s",
-           "build_s", "build_cpu_s", "bytes", "bytes_per_tri", "oracle_rays", "ambiguous", "disagree", "false_hits", "leaks",
+           "build_s", "build_cpu_s", "build_1core_s", "build_1core_shuffled_s", "bytes", "bytes_per_tri", "oracle_rays", "ambiguous", "disagree", "false_hits", "leaks",
            "t_err_p99", "t_err_max", "note"]
 
 
@@ -176,9 +176,12 @@ def build_table(rows):
         if r["engine"].startswith("sightline") and r["threads"] == 1 and r["scene"] not in done and r["bytes"]:
             done.add(r["scene"])
             cpu, one = r.get("build_cpu_s"), r.get("build_1core_s")
+            mixed = r.get("build_1core_shuffled_s")
             out.append([r["scene"], r["triangles"], r["build_s"], r["build_s"] / r["triangles"] * 1e6,
                         cpu / r["triangles"] * 1e6 if cpu else None,
-                        one / r["triangles"] * 1e6 if one else None, r["bytes_per_tri"]])
+                        one / r["triangles"] * 1e6 if one else None,
+                        mixed / r["triangles"] * 1e6 if mixed else None,
+                        one / mixed if one and mixed else None, r["bytes_per_tri"]])
     return out
 
 
@@ -336,9 +339,14 @@ def markdown(rows, offset_rows, info, png, bake=None):
               "`1 core s per M` is the same tree built with `threads=1`, in that thread's CPU time: the median "
               "of three times in the run, the median of three builds at the scene's turn and one build in each "
               "of two rounds over all scenes after the last, so that a slow spell of the shared machine at one "
-              "of them does not set the figure.", "",
+              "of them does not set the figure. `shuffled` is the one-core build of the same triangles in a "
+              "random order (median of three, interleaved with the given order's builds): the scenes are "
+              "generated in an order that follows space, as most meshes are, and a build that slows down "
+              "where triangle ids do not follow space shows here; `speed shuffled / given` is the given "
+              "order's time over the shuffled one's.", "",
               _table(["scene", "triangles", "build s", "s per M triangles", "CPU s per M triangles",
-                      "1 core s per M triangles", "bytes per triangle"], build_table(rows)), ""]
+                      "1 core s per M triangles", "1 core s per M, shuffled", "speed shuffled / given",
+                      "bytes per triangle"], build_table(rows)), ""]
         precision = precision_table(rows)
         if precision:
             L += ["## The triangle test's precision: float32 t against the plane in double (TA_B, 1 thread)", "",

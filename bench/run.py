@@ -97,6 +97,11 @@ def sweep_settings(kind):
     ]
 
 
+def shuffled_triangles(T, seed=0):
+    """T's rows in a random order (the same each run)."""
+    return np.ascontiguousarray(T[np.random.default_rng(seed).permutation(len(T))])
+
+
 class Bench:
     def __init__(self, cfg, args):
         self.cfg, self.args = cfg, args
@@ -231,17 +236,28 @@ class Bench:
         its three builds then) and these. A slow spell of the shared machine lasts seconds to
         minutes and would slow all three builds of one scene; in one run at 316f1a0 it put
         tree-115k at 3.57 s per million against 2.19 to 2.26 for the same library before and
-        after it."""
+        after it.
+
+        Each round also builds the scene's triangles in a random order (the same tree up to the
+        triangles' ids): a build whose speed depends on ids following space (each event reading
+        its triangle's flags at a random index, be6282c) shows up there, as no scene in the
+        order it is generated in can show it."""
         late = [[] for _ in self.timed_builds]
-        for _ in range(rounds):
-            for times, (scene, e) in zip(late, self.timed_builds):
-                times.append(e.one_core_build_s(scene.V, scene.T))
-        for times, (scene, e) in zip(late, self.timed_builds):
+        shuffled = [[] for _ in self.timed_builds]
+        orders = [shuffled_triangles(scene.T) for scene, _ in self.timed_builds]
+        for k in range(rounds + 1):  # each scene's two orders back to back
+            for times, mixed, order, (scene, e) in zip(late, shuffled, orders, self.timed_builds):
+                if k < rounds:
+                    times.append(e.one_core_build_s(scene.V, scene.T))
+                mixed.append(e.one_core_build_s(scene.V, order))
+        for times, mixed, (scene, e) in zip(late, shuffled, self.timed_builds):
             first = e.build_info["build_1core_s"]
             e.build_info["build_1core_s"] = statistics.median([first, *times])
             for r in self.rows:  # the rows took the first figure when they were made
                 if r["scene"] == scene.label and r.get("build_1core_s") == first:
                     r["build_1core_s"] = e.build_info["build_1core_s"]
+                if r["scene"] == scene.label:
+                    r["build_1core_shuffled_s"] = statistics.median(mixed)
 
     def sweep(self):
         if not self.have_sightline:
