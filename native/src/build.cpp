@@ -868,39 +868,6 @@ bool may_meet_box(const float* a, const float* b, const float* c, const float* l
 
 }  // namespace
 
-void set_geometry(Tree& tree, const float* vertices, int64_t vertex_count, const int32_t* triangles,
-                  int64_t triangle_count) {
-  const size_t corners = 3 * size_t(triangle_count);
-  // Renumbered in the order the triangles first use them (kdtree.h).
-  std::vector<int32_t> renumber(size_t(vertex_count), -1);
-  int64_t used = 0;
-  for (size_t i = 0; i < corners; ++i) {
-    int32_t& id = renumber[size_t(triangles[i])];
-    if (id < 0) id = int32_t(used++);
-  }
-  auto fits = [](int64_t step) { return step >= INT16_MIN && step <= INT16_MAX; };
-  tree.corners.resize(size_t(triangle_count));
-  std::vector<int64_t> far;  // triangles whose corners lie too far apart for a 16-bit step
-  for (int64_t t = 0; t < triangle_count; ++t) {
-    const int64_t a = renumber[size_t(triangles[3 * t])], b = renumber[size_t(triangles[3 * t + 1])],
-                  c = renumber[size_t(triangles[3 * t + 2])];
-    if (fits(b - a) && fits(c - a)) tree.corners[size_t(t)] = {int32_t(a), {int16_t(b - a), int16_t(c - a)}};
-    else far.push_back(t);
-  }
-  const int64_t stored = used + 3 * int64_t(far.size());
-  if (stored > INT32_MAX) throw std::length_error("more than 2^31 - 1 vertices with the far triangles' own");
-  // One float more than the vertices: leaf_filter.h reads each vertex as four floats.
-  tree.vertices.assign(3 * size_t(stored) + 1, 0.0f);
-  for (int64_t v = 0; v < vertex_count; ++v)
-    if (renumber[size_t(v)] >= 0) std::memcpy(&tree.vertices[3 * size_t(renumber[size_t(v)])], vertices + 3 * v, 12);
-  int64_t own = used;  // the next far triangle's first vertex of its own
-  for (int64_t t : far) {
-    for (int k = 0; k < 3; ++k) std::memcpy(&tree.vertices[3 * size_t(own + k)], vertices + 3 * int64_t(triangles[3 * t + k]), 12);
-    tree.corners[size_t(t)] = {int32_t(own), {1, 2}};
-    own += 3;
-  }
-}
-
 void build_tree(Tree& tree, SlProgress* progress) {
   const auto start = std::chrono::steady_clock::now();
   const SlBuildOptions& opt = tree.options;

@@ -84,9 +84,10 @@ struct Tree {
 
   std::vector<KdNode> nodes;        // nodes[0]: the empty leaf, nodes[1]: the root (kdtree.h)
   std::vector<uint32_t> leaf_prims; // leaf triangle lists
-  // The geometry, indexed: each vertex some triangle uses, once (x, y, z floats), in the order
-  // the triangles first use them, and each triangle's corners in that (TriangleCorners, in
-  // input order). In that order a triangle's corners lie within a 16-bit step of each other
+  // The geometry, indexed (geometry.cpp): each vertex some triangle uses, once (x, y, z
+  // floats), in the order the triangles first use them (in a spatial order of the triangles
+  // where their own order would leave many far apart), and each triangle's corners in that
+  // (TriangleCorners, in input order). In that order a triangle's corners lie within a 16-bit step of each other
   // on every bench scene, and on all but 1.3 % of a Suzanne subdivided to 1.0M triangles by
   // Blender (12 % in Blender's own vertex order); a triangle whose corners do not gets three
   // vertices of its own at the end (the same coordinates, so the same answers), and the leaf
@@ -116,7 +117,7 @@ struct Tree {
 };
 
 // Fills tree.vertices and tree.corners from the caller's arrays (indices already checked to
-// lie in [0, vertex_count)); vertices no triangle uses are left out.
+// lie in [0, vertex_count)); vertices no triangle uses are left out (geometry.cpp).
 void set_geometry(Tree& tree, const float* vertices, int64_t vertex_count, const int32_t* triangles,
                   int64_t triangle_count);
 

@@ -79,3 +79,44 @@ def test_vertex_order_and_unused_vertices_do_not_change_answers(scene_by_name, a
     for f in FIELDS:
         assert np.array_equal(getattr(a, f).view(np.int32), getattr(b, f).view(np.int32)), f
     assert s.tree.stats["bytes"] == shuffled.stats["bytes"]
+
+
+@pytest.fixture(scope="module")
+def shuffled_torus():
+    # 400 x 200 vertices, its 160,000 triangles in a random order: numbered by first use in that
+    # order, about half the triangles' corners would lie more than a 16-bit step apart.
+    V, T = nk_scenes.torus(400, 200, R=1.0, r=0.3)
+    perm = np.random.default_rng(21).permutation(len(T))
+    shuffled = np.ascontiguousarray(T[perm])
+    assert (first_use_steps(shuffled) > 32767).mean() > 0.3  # the case under test does occur
+    assert (first_use_steps(T) > 32767).mean() < 0.01  # in its own order only the seam's 400
+    soup_V = V[shuffled].reshape(-1, 3)
+    soup_T = np.arange(3 * len(T), dtype=np.int32).reshape(-1, 3)
+    return (V, T), (V, shuffled), sk.KDTree(V, shuffled), sk.KDTree(soup_V, soup_T)
+
+
+def test_shuffled_triangles_keep_short_steps(shuffled_torus):
+    # The vertices are numbered in a spatial order of the triangles instead (geometry.cpp): the
+    # shuffled mesh takes as few bytes as the mesh in its own order, not the far path's 36 more
+    # per triangle for half of them.
+    (V, T), _, mesh, _ = shuffled_torus
+    ordered = sk.KDTree(V, T)
+    per_tri = lambda tree: tree.stats["bytes"] / len(T)
+    assert per_tri(mesh) <= per_tri(ordered) + 0.5
+    for key in ("nodes", "leaves", "triangle_refs", "max_depth"):
+        assert mesh.stats[key] == ordered.stats[key], key
+
+
+def test_shuffled_triangles_answer_as_a_soup(shuffled_torus, algorithm):
+    # The same triangles in the same order, each with vertices of its own: every answer the same
+    # bit for bit, so each triangle kept its own corners through the renumbering.
+    _, (V, T), mesh, soup = shuffled_torus
+    rng = np.random.default_rng(22)
+    O, D = rays_at(V, T, rng.integers(0, len(T), 5000), rng)
+    a, b = mesh.intersect(O, D, algorithm=algorithm), soup.intersect(O, D, algorithm=algorithm)
+    assert a.hit.sum() > 5000
+    for f in FIELDS:
+        assert np.array_equal(getattr(a, f).view(np.int32), getattr(b, f).view(np.int32)), f
+    tmax = rng.random(len(O)).astype(np.float32) * 2
+    assert np.array_equal(mesh.occluded(O, D, tmax=tmax, algorithm=algorithm),
+                          soup.occluded(O, D, tmax=tmax, algorithm=algorithm))

@@ -1,0 +1,135 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// The tree's indexed geometry (kdtree.h): each vertex some triangle uses, once, numbered so
+// that a triangle's other two corners lie within a 16-bit step of its first; a triangle whose
+// corners do not gets three vertices of its own.
+//
+// The vertices are numbered in the order the triangles first use them, which keeps the steps
+// short where the triangles are listed in an order that follows space, as a mesh usually is.
+// Where they are not (a mesh whose faces were shuffled), many triangles would take the far
+// path: in a random order 14 to 26 % of the triangles of balls-99k, gears-104k, room-97k and
+// tree-115k, 5 to 9.4 bytes per triangle more (tree-115k 29.6 -> 39.0). Where more than 2 %
+// do, the vertices are numbered by first use in a spatial order of the triangles instead (a
+// Morton code of each triangle's first corner), if that leaves fewer far triangles: then those
+// four take the bytes of their own order again, to 0.03 per triangle. Only the vertices move:
+// the triangles keep their ids and their order, so the tree and every answer are the same.
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <stdexcept>
+#include <vector>
+
+#include "kdtree.h"
+
+namespace sl {
+namespace {
+
+// Above this share of far triangles in the input order, the spatial order is tried too.
+constexpr int64_t kFarShareToTry = 50;  // one in 50 (2 %)
+
+bool fits_step(int64_t step) { return step >= INT16_MIN && step <= INT16_MAX; }
+
+// Vertex numbers by first use, with the triangles taken in `order` (their own order where it
+// is empty); -1 for a vertex no triangle uses. `used` gets the number of used vertices.
+std::vector<int32_t> number_by_first_use(const int32_t* triangles, int64_t vertex_count, int64_t triangle_count,
+                                         const std::vector<uint32_t>& order, int64_t& used) {
+  std::vector<int32_t> renumber(size_t(vertex_count), -1);
+  used = 0;
+  for (int64_t i = 0; i < triangle_count; ++i) {
+    const int64_t t = order.empty() ? i : int64_t(order[size_t(i)]);
+    for (int k = 0; k < 3; ++k) {
+      int32_t& id = renumber[size_t(triangles[3 * t + k])];
+      if (id < 0) id = int32_t(used++);
+    }
+  }
+  return renumber;
+}
+
+int64_t far_count(const int32_t* triangles, int64_t triangle_count, const std::vector<int32_t>& renumber) {
+  int64_t far = 0;
+  for (int64_t t = 0; t < triangle_count; ++t) {
+    const int64_t a = renumber[size_t(triangles[3 * t])], b = renumber[size_t(triangles[3 * t + 1])],
+                  c = renumber[size_t(triangles[3 * t + 2])];
+    far += !(fits_step(b - a) && fits_step(c - a));
+  }
+  return far;
+}
+
+// Ten bits of each axis, interleaved.
+uint32_t morton3(uint32_t x, uint32_t y, uint32_t z) {
+  auto spread = [](uint32_t v) {
+    v = (v | (v << 16)) & 0x030000FFu;
+    v = (v | (v << 8)) & 0x0300F00Fu;
+    v = (v | (v << 4)) & 0x030C30C3u;
+    return (v | (v << 2)) & 0x09249249u;
+  };
+  return spread(x) | spread(y) << 1 | spread(z) << 2;
+}
+
+// The triangles sorted by the Morton code of their first corner in the box of the finite
+// coordinates, ties by id. Any coordinate (NaN, an infinity) gets a cell, so the order is
+// total and the same on every platform (the arithmetic is double, exact to the cell).
+std::vector<uint32_t> spatial_order(const float* vertices, const int32_t* triangles, int64_t triangle_count) {
+  double lo[3], hi[3];
+  for (int k = 0; k < 3; ++k) lo[k] = HUGE_VAL, hi[k] = -HUGE_VAL;
+  for (int64_t i = 0; i < 3 * triangle_count; ++i)
+    for (int k = 0; k < 3; ++k) {
+      const double x = vertices[3 * int64_t(triangles[i]) + k];
+      if (std::isfinite(x)) lo[k] = std::min(lo[k], x), hi[k] = std::max(hi[k], x);
+    }
+  double scale[3];
+  for (int k = 0; k < 3; ++k) scale[k] = hi[k] > lo[k] ? 1024.0 / (hi[k] - lo[k]) : 0.0;
+  std::vector<uint64_t> keyed(static_cast<size_t>(triangle_count));
+  for (int64_t t = 0; t < triangle_count; ++t) {
+    uint32_t cell[3];
+    for (int k = 0; k < 3; ++k) {
+      const double q = (double(vertices[3 * int64_t(triangles[3 * t]) + k]) - lo[k]) * scale[k];
+      cell[k] = q > 0.0 ? uint32_t(std::min(q, 1023.0)) : 0u;  // NaN and below the box: 0
+    }
+    keyed[size_t(t)] = uint64_t(morton3(cell[0], cell[1], cell[2])) << 32 | uint64_t(t);
+  }
+  std::sort(keyed.begin(), keyed.end());
+  std::vector<uint32_t> order(static_cast<size_t>(triangle_count));
+  for (size_t i = 0; i < order.size(); ++i) order[i] = uint32_t(keyed[i]);
+  return order;
+}
+
+}  // namespace
+
+void set_geometry(Tree& tree, const float* vertices, int64_t vertex_count, const int32_t* triangles,
+                  int64_t triangle_count) {
+  int64_t used = 0;
+  std::vector<int32_t> renumber = number_by_first_use(triangles, vertex_count, triangle_count, {}, used);
+  int64_t far = far_count(triangles, triangle_count, renumber);
+  if (far > triangle_count / kFarShareToTry) {
+    int64_t used_spatial = 0;
+    std::vector<int32_t> spatial = number_by_first_use(triangles, vertex_count, triangle_count,
+                                                       spatial_order(vertices, triangles, triangle_count), used_spatial);
+    const int64_t far_spatial = far_count(triangles, triangle_count, spatial);
+    if (far_spatial < far) {
+      renumber.swap(spatial);
+      far = far_spatial;
+    }
+  }
+  const int64_t stored = used + 3 * far;
+  if (stored > INT32_MAX) throw std::length_error("more than 2^31 - 1 vertices with the far triangles' own");
+  // One float more than the vertices: leaf_filter.h reads each vertex as four floats.
+  tree.vertices.assign(3 * size_t(stored) + 1, 0.0f);
+  for (int64_t v = 0; v < vertex_count; ++v)
+    if (renumber[size_t(v)] >= 0) std::memcpy(&tree.vertices[3 * size_t(renumber[size_t(v)])], vertices + 3 * v, 12);
+  tree.corners.resize(size_t(triangle_count));
+  int64_t own = used;  // the next far triangle's first vertex of its own
+  for (int64_t t = 0; t < triangle_count; ++t) {
+    const int64_t a = renumber[size_t(triangles[3 * t])], b = renumber[size_t(triangles[3 * t + 1])],
+                  c = renumber[size_t(triangles[3 * t + 2])];
+    if (fits_step(b - a) && fits_step(c - a)) {
+      tree.corners[size_t(t)] = {int32_t(a), {int16_t(b - a), int16_t(c - a)}};
+      continue;
+    }
+    for (int k = 0; k < 3; ++k) std::memcpy(&tree.vertices[3 * size_t(own + k)], vertices + 3 * int64_t(triangles[3 * t + k]), 12);
+    tree.corners[size_t(t)] = {int32_t(own), {1, 2}};
+    own += 3;
+  }
+}
+
+}  // namespace sl
