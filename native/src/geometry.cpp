@@ -29,18 +29,15 @@ constexpr int64_t kFarShareToTry = 50;  // one in 50 (2 %)
 
 bool fits_step(int64_t step) { return step >= INT16_MIN && step <= INT16_MAX; }
 
-// Vertex numbers by first use, with the triangles taken in `order` (their own order where it
-// is empty); -1 for a vertex no triangle uses. `used` gets the number of used vertices.
+// Vertex numbers by first use in the triangles' order; -1 for a vertex no triangle uses.
+// `used` gets the number of used vertices.
 std::vector<int32_t> number_by_first_use(const int32_t* triangles, int64_t vertex_count, int64_t triangle_count,
-                                         const std::vector<uint32_t>& order, int64_t& used) {
+                                         int64_t& used) {
   std::vector<int32_t> renumber(size_t(vertex_count), -1);
   used = 0;
-  for (int64_t i = 0; i < triangle_count; ++i) {
-    const int64_t t = order.empty() ? i : int64_t(order[size_t(i)]);
-    for (int k = 0; k < 3; ++k) {
-      int32_t& id = renumber[size_t(triangles[3 * t + k])];
-      if (id < 0) id = int32_t(used++);
-    }
+  for (int64_t i = 0; i < 3 * triangle_count; ++i) {
+    int32_t& id = renumber[size_t(triangles[i])];
+    if (id < 0) id = int32_t(used++);
   }
   return renumber;
 }
@@ -66,32 +63,62 @@ uint32_t morton3(uint32_t x, uint32_t y, uint32_t z) {
   return spread(x) | spread(y) << 1 | spread(z) << 2;
 }
 
-// The triangles sorted by the Morton code of their first corner in the box of the finite
-// coordinates, ties by id. Any coordinate (NaN, an infinity) gets a cell, so the order is
-// total and the same on every platform (the arithmetic is double, exact to the cell).
-std::vector<uint32_t> spatial_order(const float* vertices, const int32_t* triangles, int64_t triangle_count) {
-  double lo[3], hi[3];
-  for (int k = 0; k < 3; ++k) lo[k] = HUGE_VAL, hi[k] = -HUGE_VAL;
-  for (int64_t i = 0; i < 3 * triangle_count; ++i)
-    for (int k = 0; k < 3; ++k) {
-      const double x = vertices[3 * int64_t(triangles[i]) + k];
-      if (std::isfinite(x)) lo[k] = std::min(lo[k], x), hi[k] = std::max(hi[k], x);
-    }
+// Sorts 64-bit items by their bits 32 to 61, stably: three passes of ten bits.
+void radix_sort_high30(std::vector<uint64_t>& items) {
+  std::vector<uint64_t> sorted(items.size());
+  for (int shift = 32; shift < 62; shift += 10) {
+    size_t start[1025] = {};
+    for (uint64_t x : items) ++start[((x >> shift) & 1023u) + 1];
+    for (int b = 0; b < 1024; ++b) start[b + 1] += start[b];
+    for (uint64_t x : items) sorted[start[(x >> shift) & 1023u]++] = x;
+    items.swap(sorted);
+  }
+}
+
+// Vertex numbers by first use in a spatial order of the triangles: by the Morton code of
+// their first corner's cell (1024 per axis in the box of the used vertices' finite
+// coordinates), ties by id; -1 for the unused vertices, as in `first_use`. Any coordinate
+// (NaN, an infinity) gets a cell, so the order is total and the same on every platform (the
+// arithmetic is double, exact to the cell). The cells are found vertex by vertex and the
+// triangles radix-sorted: reading each triangle's corners in its scattered order for its box,
+// and std::sort, took 452 ms of tetra-1.0M shuffled (now 200 or so, 30 in its own order).
+// Numbering the vertices in their own Morton order instead, without the triangles, was
+// cheaper still but left more far triangles (gears-104k shuffled 34.8 bytes per triangle
+// against 32.6).
+std::vector<int32_t> number_in_space(const float* vertices, int64_t vertex_count, const int32_t* triangles,
+                                     int64_t triangle_count, const std::vector<int32_t>& first_use, int64_t& used) {
+  double lo[3] = {HUGE_VAL, HUGE_VAL, HUGE_VAL}, hi[3] = {-HUGE_VAL, -HUGE_VAL, -HUGE_VAL};
+  for (int64_t v = 0; v < vertex_count; ++v)
+    if (first_use[size_t(v)] >= 0)
+      for (int k = 0; k < 3; ++k) {
+        const double x = vertices[3 * v + k];
+        if (std::isfinite(x)) lo[k] = std::min(lo[k], x), hi[k] = std::max(hi[k], x);
+      }
   double scale[3];
   for (int k = 0; k < 3; ++k) scale[k] = hi[k] > lo[k] ? 1024.0 / (hi[k] - lo[k]) : 0.0;
-  std::vector<uint64_t> keyed(static_cast<size_t>(triangle_count));
-  for (int64_t t = 0; t < triangle_count; ++t) {
+  std::vector<uint32_t> code(size_t(vertex_count), 0);
+  for (int64_t v = 0; v < vertex_count; ++v) {
+    if (first_use[size_t(v)] < 0) continue;
     uint32_t cell[3];
     for (int k = 0; k < 3; ++k) {
-      const double q = (double(vertices[3 * int64_t(triangles[3 * t]) + k]) - lo[k]) * scale[k];
+      const double q = (double(vertices[3 * v + k]) - lo[k]) * scale[k];
       cell[k] = q > 0.0 ? uint32_t(std::min(q, 1023.0)) : 0u;  // NaN and below the box: 0
     }
-    keyed[size_t(t)] = uint64_t(morton3(cell[0], cell[1], cell[2])) << 32 | uint64_t(t);
+    code[size_t(v)] = morton3(cell[0], cell[1], cell[2]);
   }
-  std::sort(keyed.begin(), keyed.end());
-  std::vector<uint32_t> order(static_cast<size_t>(triangle_count));
-  for (size_t i = 0; i < order.size(); ++i) order[i] = uint32_t(keyed[i]);
-  return order;
+  std::vector<uint64_t> order(static_cast<size_t>(triangle_count));  // code << 32 | triangle
+  for (int64_t t = 0; t < triangle_count; ++t) order[size_t(t)] = uint64_t(code[size_t(triangles[3 * t])]) << 32 | uint64_t(t);
+  radix_sort_high30(order);
+  std::vector<int32_t> renumber(size_t(vertex_count), -1);
+  used = 0;
+  for (uint64_t x : order) {
+    const int32_t* corner = triangles + 3 * int64_t(uint32_t(x));
+    for (int k = 0; k < 3; ++k) {
+      int32_t& id = renumber[size_t(corner[k])];
+      if (id < 0) id = int32_t(used++);
+    }
+  }
+  return renumber;
 }
 
 }  // namespace
@@ -99,12 +126,11 @@ std::vector<uint32_t> spatial_order(const float* vertices, const int32_t* triang
 void set_geometry(Tree& tree, const float* vertices, int64_t vertex_count, const int32_t* triangles,
                   int64_t triangle_count) {
   int64_t used = 0;
-  std::vector<int32_t> renumber = number_by_first_use(triangles, vertex_count, triangle_count, {}, used);
+  std::vector<int32_t> renumber = number_by_first_use(triangles, vertex_count, triangle_count, used);
   int64_t far = far_count(triangles, triangle_count, renumber);
   if (far > triangle_count / kFarShareToTry) {
     int64_t used_spatial = 0;
-    std::vector<int32_t> spatial = number_by_first_use(triangles, vertex_count, triangle_count,
-                                                       spatial_order(vertices, triangles, triangle_count), used_spatial);
+    std::vector<int32_t> spatial = number_in_space(vertices, vertex_count, triangles, triangle_count, renumber, used_spatial);
     const int64_t far_spatial = far_count(triangles, triangle_count, spatial);
     if (far_spatial < far) {
       renumber.swap(spatial);
