@@ -77,7 +77,7 @@ void radix_sort_high30(std::vector<uint64_t>& items) {
 
 // Vertex numbers by first use in a spatial order of the triangles: by the Morton code of
 // their first corner's cell (1024 per axis in the box of the used vertices' finite
-// coordinates), ties by id; -1 for the unused vertices, as in `first_use`. Any coordinate
+// coordinates, below), ties by id; -1 for the unused vertices, as in `first_use`. Any coordinate
 // (NaN, an infinity) gets a cell, so the order is total and the same on every platform (the
 // arithmetic is double, exact to the cell). The cells are found vertex by vertex and the
 // triangles radix-sorted: reading each triangle's corners in its scattered order for its box,
@@ -87,13 +87,26 @@ void radix_sort_high30(std::vector<uint64_t>& items) {
 // against 32.6).
 std::vector<int32_t> number_in_space(const float* vertices, int64_t vertex_count, const int32_t* triangles,
                                      int64_t triangle_count, const std::vector<int32_t>& first_use, int64_t& used) {
-  double lo[3] = {HUGE_VAL, HUGE_VAL, HUGE_VAL}, hi[3] = {-HUGE_VAL, -HUGE_VAL, -HUGE_VAL};
-  for (int64_t v = 0; v < vertex_count; ++v)
-    if (first_use[size_t(v)] >= 0)
-      for (int k = 0; k < 3; ++k) {
-        const double x = vertices[3 * v + k];
-        if (std::isfinite(x)) lo[k] = std::min(lo[k], x), hi[k] = std::max(hi[k], x);
-      }
+  // The box of the middle 98 % of the finite coordinates on each axis, from a sample of at most
+  // about 65,536 vertices: a few vertices far out (at 3e38 on a 160,000-triangle torus,
+  // tests/native/test_corners.py) would otherwise stretch it until every other vertex shared
+  // one cell. Those beyond it take the edge cells.
+  double lo[3], hi[3];
+  const int64_t stride = std::max<int64_t>(1, vertex_count >> 16);
+  std::vector<float> axis;
+  axis.reserve(size_t(vertex_count / stride + 1));
+  for (int k = 0; k < 3; ++k) {
+    axis.clear();
+    for (int64_t v = 0; v < vertex_count; v += stride)
+      if (first_use[size_t(v)] >= 0 && std::isfinite(vertices[3 * v + k])) axis.push_back(vertices[3 * v + k]);
+    lo[k] = hi[k] = 0.0;
+    if (axis.empty()) continue;
+    const size_t cut = axis.size() / 100;
+    std::nth_element(axis.begin(), axis.begin() + cut, axis.end());
+    lo[k] = axis[cut];
+    std::nth_element(axis.begin(), axis.end() - 1 - cut, axis.end());
+    hi[k] = axis[axis.size() - 1 - cut];
+  }
   double scale[3];
   for (int k = 0; k < 3; ++k) scale[k] = hi[k] > lo[k] ? 1024.0 / (hi[k] - lo[k]) : 0.0;
   std::vector<uint32_t> code(size_t(vertex_count), 0);

@@ -120,3 +120,29 @@ def test_shuffled_triangles_answer_as_a_soup(shuffled_torus, algorithm):
     tmax = rng.random(len(O)).astype(np.float32) * 2
     assert np.array_equal(mesh.occluded(O, D, tmax=tmax, algorithm=algorithm),
                           soup.occluded(O, D, tmax=tmax, algorithm=algorithm))
+
+
+@pytest.mark.parametrize("huge", [False, True])
+def test_shuffled_triangles_with_unusual_coordinates_answer_as_a_soup(shuffled_torus, huge):
+    # The spatial numbering gives every coordinate a cell: NaN and infinities among the vertices
+    # (their triangles are degenerate) leave the box to the finite ones, and a few vertices near
+    # float's limit (huge) fall outside the box of the middle 98 %, so the other vertices still
+    # get cells of their own and the steps stay short. The answers are the soup's.
+    _, (V, T), _, _ = shuffled_torus
+    rng = np.random.default_rng(24)
+    O, D = rays_at(V, T, rng.integers(0, len(T), 3000), rng)  # aimed at the torus as it was
+    V = V.copy()
+    odd = np.random.default_rng(23).choice(len(V), 40, replace=False)
+    V[odd[:10], 0] = np.nan
+    V[odd[10:20], 1] = np.inf
+    V[odd[20:30], 2] = -np.inf
+    if huge:
+        V[odd[30:], :] = np.float32(3e38)
+    mesh = sk.KDTree(V, T)
+    soup = sk.KDTree(V[T].reshape(-1, 3), np.arange(3 * len(T), dtype=np.int32).reshape(-1, 3))
+    assert mesh.stats["degenerate_triangles"] == soup.stats["degenerate_triangles"] > 0
+    assert mesh.stats["bytes"] < soup.stats["bytes"] - 20 * len(T)  # the mesh's steps stayed short
+    a, b = mesh.intersect(O, D), soup.intersect(O, D)
+    assert a.hit.sum() > 5000
+    for f in FIELDS:
+        assert np.array_equal(getattr(a, f).view(np.int32), getattr(b, f).view(np.int32)), f
