@@ -10,7 +10,7 @@
 // tree-115k, 5 to 9.4 bytes per triangle more (tree-115k 29.6 -> 39.0). Where more than 2 %
 // do, the vertices are numbered by first use in a spatial order of the triangles instead (a
 // Morton code of each triangle's first corner), if that leaves fewer far triangles: then those
-// four take the bytes of their own order again, to 0.03 per triangle. Only the vertices move:
+// four take the bytes of their own order again, to 0.15 per triangle. Only the vertices move:
 // the triangles keep their ids and their order, so the tree and every answer are the same.
 #include <algorithm>
 #include <cmath>
@@ -29,25 +29,35 @@ constexpr int64_t kFarShareToTry = 50;  // one in 50 (2 %)
 
 bool fits_step(int64_t step) { return step >= INT16_MIN && step <= INT16_MAX; }
 
+// Gives each of one triangle's corners that has no number yet the next one.
+void number_first_use(const int32_t* corner, std::vector<int32_t>& renumber, int64_t& used) {
+  for (int k = 0; k < 3; ++k) {
+    int32_t& id = renumber[size_t(corner[k])];
+    if (id < 0) id = int32_t(used++);
+  }
+}
+
 // Vertex numbers by first use in the triangles' order; -1 for a vertex no triangle uses.
 // `used` gets the number of used vertices.
 std::vector<int32_t> number_by_first_use(const int32_t* triangles, int64_t vertex_count, int64_t triangle_count,
                                          int64_t& used) {
   std::vector<int32_t> renumber(size_t(vertex_count), -1);
   used = 0;
-  for (int64_t i = 0; i < 3 * triangle_count; ++i) {
-    int32_t& id = renumber[size_t(triangles[i])];
-    if (id < 0) id = int32_t(used++);
-  }
+  for (int64_t t = 0; t < triangle_count; ++t) number_first_use(triangles + 3 * t, renumber, used);
   return renumber;
 }
 
-int64_t far_count(const int32_t* triangles, int64_t triangle_count, const std::vector<int32_t>& renumber) {
-  int64_t far = 0;
+// Each triangle's corners under `renumber` where its steps fit 16 bits; returns the ids of
+// the others (the far triangles), whose entries are left for their own vertices.
+std::vector<int64_t> set_corners(const int32_t* triangles, int64_t triangle_count, const std::vector<int32_t>& renumber,
+                                 std::vector<TriangleCorners>& corners) {
+  corners.resize(size_t(triangle_count));
+  std::vector<int64_t> far;
   for (int64_t t = 0; t < triangle_count; ++t) {
     const int64_t a = renumber[size_t(triangles[3 * t])], b = renumber[size_t(triangles[3 * t + 1])],
                   c = renumber[size_t(triangles[3 * t + 2])];
-    far += !(fits_step(b - a) && fits_step(c - a));
+    if (fits_step(b - a) && fits_step(c - a)) corners[size_t(t)] = {int32_t(a), {int16_t(b - a), int16_t(c - a)}};
+    else far.push_back(t);
   }
   return far;
 }
@@ -86,7 +96,7 @@ void radix_sort_high30(std::vector<uint64_t>& items) {
 // cheaper still but left more far triangles (gears-104k shuffled 34.8 bytes per triangle
 // against 32.6).
 std::vector<int32_t> number_in_space(const float* vertices, int64_t vertex_count, const int32_t* triangles,
-                                     int64_t triangle_count, const std::vector<int32_t>& first_use, int64_t& used) {
+                                     int64_t triangle_count, const std::vector<int32_t>& first_use) {
   // The box of the middle 98 % of the finite coordinates on each axis, from a sample of at most
   // about 65,536 vertices: a few vertices far out (at 3e38 on a 160,000-triangle torus,
   // tests/native/test_corners.py) would otherwise stretch it until every other vertex shared
@@ -123,14 +133,8 @@ std::vector<int32_t> number_in_space(const float* vertices, int64_t vertex_count
   for (int64_t t = 0; t < triangle_count; ++t) order[size_t(t)] = uint64_t(code[size_t(triangles[3 * t])]) << 32 | uint64_t(t);
   radix_sort_high30(order);
   std::vector<int32_t> renumber(size_t(vertex_count), -1);
-  used = 0;
-  for (uint64_t x : order) {
-    const int32_t* corner = triangles + 3 * int64_t(uint32_t(x));
-    for (int k = 0; k < 3; ++k) {
-      int32_t& id = renumber[size_t(corner[k])];
-      if (id < 0) id = int32_t(used++);
-    }
-  }
+  int64_t used = 0;  // the same vertices as first_use's, so the same count
+  for (uint64_t x : order) number_first_use(triangles + 3 * int64_t(uint32_t(x)), renumber, used);
   return renumber;
 }
 
@@ -140,31 +144,25 @@ void set_geometry(Tree& tree, const float* vertices, int64_t vertex_count, const
                   int64_t triangle_count) {
   int64_t used = 0;
   std::vector<int32_t> renumber = number_by_first_use(triangles, vertex_count, triangle_count, used);
-  int64_t far = far_count(triangles, triangle_count, renumber);
-  if (far > triangle_count / kFarShareToTry) {
-    int64_t used_spatial = 0;
-    std::vector<int32_t> spatial = number_in_space(vertices, vertex_count, triangles, triangle_count, renumber, used_spatial);
-    const int64_t far_spatial = far_count(triangles, triangle_count, spatial);
-    if (far_spatial < far) {
+  std::vector<int64_t> far = set_corners(triangles, triangle_count, renumber, tree.corners);
+  if (int64_t(far.size()) > triangle_count / kFarShareToTry) {
+    std::vector<int32_t> spatial = number_in_space(vertices, vertex_count, triangles, triangle_count, renumber);
+    std::vector<TriangleCorners> corners;
+    std::vector<int64_t> far_spatial = set_corners(triangles, triangle_count, spatial, corners);
+    if (far_spatial.size() < far.size()) {
       renumber.swap(spatial);
-      far = far_spatial;
+      tree.corners.swap(corners);
+      far.swap(far_spatial);
     }
   }
-  const int64_t stored = used + 3 * far;
+  const int64_t stored = used + 3 * int64_t(far.size());
   if (stored > INT32_MAX) throw std::length_error("more than 2^31 - 1 vertices with the far triangles' own");
   // One float more than the vertices: leaf_filter.h reads each vertex as four floats.
   tree.vertices.assign(3 * size_t(stored) + 1, 0.0f);
   for (int64_t v = 0; v < vertex_count; ++v)
     if (renumber[size_t(v)] >= 0) std::memcpy(&tree.vertices[3 * size_t(renumber[size_t(v)])], vertices + 3 * v, 12);
-  tree.corners.resize(size_t(triangle_count));
   int64_t own = used;  // the next far triangle's first vertex of its own
-  for (int64_t t = 0; t < triangle_count; ++t) {
-    const int64_t a = renumber[size_t(triangles[3 * t])], b = renumber[size_t(triangles[3 * t + 1])],
-                  c = renumber[size_t(triangles[3 * t + 2])];
-    if (fits_step(b - a) && fits_step(c - a)) {
-      tree.corners[size_t(t)] = {int32_t(a), {int16_t(b - a), int16_t(c - a)}};
-      continue;
-    }
+  for (int64_t t : far) {
     for (int k = 0; k < 3; ++k) std::memcpy(&tree.vertices[3 * size_t(own + k)], vertices + 3 * int64_t(triangles[3 * t + k]), 12);
     tree.corners[size_t(t)] = {int32_t(own), {1, 2}};
     own += 3;
