@@ -238,10 +238,10 @@ class Bench:
         tree-115k at 3.57 s per million against 2.19 to 2.26 for the same library before and
         after it.
 
-        Each round also builds the scene's triangles in a random order (the same tree up to the
-        triangles' ids): a build whose speed depends on ids following space (each event reading
-        its triangle's flags at a random index, be6282c) shows up there, as no scene in the
-        order it is generated in can show it."""
+        The same triangles in a random order are built three times, beside these: a build whose
+        speed depends on ids following space (each event reading its triangle's flags at a
+        random index, be6282c) shows up there, as no scene in the order it is generated in can
+        show it."""
         late = [[] for _ in self.timed_builds]
         shuffled = [[] for _ in self.timed_builds]
         orders = [shuffled_triangles(scene.T) for scene, _ in self.timed_builds]
@@ -253,11 +253,13 @@ class Bench:
         for times, mixed, (scene, e) in zip(late, shuffled, self.timed_builds):
             first = e.build_info["build_1core_s"]
             e.build_info["build_1core_s"] = statistics.median([first, *times])
+            mixed_s = statistics.median(mixed)
             for r in self.rows:  # the rows took the first figure when they were made
-                if r["scene"] == scene.label and r.get("build_1core_s") == first:
+                if r["scene"] != scene.label:
+                    continue
+                if r.get("build_1core_s") == first:
                     r["build_1core_s"] = e.build_info["build_1core_s"]
-                if r["scene"] == scene.label:
-                    r["build_1core_shuffled_s"] = statistics.median(mixed)
+                r["build_1core_shuffled_s"] = mixed_s
 
     def sweep(self):
         if not self.have_sightline:
