@@ -1,7 +1,8 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 // A single ray's first look at a leaf's triangles, four at a time: the watertight test's
 // first rejection (edge functions of differing signs, triangle.h) in SSE registers, so that
-// only the triangles it cannot reject go through intersect_triangle one by one.
+// only the triangles it cannot reject go on, one by one, to the rest of the test
+// (hit_after_edges), with the edge values computed here.
 //
 // The lanes repeat intersect_triangle's float operations in its order (the library is built
 // with -ffp-contract=off, so neither side is fused), so a lane's edge functions are bit for bit
@@ -17,8 +18,12 @@
 namespace sl {
 
 #if defined(__SSE__)
-// Bit i set where triangle ids[i] (i < 4) surely misses the ray.
-inline unsigned edge_misses4(const Tree& tree, const Ray& r, const uint32_t* ids) {
+// Bit i set where triangle ids[i] (i < 4) surely misses the ray; where some does not, `out`
+// gets the edge values the rest of its test starts from (lane i for triangle ids[i]). Always
+// inlined: as a call, `out` went through memory, and on tree-115k's random rays that cost
+// about what reusing the values saved (callgrind: +0.4 % instructions, against -0.4 % inlined).
+__attribute__((always_inline)) inline unsigned edge_misses4(const Tree& tree, const Ray& r, const uint32_t* ids,
+                                                         LaneEdges<Float4>& out) {
   // Corner c of the four triangles as x, y, z rows: each corner read as four floats (its x, y,
   // z and the next vertex's x: Tree::vertices has one float of padding), then transposed.
   Float4 x[3], y[3], z[3];
@@ -40,12 +45,22 @@ inline unsigned edge_misses4(const Tree& tree, const Ray& r, const uint32_t* ids
   const Float4 ax[3] = {px[0] - ox, px[1] - ox, px[2] - ox};
   const Float4 ay[3] = {py[0] - oy, py[1] - oy, py[2] - oy};
   const Float4 az[3] = {pz[0] - oz, pz[1] - oz, pz[2] - oz};
-  return lane_mask(EdgeFunctions<Float4>(ax, ay, az, sx, sy).opposite_signs());
+  const EdgeFunctions<Float4> e(ax, ay, az, sx, sy);
+  const unsigned misses = lane_mask(e.opposite_signs());
+  if (misses != 15u) {
+    out.U = e.U, out.V = e.V, out.W = e.W;
+    out.size[0] = corner_size(ax[0], ay[0], az[0]);
+    out.size[1] = corner_size(ax[1], ay[1], az[1]);
+    out.size[2] = corner_size(ax[2], ay[2], az[2]);
+  }
+  return misses;
 }
 #endif
 
-// Calls test(id) for each triangle of the leaf that the four-wide first look leaves, in leaf
-// order, until it returns true; true when one did. The last one to three triangles go to
+// Calls test(id, edges) for each triangle of the leaf that the four-wide first look leaves, in
+// leaf order, until it returns true; true when one did. `edges` points to the triangle's edge
+// values from that look, so its test goes on from them (recomputed, they cost about 30
+// instructions a triangle), or is null for the last one to three triangles, which go to
 // test() directly: a last group of three filled by repeating one (tried) cost the random ray
 // sets 4 to 7 % more instructions than testing them one by one.
 // Always inlined: as a call, the random ray sets ran 4 to 7 % more instructions.
@@ -54,16 +69,18 @@ __attribute__((always_inline)) inline bool for_each_candidate(const Tree& tree, 
   uint32_t i = 0;
 #if defined(__SSE__)
   for (; i + 4 <= list.count; i += 4) {
-    unsigned left = ~edge_misses4(tree, r, list.ids + i) & 15u;
+    LaneEdges<Float4> edges;
+    unsigned left = ~edge_misses4(tree, r, list.ids + i, edges) & 15u;
     while (left) {
-      const unsigned j = unsigned(__builtin_ctz(left));
+      const int j = __builtin_ctz(left);
       left &= left - 1;
-      if (test(int32_t(list.ids[i + j]))) return true;
+      const EdgeValues e = edges.lane(j);
+      if (test(int32_t(list.ids[i + j]), &e)) return true;
     }
   }
 #endif
   for (; i < list.count; ++i)
-    if (test(int32_t(list.ids[i]))) return true;
+    if (test(int32_t(list.ids[i]), static_cast<const EdgeValues*>(nullptr))) return true;
   return false;
 }
 

@@ -273,8 +273,9 @@ struct RecentTriangles {
   }
 };
 
-// The two ways a query (below) tests one triangle: the whole test, or the rest of it after a
-// packet (packet.h) did the edge test for this lane, with one plane for the lanes. Each hands
+// The two ways a query (below) tests one triangle: the whole test, or the rest of it after an
+// edge test made elsewhere, by a packet for this lane (packet.h, with one plane for the lanes)
+// or by a single ray's four-wide look at its leaf (leaf_filter.h). Each hands
 // the result to Query::consider(id, hit_test); the hit must lie in [tmin, Query::upper(r)], and
 // Query::kNeedsT says whether the query reads the hit's t (an any-hit query does not).
 template <class Query>
@@ -285,6 +286,11 @@ struct TriangleTests {
       return intersect_triangle<Query::kNeedsT>(r, tree.vertex(id, 0), tree.vertex(id, 1), tree.vertex(id, 2), r.tmin,
                                                 q.upper(r), h);
     });
+  }
+  // A leaf's triangle as for_each_candidate hands it on: from its edge values where the
+  // four-wide look made them, else the whole test.
+  bool test(const Tree& tree, const Ray& r, int32_t id, const EdgeValues* e) {
+    return e ? test(tree, r, id, *e, nullptr) : test(tree, r, id);
   }
   bool test(const Tree& tree, const Ray& r, int32_t id, const EdgeValues& e, LazyPlane* shared) {
     Query& q = static_cast<Query&>(*this);
@@ -311,7 +317,8 @@ struct ClosestHit : TriangleTests<ClosestHit> {
   void set_tree(const Tree& tree) { caller_ids = tree.input_id.empty() ? nullptr : tree.input_id.data(); }
 
   __attribute__((always_inline)) bool leaf(const Tree& tree, const Ray& r, const KdNode& node, float t_exit) {
-    for_each_candidate(tree, r, tree.leaf_list(node), [&](int32_t id) { return test(tree, r, id); });
+    for_each_candidate(tree, r, tree.leaf_list(node),
+                       [&](int32_t id, const EdgeValues* e) { return test(tree, r, id, e); });
     return finished(t_exit);
   }
   float upper(const Ray&) const { return limit; }
@@ -355,7 +362,8 @@ struct AnyHit : TriangleTests<AnyHit> {
   void set_limit(float) {}  // the ray's own tmax bounds the test
   void set_tree(const Tree&) {}  // any hit will do, whatever its id
   __attribute__((always_inline)) bool leaf(const Tree& tree, const Ray& r, const KdNode& node, float) {
-    return for_each_candidate(tree, r, tree.leaf_list(node), [&](int32_t id) { return test(tree, r, id); });
+    return for_each_candidate(tree, r, tree.leaf_list(node),
+                              [&](int32_t id, const EdgeValues* e) { return test(tree, r, id, e); });
   }
   float upper(const Ray& r) const { return r.tmax; }
   template <class HitTest>
