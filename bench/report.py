@@ -280,6 +280,8 @@ def markdown(rows, offset_rows, info, png, bake=None):
          "more than float32 rounding; `leaks`: a miss where a hit is certain, or a hit behind a surface "
          "that some engine's float64-verified hit shows is nearer. t error is relative, against float64 "
          "recomputed on the claimed triangle.", ""]
+    from .targets import targets_section  # here: targets.py builds on this module's tables
+    L += targets_section(rows, cores, bake)
     if png:
         L += [f"![speed against error]({os.path.basename(png)})", ""]
     have_sl = any(r["engine"].startswith("sightline") for r in rows)
