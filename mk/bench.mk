@@ -6,12 +6,16 @@ BENCH_CXX ?= g++
 BENCH_CXXFLAGS := -O2 -std=c++17 -Wall -Wextra -Wno-psabi
 MATPLOTLIB := matplotlib==3.9.2
 
-.PHONY: bench bench-quick bench-bake bench-settings bench-probe bench-build-probe bench-lib-ab bench-instructions bench-deps bench-harness bench-clean
+.PHONY: bench bench-quick bench-readme bench-bake bench-settings bench-probe bench-build-probe bench-lib-ab bench-instructions bench-deps bench-harness bench-clean
 bench: setup extension bench-deps bench-harness
 	$(VPY) -m bench.run $(ARGS)
 
 bench-quick:
 	$(MAKE) --no-print-directory bench ARGS="--quick $(ARGS)"
+
+# The README's speed section from the latest full run: its machine line and tables (bench/readme.py).
+bench-readme: setup
+	$(VPY) -m bench.readme
 
 # End to end: light visibility into a 100k-vertex color attribute, against Cycles' SHADOW bake.
 bench-bake: setup extension bench-deps

@@ -1,0 +1,45 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""bench/readme.py: the README's speed section takes the machine line and the tables of
+latest.md, and leaves its prose and every other section alone."""
+import os
+import sys
+
+import pytest
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+sys.path.insert(0, ROOT)
+
+from bench import readme  # noqa: E402
+
+
+def latest_md(value):
+    parts = ["# Sightline benchmark (full run)", "",
+             f"machine: a test box, commit {value}. Steal time (the hypervisor running other guests on this VM's cores) "
+             "was 3 % of the machine's CPU time during the run.", ""]
+    for heading in readme.TABLES:
+        parts += [heading + " (this run)", "", "some words", "", f"| {heading[3:]} | value |", "|---|---|",
+                  f"| row | {value} |", ""]
+    return "\n".join(parts)
+
+
+def readme_md(value):
+    parts = ["# Sightline", "", "| outside | the section |", "|---|---|", "| row | old |", "", readme.SECTION, "",
+             "Latest run: an older box.", "", "Prose stays."]
+    for heading in readme.TABLES:
+        parts += ["", f"| {heading[3:]} | value |", "|---|---|", f"| row | {value} |", "| another row | gone |"]
+    return "\n".join(parts + ["", readme.NEXT_SECTION, "", "| outside | the section |", "|---|---|", "| row | old |"])
+
+
+def test_the_section_takes_latest_tables_and_machine_line():
+    out = readme.update(readme_md("old"), latest_md("new")).split("\n")
+    assert "Latest run: a test box, commit new. Steal time 3 %." in out
+    assert "Prose stays." in out
+    assert out.count("| row | new |") == len(readme.TABLES)
+    assert "| another row | gone |" not in out
+    assert out.count("| row | old |") == 2  # the tables outside the section
+
+
+def test_a_table_missing_from_the_readme_is_an_error():
+    text = readme_md("old").replace("| Targets | value |", "| Targets | other column |")
+    with pytest.raises(SystemExit, match="Targets"):
+        readme.update(text, latest_md("new"))
