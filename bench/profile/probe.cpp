@@ -33,6 +33,13 @@ static double now() {
 // says whether the query may stop.
 struct LeafCounts {
   uint64_t leaves = 0, tests = 0, empty = 0;
+  // TA_B's inner-node steps (traverse.h tells a query that has step()): on one side of the
+  // plane, crossing it (a point pushed), or lying in it; and how many came before the first leaf.
+  uint64_t one_side = 0, crossings = 0, in_plane = 0, first_descent = 0;
+  void step(TabStep what) {
+    ++(what == TabStep::kOneSide ? one_side : what == TabStep::kCrossing ? crossings : in_plane);
+    first_descent += leaves == 0;
+  }
   template <class Test>
   bool each_triangle(const Tree& tree, const KdNode& node, Test test) {
     LeafList list = tree.leaf_list(node);
@@ -89,6 +96,10 @@ struct CountAny : LeafCounts {
 
 struct Counts {
   uint64_t leaves = 0, tests = 0, empty = 0, hits = 0, repeats = 0;
+  uint64_t one_side = 0, crossings = 0, in_plane = 0, first_descent = 0;
+  void add_steps(const LeafCounts& q) {
+    one_side += q.one_side, crossings += q.crossings, in_plane += q.in_plane, first_descent += q.first_descent;
+  }
 };
 
 // Not inlined, so that callgrind can collect the traversal alone (--toggle-collect=run_rays*).
@@ -106,6 +117,7 @@ __attribute__((noinline)) Counts run_rays(const Tree& tree, const std::string& q
         else traverse(tree, r, q, algorithm);
       }
       c.leaves += q.leaves; c.tests += q.tests; c.empty += q.empty; c.hits += q.prim >= 0; c.repeats += q.repeats;
+      c.add_steps(q);
     } else {
       CountAny q;
       if (setup_ray(r, &O[3 * i], &D[3 * i], tmin[i], tmax[i])) {
@@ -113,6 +125,7 @@ __attribute__((noinline)) Counts run_rays(const Tree& tree, const std::string& q
         else traverse(tree, r, q, algorithm);
       }
       c.leaves += q.leaves; c.tests += q.tests; c.empty += q.empty; c.hits += q.hit;
+      c.add_steps(q);
     }
   }
   return c;
@@ -187,23 +200,30 @@ int main(int argc, char** argv) {
     coherence(tree, O, D, tmin, tmax);
     return 0;
   }
-  uint64_t leaves = 0, tests = 0, empty = 0, hits = 0, repeats = 0;
+  Counts c;
   std::vector<double> times;
   for (int run = 0; run <= runs; ++run) {
     double q0 = now();
-    Counts c = run_rays(tree, query, algorithm, O, D, tmin, tmax);
-    leaves = c.leaves; tests = c.tests; empty = c.empty; hits = c.hits; repeats = c.repeats;
+    c = run_rays(tree, query, algorithm, O, D, tmin, tmax);
     double s = now() - q0;
     if (run > 0 || runs == 0) times.push_back(s);
   }
   std::sort(times.begin(), times.end());
   double med = times[times.size() / 2];
   const SlTreeStats& st = tree.stats;
+  const double per_ray = 1.0 / double(std::max<size_t>(1, n));
+  // Inner-node steps (TA_B only: TA_A's walk does not report them): all of them, those on one
+  // side of the plane, those that push a crossing point, and those before the first leaf.
+  const uint64_t steps = c.one_side + c.crossings + c.in_plane;
   std::printf("{\"alg\": \"%s\", \"rays\": %zu, \"hits\": %llu, \"mrays\": %.3f, \"leaves_per_ray\": %.2f, "
-              "\"empty_leaves_per_ray\": %.2f, \"tests_per_ray\": %.2f, \"repeated_tests_per_ray\": %.2f, \"build_s\": %.3f, \"nodes\": %lld, "
+              "\"empty_leaves_per_ray\": %.2f, \"tests_per_ray\": %.2f, \"repeated_tests_per_ray\": %.2f, "
+              "\"steps_per_ray\": %.2f, \"one_side_steps_per_ray\": %.2f, \"crossings_per_ray\": %.2f, "
+              "\"first_descent_steps_per_ray\": %.2f, \"build_s\": %.3f, \"nodes\": %lld, "
               "\"leaves\": %lld, \"empty\": %lld, \"depth\": %lld, \"refs_per_tri\": %.2f, \"sah\": %.2f}\n",
-              alg.c_str(), n, (unsigned long long)hits, n / med / 1e6, double(leaves) / n, double(empty) / n,
-              double(tests) / n, double(repeats) / n, build, (long long)st.nodes, (long long)st.leaves, (long long)st.empty_leaves,
-              (long long)st.max_depth, double(st.triangle_refs) / std::max<int64_t>(1, st.triangles), st.sah_cost);
+              alg.c_str(), n, (unsigned long long)c.hits, n / med / 1e6, double(c.leaves) * per_ray,
+              double(c.empty) * per_ray, double(c.tests) * per_ray, double(c.repeats) * per_ray, double(steps) * per_ray,
+              double(c.one_side) * per_ray, double(c.crossings) * per_ray, double(c.first_descent) * per_ray, build,
+              (long long)st.nodes, (long long)st.leaves, (long long)st.empty_leaves, (long long)st.max_depth,
+              double(st.triangle_refs) / std::max<int64_t>(1, st.triangles), st.sah_cost);
   return 0;
 }

@@ -9,6 +9,8 @@
 #pragma once
 #include <cmath>
 #include <cstdint>
+#include <type_traits>
+#include <utility>
 
 #include "kdtree.h"
 #include "leaf_filter.h"
@@ -17,6 +19,19 @@
 namespace sl {
 
 constexpr int kStackSize = 128;  // TA_A: > the builder's hard depth limit (100) + 2
+
+// What a TA_B inner-node step did, for a query that counts them (bench/profile/probe.cpp):
+// one that has `void step(TabStep)` is told of every step; the library's queries have none,
+// and for them the walk compiles to the same instructions as without it.
+enum class TabStep { kOneSide, kCrossing, kInPlane };
+template <class Query, class = void>
+struct CountsSteps : std::false_type {};
+template <class Query>
+struct CountsSteps<Query, std::void_t<decltype(std::declval<Query&>().step(TabStep::kOneSide))>> : std::true_type {};
+template <class Query>
+inline void note_step(Query& q, TabStep what) {
+  if constexpr (CountsSteps<Query>::value) q.step(what);
+}
 
 // Clip the ray to the scene box. Axes with d[k] = +-0 constrain only by containment, so no
 // 0 * inf = NaN appears. The interval is widened by a few ulps so that a hit lying exactly on
@@ -110,16 +125,19 @@ inline bool ta_b_walk(const Tree& tree, const Ray& r, Query& q, uint32_t start, 
       const float s = node->split;
       if (X->hi[k] < s) {
         if (E->hi[k] < s) {          // entirely left
+          note_step(q, TabStep::kOneSide);
           node = node->below(nodes);
           continue;
         }
       } else if (X->lo[k] > s) {
         if (E->lo[k] > s) {          // entirely right
+          note_step(q, TabStep::kOneSide);
           node = node->above(nodes);
           continue;
         }
       }
       if (r.d[k] == 0.0f) {
+        note_step(q, TabStep::kInPlane);
         // Not on one side with d[k] = 0 (where both ends sit exactly at o[k]): the segment
         // lies in the plane. The right child by a nested walk over the same segment, then
         // the left child.
@@ -127,6 +145,7 @@ inline bool ta_b_walk(const Tree& tree, const Ray& r, Query& q, uint32_t start, 
         node = node->below(nodes);
         continue;
       }
+      note_step(q, TabStep::kCrossing);
       // It crosses or touches the plane: the side it comes from is given by the direction,
       // not by the rounding boxes, which may both straddle the plane (an end far along the
       // ray has a wide box); the crossing t, kept on the segment, then gives each child its
