@@ -78,7 +78,7 @@ def _threads(rows, cores):
     scaling = report.ratio_table(rows, "sightline TAB", cores, "sightline TAB", 1)
     if cores < 2 or not scaling:
         return []
-    target = 1.8 if cores == 2 else 0.9 * cores
+    target = 1.8 if cores == 2 else 0.9 * cores  # the 1.8x for two; its 90 % on a larger machine
     by_scene = [r[-1] for r in scaling]
     measured = f"per set {_span(_per_set(scaling))}, by scene (geomean) {_span(by_scene)}"
     ceiling = report.ratio_table(rows, report.INDEPENDENT, cores, "sightline TAB", 1)
