@@ -80,7 +80,7 @@ __attribute__((always_inline)) inline bool for_each_candidate(const Tree& tree, 
   }
 #endif
   for (; i < list.count; ++i)
-    if (test(int32_t(list.ids[i]), static_cast<const EdgeValues*>(nullptr))) return true;
+    if (test(int32_t(list.ids[i]), nullptr)) return true;
   return false;
 }
 
