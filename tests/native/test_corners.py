@@ -32,12 +32,17 @@ def soup_of(V, T):
     return V[T].reshape(-1, 3), np.arange(3 * len(T), dtype=np.int32).reshape(-1, 3)
 
 
-def assert_same_answers(a_tree, b_tree, O, D, rng, algorithm, min_hits):
-    """Closest hits bit for bit, and any-hit answers for random segment lengths."""
+def same_closest_hits(a_tree, b_tree, O, D, algorithm="ta_b"):
+    """Asserts that both trees give the same closest hits, bit for bit; returns a_tree's."""
     a, b = a_tree.intersect(O, D, algorithm=algorithm), b_tree.intersect(O, D, algorithm=algorithm)
-    assert a.hit.sum() > min_hits
     for f in FIELDS:
         assert np.array_equal(getattr(a, f).view(np.int32), getattr(b, f).view(np.int32)), f
+    return a
+
+
+def assert_same_answers(a_tree, b_tree, O, D, rng, algorithm, min_hits):
+    """Closest hits bit for bit, and any-hit answers for random segment lengths."""
+    assert same_closest_hits(a_tree, b_tree, O, D, algorithm).hit.sum() > min_hits
     tmax = rng.random(len(O)).astype(np.float32) * 2
     assert np.array_equal(a_tree.occluded(O, D, tmax=tmax, algorithm=algorithm),
                           b_tree.occluded(O, D, tmax=tmax, algorithm=algorithm))
@@ -73,14 +78,11 @@ def rays_at(V, T, tris, rng):
 
 def test_far_corners_answer_as_a_soup(long_torus, algorithm):
     V, T, seam = long_torus
-    soup_V, soup_T = V[T].reshape(-1, 3), np.arange(3 * len(T), dtype=np.int32).reshape(-1, 3)
-    mesh, soup = sk.KDTree(V, T), sk.KDTree(soup_V, soup_T)
+    mesh, soup = sk.KDTree(V, T), sk.KDTree(*soup_of(V, T))
     rng = np.random.default_rng(8)
     aimed = np.repeat(seam, 40)
     O, D = rays_at(V, T, aimed, rng)
-    a, b = mesh.intersect(O, D, algorithm=algorithm), soup.intersect(O, D, algorithm=algorithm)
-    for f in FIELDS:
-        assert np.array_equal(getattr(a, f).view(np.int32), getattr(b, f).view(np.int32)), f
+    a = same_closest_hits(mesh, soup, O, D, algorithm)
     # The aimed rays reach the seam from above: most hit a seam triangle first (the torus' top).
     assert np.isin(a.prim[: len(aimed)], seam).mean() > 0.4
     assert a.hit[len(aimed):].sum() > 500
@@ -105,10 +107,7 @@ def test_vertex_order_and_unused_vertices_do_not_change_answers(scene_by_name, a
     inverse[perm] = np.arange(len(perm))
     shuffled = sk.KDTree(V_all[perm], inverse[s.T].astype(np.int32))
     O, D = nk_scenes.random_rays(20_000, s.V.min(0), s.V.max(0), seed=12)
-    a, b = s.tree.intersect(O, D, algorithm=algorithm), shuffled.intersect(O, D, algorithm=algorithm)
-    assert a.hit.sum() > 1000
-    for f in FIELDS:
-        assert np.array_equal(getattr(a, f).view(np.int32), getattr(b, f).view(np.int32)), f
+    assert same_closest_hits(s.tree, shuffled, O, D, algorithm).hit.sum() > 1000
     assert s.tree.stats["bytes"] == shuffled.stats["bytes"]
 
 
@@ -166,10 +165,7 @@ def test_shuffled_triangles_with_unusual_coordinates_answer_as_a_soup(shuffled_t
     soup = in_callers_order(*soup_of(V, T))
     assert mesh.stats["degenerate_triangles"] == soup.stats["degenerate_triangles"] > 0
     assert mesh.stats["bytes"] < soup.stats["bytes"] - 20 * len(T)  # the mesh's steps stayed short
-    a, b = mesh.intersect(O, D), soup.intersect(O, D)
-    assert a.hit.sum() > 5000
-    for f in FIELDS:
-        assert np.array_equal(getattr(a, f).view(np.int32), getattr(b, f).view(np.int32)), f
+    assert same_closest_hits(mesh, soup, O, D).hit.sum() > 5000
 
 
 def test_ties_go_to_the_callers_lower_id_in_the_trees_own_order(shuffled_torus, algorithm):
@@ -187,10 +183,7 @@ def test_ties_go_to_the_callers_lower_id_in_the_trees_own_order(shuffled_torus, 
     vertices = np.random.default_rng(25).choice(len(V), 300, replace=False)
     O = (V[vertices] + np.float32([0.0, 0.0, 1.0])).astype(np.float32)
     D = np.tile(np.float32([0.0, 0.0, -1.0]), (len(O), 1))
-    a, b = mesh.intersect(O, D, algorithm=algorithm), soup.intersect(O, D, algorithm=algorithm)
-    assert a.hit.all()
-    for f in FIELDS:
-        assert np.array_equal(getattr(a, f).view(np.int32), getattr(b, f).view(np.int32)), f
+    assert same_closest_hits(mesh, soup, O, D, algorithm).hit.all()
 
 
 def test_a_soup_in_a_scattered_order_is_kept_in_a_spatial_order(shuffled_torus, algorithm):
