@@ -1,15 +1,9 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """bench/readme.py: the README's speed section takes the machine line and the tables of
 latest.md, and leaves its prose and every other section alone."""
-import os
-import sys
-
 import pytest
 
-ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-sys.path.insert(0, ROOT)
-
-from bench import readme  # noqa: E402
+from bench import readme
 
 
 def latest_md(value):

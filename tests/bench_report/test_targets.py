@@ -1,13 +1,7 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """bench/targets.py: each target's standing is counted from a run's rows, not written by hand.
 Rows made here with known ratios must give the counts and ranges the table states."""
-import os
-import sys
-
-ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-sys.path.insert(0, ROOT)
-
-from bench import report, targets  # noqa: E402
+from bench import report, targets
 
 SCENES = ("balls-10k", "tree-7k")
 
