@@ -10,7 +10,8 @@
 // live in each subtree. So every lane visits exactly the leaves its own walk would, in the same
 // order, over the same segments, and its answer is the same bit for bit. What the packet
 // shares is the node fetches and decisions, and a triangle's first rejection test, done for
-// all lanes at once.
+// all lanes at once. A subtree that only one lane enters is left to that lane's single-ray
+// walk, started from the lane's own entry and exit points (walk_lane_alone).
 //
 // Rays form a packet only if they agree on the near child at every node and on the triangle
 // test's shear axes: no direction component is zero (a ray lying in a plane needs the
@@ -457,6 +458,29 @@ struct PacketQuery {
   }
 };
 
+// Lane i of a packet's point as the single-ray walk has it (the same values).
+template <class L>
+SL_LANES_INLINE void lane_point(TabPoint& to, const PacketPoint<L>& from, int i) {
+  to.lo = Float4{from.lo[0][i], from.lo[1][i], from.lo[2][i], 0.0f};
+  to.hi = Float4{from.hi[0][i], from.hi[1][i], from.hi[2][i], 0.0f};
+  to.t = from.t[i];
+}
+
+// Subtree `start` for the one lane i that a packet has left in it, by the single-ray walk
+// over the lane's segment entry -> exit: the leaves, order and values its lane would get in
+// the packet walk, without the packet's work for the other seven lanes. True when the lane's
+// answer is final. Out of line: it is the whole single-ray walk, and it is not the common path.
+template <class Query, class L>
+__attribute__((noinline)) bool walk_lane_alone(const Tree& tree, const Ray& r, Query& q, uint32_t start,
+                                               const PacketPoint<L>& entry, const PacketPoint<L>& exit, int i) {
+  TabPoint stack[kTabStackSize];
+  lane_point(stack[0], entry, i);
+  lane_point(stack[1], exit, i);
+  stack[0].node = kNoNode;
+  stack[0].prev = -1;
+  return ta_b_walk(tree, r, q, start, stack, 0);
+}
+
 template <class Query, class L>
 SL_LANES_INLINE void traverse_ta_b_packet(const Tree& tree, const RayPacket<L>& p, PacketQuery<Query, L>& q) {
   using F = typename L::F;
@@ -483,8 +507,12 @@ SL_LANES_INLINE void traverse_ta_b_packet(const Tree& tree, const RayPacket<L>& 
   int en = 0, ex = 1;
   unsigned mask = live;
   const KdNode* node = nodes + Tree::kRoot;
+  // A subtree that only one lane enters goes on by that lane's own walk (walk_lane_alone):
+  // on the shadow sets whose packets split up most, a packet step for one lane cost more than
+  // the single-ray step. In-process A/B over 45 camera and shadow sets: +3.8 % (geomean),
+  // up to +13 % (bench/README.md, "One lane left").
   for (;;) {
-    while (!node->is_leaf()) {
+    while ((mask & (mask - 1)) && !node->is_leaf()) {
       const int k = node->axis();
       const F s = splat_lanes<F>(node->split);
       const PacketPoint<L>& E = stack[en];
@@ -522,7 +550,12 @@ SL_LANES_INLINE void traverse_ta_b_packet(const Tree& tree, const RayPacket<L>& 
       mask = near_mask;
       node = nodes + (left_first ? left : right);
     }
-    q.leaf(tree, p, *node, mask, stack[ex].t);
+    if (mask & (mask - 1)) {
+      q.leaf(tree, p, *node, mask, stack[ex].t);
+    } else {  // one lane (mask is never empty here)
+      const int i = __builtin_ctz(mask);
+      if (walk_lane_alone(tree, p.ray[i], q.lane[i], uint32_t(node - nodes), stack[en], stack[ex], i)) q.done |= mask;
+    }
     // On to the next far subtree that still has a live lane.
     do {
       if (q.done == L::kAll) return;

@@ -124,6 +124,34 @@ def test_walls_grid_from_split_planes_is_exact_and_equal():
     assert int((occ != truth).sum()) == 0 and int((hits.hit != truth).sum()) == 0
 
 
+@PRECISE_T
+def test_lanes_parting_ways_go_on_alone_and_stay_exact(precise_t):
+    """Area-light shadow segments from receivers in the city's ground plane (a split plane),
+    each to its own random point on the light: the lanes of a packet part ways at every
+    building's edge, so many subtrees are entered by one lane only, which then walks on by
+    itself (packet.h, walk_lane_alone). Exact against the rational oracle, and equal to single
+    rays, closest hits with their t, u and v included."""
+    boxes, V, T = nk_city.city()
+    tree = sk.KDTree(V, T, precise_t=precise_t)
+    xs = np.linspace(-0.9, 8.9, 96, dtype=F32)
+    gx, gy = np.meshgrid(xs, xs)
+    O = np.column_stack([gx.ravel(), gy.ravel(), np.zeros(gx.size, F32)]).astype(F32)
+    rng = np.random.default_rng(21)
+    light = np.array([3.3, 5.1, 12.0], F32) + np.column_stack(
+        [rng.uniform(-0.9, 0.9, len(O)), rng.uniform(-0.9, 0.9, len(O)), np.zeros(len(O))]).astype(F32)
+    D = (light - O).astype(F32)
+    # Receivers below the light's middle see it on both sides of x or y: those groups are no packet.
+    assert packet_groups(O, D, tree, sk.packet_lanes()).mean() > 0.5
+    tmin = 1e-4
+    hits, occ = assert_same_as_single(tree, O, D, tmin=tmin, tmax=1.0)
+    truth, _ = nk_oracle.segment_meets_boxes(O, D, tmin, 1.0, boxes)
+    assert 0.05 < truth.mean() < 0.95
+    assert int((occ != truth).sum()) == 0 and int((hits.hit != truth).sum()) == 0
+    # Segments that end short of the light, each at its own length, on two threads.
+    tmax = rng.uniform(0.05, 1.0, len(O)).astype(F32)
+    assert_same_as_single(tree, O, D, tmin=tmin, tmax=tmax, threads=2)
+
+
 def test_mixed_groups_fall_back_without_changing_answers():
     """Invalid rays, zero direction components, a flipped sign and a far origin inside groups
     of otherwise coherent camera rays: those groups go one ray at a time, the rest as packets,
