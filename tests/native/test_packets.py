@@ -85,6 +85,23 @@ def test_camera_packets_equal_single_rays(name, mesh, eye, target, precise_t):
     assert_same_as_single(tree, O, D, tmin=1e-3, tmax=tmax)
 
 
+def ground_receivers(count):
+    """A count x count grid of receivers lying exactly in the city's ground plane z = 0 (a
+    split plane), in row order like a bake's."""
+    xs = np.linspace(-0.9, 8.9, count, dtype=F32)
+    gx, gy = np.meshgrid(xs, xs)
+    return np.column_stack([gx.ravel(), gy.ravel(), np.zeros(gx.size, F32)]).astype(F32)
+
+
+def assert_exact_shadows_equal_to_single(tree, boxes, O, D, tmin=1e-4):
+    """Shadow segments [tmin, 1] over the city: packets equal to single rays, and both hit or
+    miss exactly as the rational oracle says. Returns the oracle's answers."""
+    hits, occ = assert_same_as_single(tree, O, D, tmin=tmin, tmax=1.0)
+    truth, _ = nk_oracle.segment_meets_boxes(O, D, tmin, 1.0, boxes)
+    assert int((occ != truth).sum()) == 0 and int((hits.hit != truth).sum()) == 0
+    return truth
+
+
 @PRECISE_T
 def test_bake_grid_from_split_planes_is_exact_and_equal(precise_t):
     """Receivers on a regular grid lying exactly in the city's ground plane (a split plane),
@@ -92,18 +109,13 @@ def test_bake_grid_from_split_planes_is_exact_and_equal(precise_t):
     oracle, and equal to single rays."""
     boxes, V, T = nk_city.city()
     tree = sk.KDTree(V, T, precise_t=precise_t)
-    xs = np.linspace(-0.9, 8.9, 121, dtype=F32)
-    gx, gy = np.meshgrid(xs, xs)
-    O = np.column_stack([gx.ravel(), gy.ravel(), np.zeros(gx.size, F32)]).astype(F32)
+    O = ground_receivers(121)
     light = np.array([3.3, 5.1, 12.0], F32)
     D = (light - O).astype(F32)
     groups = packet_groups(O, D, tree)
     assert groups.mean() > 0.9
-    tmin = 1e-4
-    hits, occ = assert_same_as_single(tree, O, D, tmin=tmin, tmax=1.0)
-    truth, _ = nk_oracle.segment_meets_boxes(O, D, tmin, 1.0, boxes)
+    truth = assert_exact_shadows_equal_to_single(tree, boxes, O, D)
     assert 0.05 < truth.mean() < 0.95
-    assert int((occ != truth).sum()) == 0 and int((hits.hit != truth).sum()) == 0
 
 
 def test_walls_grid_from_split_planes_is_exact_and_equal():
@@ -118,10 +130,7 @@ def test_walls_grid_from_split_planes_is_exact_and_equal():
     light = np.array([lo[0] - 6.0, 0.5 * (lo[1] + hi[1]) + 2.0, 9.0], F32)
     D = (light - O).astype(F32)
     assert packet_groups(O, D, tree).mean() > 0.5
-    tmin = 1e-4
-    hits, occ = assert_same_as_single(tree, O, D, tmin=tmin, tmax=1.0)
-    truth, _ = nk_oracle.segment_meets_boxes(O, D, tmin, 1.0, boxes)
-    assert int((occ != truth).sum()) == 0 and int((hits.hit != truth).sum()) == 0
+    assert_exact_shadows_equal_to_single(tree, boxes, O, D)
 
 
 @PRECISE_T
@@ -133,23 +142,18 @@ def test_lanes_parting_ways_go_on_alone_and_stay_exact(precise_t):
     rays, closest hits with their t, u and v included."""
     boxes, V, T = nk_city.city()
     tree = sk.KDTree(V, T, precise_t=precise_t)
-    xs = np.linspace(-0.9, 8.9, 96, dtype=F32)
-    gx, gy = np.meshgrid(xs, xs)
-    O = np.column_stack([gx.ravel(), gy.ravel(), np.zeros(gx.size, F32)]).astype(F32)
+    O = ground_receivers(96)
     rng = np.random.default_rng(21)
     light = np.array([3.3, 5.1, 12.0], F32) + np.column_stack(
         [rng.uniform(-0.9, 0.9, len(O)), rng.uniform(-0.9, 0.9, len(O)), np.zeros(len(O))]).astype(F32)
     D = (light - O).astype(F32)
     # Receivers below the light's middle see it on both sides of x or y: those groups are no packet.
     assert packet_groups(O, D, tree, sk.packet_lanes()).mean() > 0.5
-    tmin = 1e-4
-    hits, occ = assert_same_as_single(tree, O, D, tmin=tmin, tmax=1.0)
-    truth, _ = nk_oracle.segment_meets_boxes(O, D, tmin, 1.0, boxes)
+    truth = assert_exact_shadows_equal_to_single(tree, boxes, O, D)
     assert 0.05 < truth.mean() < 0.95
-    assert int((occ != truth).sum()) == 0 and int((hits.hit != truth).sum()) == 0
     # Segments that end short of the light, each at its own length, on two threads.
     tmax = rng.uniform(0.05, 1.0, len(O)).astype(F32)
-    assert_same_as_single(tree, O, D, tmin=tmin, tmax=tmax, threads=2)
+    assert_same_as_single(tree, O, D, tmin=1e-4, tmax=tmax, threads=2)
 
 
 def test_mixed_groups_fall_back_without_changing_answers():
