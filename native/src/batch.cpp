@@ -5,6 +5,7 @@
 #include <atomic>
 #include <cstdlib>
 #include <cstring>
+#include <memory>
 #include <system_error>
 #include <vector>
 
@@ -22,8 +23,8 @@ int team_size(int64_t count, int threads) {
 }
 
 // Runs on up to `threads` threads: first they lay out the batch's order together, then run
-// `body(begin, end)` over the positions [0, count) of that order in chunks taken from a
-// counter. False when cancelled.
+// `body(member, begin, end)` over the positions [0, count) of that order in chunks taken from
+// a counter (member: the thread's rank in the team). False when cancelled.
 template <class Body>
 bool parallel_chunks(int64_t count, int threads, RayOrdering& ordering, SlProgress* progress, Body body) {
   std::atomic<int64_t> next{0};
@@ -38,7 +39,7 @@ bool parallel_chunks(int64_t count, int threads, RayOrdering& ordering, SlProgre
       const int64_t begin = next.fetch_add(kChunk);
       if (begin >= count) return;
       const int64_t end = std::min(count, begin + kChunk);
-      body(begin, end);
+      body(team.rank(), begin, end);
       if (progress) __atomic_fetch_add(&progress->done, end - begin, __ATOMIC_RELAXED);
     }
   });
@@ -46,6 +47,35 @@ bool parallel_chunks(int64_t count, int threads, RayOrdering& ordering, SlProgre
 }
 
 inline float bound(const float* values, int64_t stride, int64_t i) { return values[stride * i]; }
+
+// One chunk's ray inputs, copied in trace order from a sorted batch (TraceOrder::sorted). A
+// sorted batch's neighbours lie anywhere in the caller's arrays, and read one group at a time
+// inside the trace loop, their origins, directions and bounds cost shadow rays 6 to 16 % of
+// their speed (in-process A/B; bench/README.md, "A sorted chunk's inputs in trace order").
+struct ChunkInputs {
+  float origins[3 * kChunk], directions[3 * kChunk], tmin[kChunk], tmax[kChunk];
+
+  // Rays at positions [begin, end) of the order, as a batch of their own (its ray p - begin).
+  RayBatch gather(const RayBatch& batch, const uint32_t* order, int64_t begin, int64_t end) {
+    for (int64_t p = begin; p < end; ++p) {
+      const int64_t i = order[p], k = p - begin;
+      for (int c = 0; c < 3; ++c) {
+        origins[3 * k + c] = batch.origins[3 * i + c];
+        directions[3 * k + c] = batch.directions[3 * i + c];
+      }
+      tmin[k] = bound(batch.tmin, batch.tmin_stride, i);
+      tmax[k] = bound(batch.tmax, batch.tmax_stride, i);
+    }
+    RayBatch chunk = batch;
+    chunk.count = end - begin;
+    chunk.origins = origins;
+    chunk.directions = directions;
+    chunk.tmin = tmin;
+    chunk.tmax = tmax;
+    chunk.tmin_stride = chunk.tmax_stride = 1;
+    return chunk;
+  }
+};
 
 // Origins of a packet lie within this distance of each other on every axis: 1/8 of the
 // scene's largest extent keeps neighbouring receivers of a bake together (they share most
@@ -58,12 +88,12 @@ float packet_spread(const Tree& tree) {
   return extent / 8.0f;
 }
 
-// Sets up the batch's rays ids[0 .. count), with the tree's choice of t (precise_t); bit j of
-// the result says ray ids[j] is valid (setup_ray: it can hit something).
-unsigned setup_rays(const Tree& tree, const RayBatch& batch, const int64_t* ids, int count, Ray* rays) {
+// Sets up the batch's rays at[0 .. count), with the tree's choice of t (precise_t); bit j of
+// the result says ray at[j] is valid (setup_ray: it can hit something).
+unsigned setup_rays(const Tree& tree, const RayBatch& batch, const int64_t* at, int count, Ray* rays) {
   unsigned valid = 0;
   for (int j = 0; j < count; ++j) {
-    const int64_t i = ids[j];
+    const int64_t i = at[j];
     if (setup_ray(rays[j], batch.origins + 3 * i, batch.directions + 3 * i, bound(batch.tmin, batch.tmin_stride, i),
                   bound(batch.tmax, batch.tmax_stride, i)))
       valid |= 1u << j;
@@ -100,20 +130,25 @@ __attribute__((target("avx2"))) bool trace_eight(const Tree& tree, const Ray* ra
 // Runs the rays at positions [begin, end) of the trace order (the batch's own order where it
 // has no positions) with a fresh Query each and calls write(i, query) for every ray i: groups
 // of eight, or of four, that make a packet walk together (TA_B, where the order expects
-// packets), the others one at a time.
+// packets), the others one at a time. `inputs` holds a sorted order's chunk (else null).
 template <class Query, class Write>
 void run_rays(const Tree& tree, const RayBatch& batch, const TraceOrder& trace, int64_t begin, int64_t end,
-              float spread, Write write) {
+              float spread, ChunkInputs* inputs, Write write) {
   // traverse() takes TA_B_SINGLE as TA_B
   const bool packets = batch.algorithm == SL_ALGORITHM_TA_B && trace.packets;
   const uint32_t* order = trace.positions.empty() ? nullptr : trace.positions.data();
   const int group = packets && packet_lanes() == 8 ? 8 : 4;
+  // Where the rays' inputs are read: the chunk's copy (ray p - begin), or the batch (ray id).
+  const RayBatch source = inputs ? inputs->gather(batch, order, begin, end) : batch;
   Ray rays[8];
-  int64_t ids[8];
+  int64_t ids[8], at[8];
   for (int64_t i = begin; i < end;) {
     const int count = int(std::min<int64_t>(group, end - i));
-    for (int j = 0; j < count; ++j) ids[j] = order ? int64_t(order[i + j]) : i + j;
-    const unsigned valid = setup_rays(tree, batch, ids, count, rays);
+    for (int j = 0; j < count; ++j) {
+      ids[j] = order ? int64_t(order[i + j]) : i + j;
+      at[j] = inputs ? i + j - begin : ids[j];
+    }
+    const unsigned valid = setup_rays(tree, source, at, count, rays);
 #if SL_EIGHT_LANES
     if (count == 8 && valid == 255u && trace_eight<Query>(tree, rays, spread, ids, write)) {
       i += count;
@@ -173,8 +208,10 @@ bool run_batch(const Tree& tree, const RayBatch& batch, int threads, SlProgress*
   const float spread = packet_spread(tree);
   const int members = team_size(batch.count, threads);
   RayOrdering ordering(batch, tree.bounds, spread, members);
-  return parallel_chunks(batch.count, members, ordering, progress, [&](int64_t begin, int64_t end) {
-    run_rays<Query>(tree, batch, ordering.order(), begin, end, spread, write);
+  // Allocated here, before any thread runs (a member must not throw): one chunk per member.
+  std::unique_ptr<ChunkInputs[]> inputs(ordering.order().sorted ? new ChunkInputs[size_t(members)] : nullptr);
+  return parallel_chunks(batch.count, members, ordering, progress, [&](int member, int64_t begin, int64_t end) {
+    run_rays<Query>(tree, batch, ordering.order(), begin, end, spread, inputs ? &inputs[member] : nullptr, write);
   });
 }
 

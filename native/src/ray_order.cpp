@@ -276,6 +276,7 @@ RayOrdering::RayOrdering(const RayBatch& batch, const Box& bounds, float spread,
   if (job_->plan == Plan::kIncoherent) order_.packets = false;
   if (job_->plan == Plan::kImageTiles || job_->plan == Plan::kSort) order_.positions.resize(size_t(n));
   if (job_->plan == Plan::kSort) job_->sort.reset(new RadixSort(batch, job_->key, std::max(1, members)));
+  order_.sorted = job_->plan == Plan::kSort;
 }
 
 RayOrdering::~RayOrdering() = default;

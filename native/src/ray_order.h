@@ -28,6 +28,9 @@ struct TraceOrder {
   // False where neighbours would rarely share a packet in any order (random rays): the rays
   // then go one at a time without trying (+0 to +1.6 % on random rays, in-process A/B).
   bool packets = true;
+  // True where the positions are a sort's, so neighbours in the trace order lie anywhere in
+  // the caller's arrays (run_rays then copies each chunk's inputs in trace order first).
+  bool sorted = false;
 };
 
 // The order of one batch. The constructor chooses it from a sample of the rays (serial, and

@@ -89,7 +89,11 @@ def test_camera_rays_in_rows_are_traced_by_tiles_and_answer_by_rows(width, heigh
 
 
 def chunked(fn, O, D, **kw):
-    parts = [fn(O[i:i + CHUNK], D[i:i + CHUNK], **kw) for i in range(0, len(O), CHUNK)]
+    """fn over the batch in chunks small enough to keep their order; array bounds are cut alike."""
+    def part(value, i):
+        return value[i:i + CHUNK] if isinstance(value, np.ndarray) else value
+    parts = [fn(O[i:i + CHUNK], D[i:i + CHUNK], **{k: part(v, i) for k, v in kw.items()})
+             for i in range(0, len(O), CHUNK)]
     if isinstance(parts[0], np.ndarray):
         return np.concatenate(parts)
     return {name: np.concatenate([getattr(p, name) for p in parts]) for name in ("t", "prim", "u", "v")}
@@ -121,6 +125,26 @@ def test_reordered_shadow_rays_are_exact_and_their_own(algorithm):
         truth, _ = nk_oracle.segment_meets_boxes(O, D, tmin, 1.0, boxes)
         assert 0.05 < truth.mean() < 0.95
         assert int((occ != truth).sum()) == 0
+
+
+def test_per_ray_bounds_follow_their_rays_through_the_sort():
+    """Each ray's own tmin and tmax: a sorted batch's chunks are copied in trace order before
+    they are traced (native/src/batch.cpp, ChunkInputs), and every ray must still be traced
+    with its own bounds, on one thread and on two, as in chunks that keep their order."""
+    boxes, V, T, O, D = shadow_batch(3000, seed=13)
+    tree = sk.KDTree(V, T)
+    assert_reordered(tree, O, D)
+    rng = np.random.default_rng(8)
+    tmin = rng.uniform(0.0, 0.4, len(O)).astype(F32)
+    tmax = rng.uniform(0.4, 1.0, len(O)).astype(F32)
+    occ_ref = chunked(tree.occluded, O, D, tmin=tmin, tmax=tmax)
+    hit_ref = chunked(tree.intersect, O, D, tmin=tmin, tmax=tmax)
+    assert 0.05 < occ_ref.mean() < 0.95
+    for threads in (1, 2):
+        assert np.array_equal(tree.occluded(O, D, tmin=tmin, tmax=tmax, threads=threads), occ_ref)
+        hits = tree.intersect(O, D, tmin=tmin, tmax=tmax, threads=threads)
+        for name in ("t", "prim", "u", "v"):
+            assert getattr(hits, name).tobytes() == hit_ref[name].tobytes(), f"{name} differs on {threads} threads"
 
 
 def test_a_permuted_batch_gives_permuted_answers():
