@@ -468,7 +468,7 @@ SL_LANES_INLINE void lane_point(TabPoint& to, const PacketPoint<L>& from, int i)
 
 // Subtree `start` for the one lane i that a packet has left in it, by the single-ray walk
 // over the lane's segment entry -> exit: the leaves, order and values its lane would get in
-// the packet walk, without the packet's work for the other seven lanes. True when the lane's
+// the packet walk, without the packet's work for its other lanes. True when the lane's
 // answer is final. Out of line: it is the whole single-ray walk, and it is not the common path.
 template <class Query, class L>
 __attribute__((noinline)) bool walk_lane_alone(const Tree& tree, const Ray& r, Query& q, uint32_t start,
