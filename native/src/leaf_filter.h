@@ -47,12 +47,7 @@ __attribute__((always_inline)) inline unsigned edge_misses4(const Tree& tree, co
   const Float4 az[3] = {pz[0] - oz, pz[1] - oz, pz[2] - oz};
   const EdgeFunctions<Float4> e(ax, ay, az, sx, sy);
   const unsigned misses = lane_mask(e.opposite_signs());
-  if (misses != 15u) {
-    out.U = e.U, out.V = e.V, out.W = e.W;
-    out.size[0] = corner_size(ax[0], ay[0], az[0]);
-    out.size[1] = corner_size(ax[1], ay[1], az[1]);
-    out.size[2] = corner_size(ax[2], ay[2], az[2]);
-  }
+  if (misses != 15u) set_lane_edges(out, e, ax, ay, az);
   return misses;
 }
 #endif

@@ -130,13 +130,7 @@ SL_LANES_INLINE unsigned may_hit(const RayPacket<L>& p, const float* p0, const f
   const F az[3] = {at(p0[kz]) - p.oz, at(p1[kz]) - p.oz, at(p2[kz]) - p.oz};
   const EdgeFunctions<F> e(ax, ay, az, p.sx, p.sy);
   const unsigned pass = ~L::mask(e.opposite_signs()) & L::kAll;
-  if (pass) {
-    out.U = e.U, out.V = e.V, out.W = e.W;
-    // Written out: as a loop the arrays went to memory (+1.5 to 3.3 % instructions on packets).
-    out.size[0] = corner_size(ax[0], ay[0], az[0]);
-    out.size[1] = corner_size(ax[1], ay[1], az[1]);
-    out.size[2] = corner_size(ax[2], ay[2], az[2]);
-  }
+  if (pass) set_lane_edges(out, e, ax, ay, az);
   return pass;
 }
 

@@ -469,6 +469,19 @@ struct EdgeFunctions {
   }
 };
 
+// The lanes' edge values that the rest of their tests go on from (hit_after_edges): the edge
+// functions `e` and the sizes of the corners' offsets ax, ay, az they came from. For a packet's
+// lanes (packet.h, may_hit) and a leaf's four triangles (leaf_filter.h, edge_misses4). Written
+// out: as a loop the arrays went to memory (+1.5 to 3.3 % instructions on packets).
+template <class F>
+SL_LANES_INLINE void set_lane_edges(LaneEdges<F>& out, const EdgeFunctions<F>& e, const F* ax, const F* ay,
+                                    const F* az) {
+  out.U = e.U, out.V = e.V, out.W = e.W;
+  out.size[0] = corner_size(ax[0], ay[0], az[0]);
+  out.size[1] = corner_size(ax[1], ay[1], az[1]);
+  out.size[2] = corner_size(ax[2], ay[2], az[2]);
+}
+
 // A single ray's offsets of the corners from its origin in the shear's axes and their edge
 // functions: intersect_triangle's first step, also redone by its rare paths.
 struct ShearedCorners {
