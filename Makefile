@@ -7,6 +7,8 @@ PYTHON ?= python3
 VENV := .venv
 VPY := $(VENV)/bin/python
 VENV313 := .venv313
+# The oldest Blender the manifest allows (blender_version_min): its add-on tests run too.
+VENV42 := .venv42
 BUILD := build/native
 LIBDIR := native/python/sightline_kd/lib
 LIB := $(LIBDIR)/libsightline_kd.so
@@ -25,7 +27,7 @@ PY313 := $(shell for c in python3.13 "$$(pyenv root 2>/dev/null)/versions/3.13.0
 TEST_TARGETS :=
 -include $(sort $(wildcard mk/*.mk))
 
-.PHONY: help setup native venv test test-python test-python313 demo clean
+.PHONY: help setup native venv test test-python test-python313 test-python42 demo clean
 help:
 	@echo "make demo   - set up, then run the demo job"
 	@echo "make test   - set up, then run the whole test suite"
@@ -56,8 +58,14 @@ $(VENV313)/.installed: requirements-313.txt
 	$(VENV313)/bin/python tests/tools/dev_install.py native/python
 	touch $@
 
+$(VENV42)/.installed: requirements-42.txt
+	test -x $(VENV42)/bin/python || $(PYTHON) -m venv $(VENV42)
+	$(VENV42)/bin/python -m pip install -q --disable-pip-version-check -r requirements-42.txt
+	$(VENV42)/bin/python tests/tools/dev_install.py native/python
+	touch $@
+
 # --- tests -----------------------------------------------------------------------------------
-test: setup test-python test-python313 $(TEST_TARGETS)
+test: setup test-python test-python313 test-python42 $(TEST_TARGETS)
 
 test-python: setup
 	$(VPY) -m pytest -q tests
@@ -69,6 +77,11 @@ ifneq ($(PY313),)
 else
 	@echo "python3.13 not found: skipping the bpy 5.3.0 run"
 endif
+
+# Blender 4.2 LTS: only the suites that touch Blender (the add-on, and the zips checked by its
+# own blender_ext.py); the native library and its wrapper do not depend on bpy's version.
+test-python42: native $(VENV42)/.installed
+	$(VENV42)/bin/python -m pytest -q tests/addon tests/windows
 
 # The main job: a generated scene baked by the built extension installed into a throwaway
 # profile; writes out/demo.blend, out/demo.png, out/demo_camera.png, out/compare.json.

@@ -44,4 +44,4 @@ extension-validate: extension
 	for z in $(EXT_ZIPS); do $(VPY) $(BLENDER_EXT) validate $$z || exit 1; done
 
 # The add-on tests install the built zip, so it must exist before pytest runs.
-test-python test-python313: extension
+test-python test-python313 test-python42: extension
