@@ -346,12 +346,7 @@ class Builder {
     ids.clear();
     for (const Event& e : axis0)
       if (e.type() != kEnd) ids.push_back(e.tri());
-    if (tree_.input_id.empty()) {
-      std::sort(ids.begin(), ids.end());
-    } else {
-      const int32_t* caller = tree_.input_id.data();
-      std::sort(ids.begin(), ids.end(), [caller](uint32_t a, uint32_t b) { return caller[a] < caller[b]; });
-    }
+    std::sort(ids.begin(), ids.end(), tree_.caller_order());
     if (ids.size() > KdNode::kMaxCount) throw std::length_error("leaf too large");
     if (ids.size() == 1) {
       out.nodes.push_back(KdNode::leaf(1, ids[0]));

@@ -79,6 +79,13 @@ struct TriangleCorners {
 };
 static_assert(sizeof(TriangleCorners) == 8, "TriangleCorners must stay 8 bytes");
 
+// Whether triangle a comes before triangle b (tree ids, a, b >= 0) in the caller's numbering:
+// the order of a leaf's list (build.cpp) and of ties between hits at one t (ClosestHit).
+struct CallerOrder {
+  const int32_t* ids = nullptr;  // Tree::input_id, or null where the tree keeps the caller's order
+  bool operator()(int32_t a, int32_t b) const { return ids ? ids[a] < ids[b] : a < b; }
+};
+
 struct Tree {
   static constexpr uint32_t kRoot = 1;
 
@@ -114,6 +121,7 @@ struct Tree {
   }
   size_t triangle_count() const { return corners.size(); }
   int32_t caller_id(int32_t id) const { return input_id.empty() || id < 0 ? id : input_id[size_t(id)]; }
+  CallerOrder caller_order() const { return {input_id.empty() ? nullptr : input_id.data()}; }
   const float* vertex(int32_t triangle, int corner) const {
     const TriangleCorners& c = corners[size_t(triangle)];
     return vertices.data() + 3 * (ptrdiff_t(c.first) + (corner == 0 ? 0 : c.step[corner - 1]));

@@ -327,13 +327,13 @@ struct ClosestHit : TriangleTests<ClosestHit> {
   int32_t prim = -1;
   float u = 0.0f, v = 0.0f;
   float limit = kInf;  // tmax, shrinking to the best hit
-  const int32_t* caller_ids = nullptr;  // Tree::input_id where the tree has one (set_tree)
+  CallerOrder caller_before;  // the tree's (set_tree)
   RecentTriangles recent;
 
   ClosestHit() = default;
   explicit ClosestHit(float tmax) : limit(tmax) {}
   void set_limit(float tmax) { limit = tmax; }  // in the ray's scaled units, as every t inside
-  void set_tree(const Tree& tree) { caller_ids = tree.input_id.empty() ? nullptr : tree.input_id.data(); }
+  void set_tree(const Tree& tree) { caller_before = tree.caller_order(); }
 
   __attribute__((always_inline)) bool leaf(const Tree& tree, const Ray& r, const KdNode& node, float t_exit) {
     for_each_candidate(tree, r, tree.leaf_list(node),
@@ -359,7 +359,7 @@ struct ClosestHit : TriangleTests<ClosestHit> {
     // 1.005x the speed on five sets of city, room and balls (lib_ab). It changed no answer on
     // 48 of the bench's ray sets; the tie met 1 of 50,176 random rays on room-97k between two
     // trees built with different costs.
-    if (h.t < t || (h.t == t && caller_less(id, prim))) {
+    if (h.t < t || (h.t == t && caller_before(id, prim))) {
       t = h.t;
       t_user = h.t_user;
       prim = id;
@@ -370,8 +370,6 @@ struct ClosestHit : TriangleTests<ClosestHit> {
   }
   bool finished(float t_exit) const { return prim >= 0 && t <= t_exit; }
   bool done() const { return false; }  // a closer hit may still lie in another subtree
-  // Whether triangle a comes before triangle b in the caller's numbering (a, b >= 0).
-  bool caller_less(int32_t a, int32_t b) const { return caller_ids ? caller_ids[a] < caller_ids[b] : a < b; }
 };
 
 struct AnyHit : TriangleTests<AnyHit> {
