@@ -94,9 +94,16 @@ def light_rays(light, points, samples, seed=0):
         n = np.where(dist > 0, to_center / safe, np.array([[0, 0, 1.0]]))
         t1, t2 = _basis_around(n)
         disk = sampling.square_to_disk(uv) * light.radius
-        # The sphere light seen from the receiver is a disk facing it.
-        targets = center + disk[..., :1] * t1[:, None, :] + disk[..., 1:2] * t2[:, None, :]
-        d = targets - p[:, None, :]
+        # The sphere light seen from the receiver is a disk facing it: the target is
+        # center + disk_x t1 + disk_y t2, and d = target - p, one axis at a time (the same
+        # operations, in the same order, as on whole (V,S,3) arrays, at a third of the time).
+        d = np.empty((v, samples, 3))
+        for k in range(3):
+            dk = disk[..., 0] * t1[:, k:k + 1]
+            dk += center[k]
+            dk += disk[..., 1] * t2[:, k:k + 1]
+            dk -= p[:, k:k + 1]
+            d[..., k] = dk
         if light.type == "SPOT":
             weight = weight * _spot_weight(light, m, -d)[...]
         return d, np.ones((v, samples)), weight
@@ -108,13 +115,20 @@ def light_rays(light, points, samples, seed=0):
         local = uv - 0.5
     sx = light.size
     sy = light.size if light.shape in ("SQUARE", "DISK") else light.size_y
-    local_pts = np.concatenate([local[..., :1] * sx, local[..., 1:2] * sy, np.zeros((v, samples, 1)),
-                                np.ones((v, samples, 1))], axis=-1)
-    targets = local_pts @ m.T
-    targets = targets[..., :3]
-    d = targets - p[:, None, :]
-    # One-sided: only points in front of the emitting (-Z) face receive light.
-    front = np.einsum("vsk,k->vs", -d, axis) > 0
+    local_pts = np.empty((v * samples, 4))
+    np.multiply(local[..., 0].reshape(-1), sx, out=local_pts[:, 0])
+    np.multiply(local[..., 1].reshape(-1), sy, out=local_pts[:, 1])
+    local_pts[:, 2] = 0.0
+    local_pts[:, 3] = 1.0
+    # One product of (V*S, 4) rows: numpy's stacked (V, S, 4) product made one small one per
+    # receiver (the same values).
+    targets = (local_pts @ m.T).reshape(v, samples, 4)
+    d = np.empty((v, samples, 3))
+    for k in range(3):
+        np.subtract(targets[..., k], p[:, k:k + 1], out=d[..., k])
+    # One-sided: only points in front of the emitting (-Z) face receive light, where
+    # -d . axis > 0, which is d . axis < 0 exactly (negation commutes with the rounding).
+    front = np.einsum("vsk,k->vs", d, axis) < 0
     return d, np.ones((v, samples)), weight * front
 
 

@@ -28,21 +28,32 @@ def rotations(count, seed):
 
 def shifted(pattern, shift):
     """pattern (S,2) shifted by shift (V,2) modulo 1 -> (V,S,2)."""
-    return np.mod(pattern[None, :, :] + shift[:, None, :], 1.0)
+    v, s = len(shift), len(pattern)
+    # Both as whole (V, S*2) arrays: numpy adds arrays of one shape several times faster than
+    # it broadcasts over an axis of 2.
+    out = np.tile(np.asarray(pattern, np.float64).reshape(1, 2 * s), (v, 1))
+    out += np.tile(np.asarray(shift, np.float64), (1, s))
+    # x mod 1 for x >= 0, as np.mod gives it (both are exact), at a fraction of its cost.
+    out -= np.floor(out)
+    return out.reshape(v, s, 2)
 
 
 def square_to_disk(uv):
     """Shirley-Chiu concentric map: stratification survives, area is preserved. Unit disk."""
     a = 2.0 * uv[..., 0] - 1.0
     b = 2.0 * uv[..., 1] - 1.0
-    out = np.zeros(uv.shape, np.float64)
+    out = np.empty(uv.shape, np.float64)
     first = np.abs(a) > np.abs(b)
+    # r is the larger of a, b in magnitude, and the angle's ratio is the other over it: one
+    # division per sample instead of both.
+    r = np.where(first, a, b)
     with np.errstate(divide="ignore", invalid="ignore"):
-        r = np.where(first, a, b)
-        phi = np.where(first, (np.pi / 4) * (b / a), (np.pi / 2) - (np.pi / 4) * (a / b))
-    phi = np.where((a == 0) & (b == 0), 0.0, phi)
-    out[..., 0] = r * np.cos(phi)
-    out[..., 1] = r * np.sin(phi)
+        ratio = np.where(first, b, a) / r
+    ratio *= np.pi / 4
+    phi = np.where(first, ratio, (np.pi / 2) - ratio)
+    phi[(a == 0) & (b == 0)] = 0.0
+    np.multiply(r, np.cos(phi), out=out[..., 0])
+    np.multiply(r, np.sin(phi), out=out[..., 1])
     return out
 
 

@@ -91,6 +91,75 @@ def test_area_light_shapes_scale_and_one_side(core, shape, size, size_y, half):
         assert r.max() <= 1 + 1e-9 and r.max() > 0.7
 
 
+def _plain_shifted(pattern, shift):
+    return np.mod(pattern[None, :, :] + shift[:, None, :], 1.0)
+
+
+def _plain_square_to_disk(uv):
+    a, b = 2.0 * uv[..., 0] - 1.0, 2.0 * uv[..., 1] - 1.0
+    first = np.abs(a) > np.abs(b)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        r = np.where(first, a, b)
+        phi = np.where(first, (np.pi / 4) * (b / a), (np.pi / 2) - (np.pi / 4) * (a / b))
+    phi = np.where((a == 0) & (b == 0), 0.0, phi)
+    return np.stack([r * np.cos(phi), r * np.sin(phi)], axis=-1)
+
+
+def _plain_light_rays(light, p, samples, seed, sampling):
+    """light_rays for a sized point light and an area light, as whole (V,S,3) array formulas."""
+    m = np.asarray(light.matrix_world, np.float64)
+    uv = _plain_shifted(sampling.stratified_square(samples, seed), sampling.rotations(len(p), seed))
+    center, axis = m[:3, 3], m[:3, :3] @ np.array([0.0, 0.0, -1.0])
+    if light.type == "POINT":
+        to_center = center - p
+        n = to_center / np.linalg.norm(to_center, axis=1, keepdims=True)
+        helper = np.where(np.abs(n[:, :1]) < 0.9, np.array([[1.0, 0, 0]]), np.array([[0, 1.0, 0]]))
+        t1 = np.cross(n, helper)
+        t1 /= np.linalg.norm(t1, axis=1, keepdims=True)
+        t2 = np.cross(n, t1)
+        disk = _plain_square_to_disk(uv) * light.radius
+        return center + disk[..., :1] * t1[:, None, :] + disk[..., 1:2] * t2[:, None, :] - p[:, None, :], None
+    local = _plain_square_to_disk(uv) * 0.5 if light.shape in ("DISK", "ELLIPSE") else uv - 0.5
+    sy = light.size if light.shape in ("SQUARE", "DISK") else light.size_y
+    v = len(p)
+    pts = np.concatenate([local[..., :1] * light.size, local[..., 1:2] * sy, np.zeros((v, samples, 1)),
+                          np.ones((v, samples, 1))], axis=-1)
+    d = (pts @ m.T)[..., :3] - p[:, None, :]
+    return d, np.einsum("vsk,k->vs", -d, axis) > 0
+
+
+def test_fast_sample_forms_give_the_plain_formulas_values_bit_for_bit(core):
+    """shifted, square_to_disk and light_rays work axis by axis and on whole arrays of one shape
+    for speed; every value must still be the plain formula's, to the bit, so that a bake gives
+    what it gave before (the shifts reach 2 - 2^-52, the disk's centre and diagonals included)."""
+    s = core.sampling
+    rng = np.random.default_rng(8)
+    pattern, shift = rng.random((16, 2)), rng.random((5000, 2))
+    pattern[0] = [0.0, 1.0 - 2.0 ** -53]
+    shift[:3] = [[0.0, 0.0], [1.0 - 2.0 ** -53, 1.0 - 2.0 ** -53], [0.5, 0.25]]
+    got = s.shifted(pattern, shift)
+    assert got.dtype == np.float64 and got.shape == (5000, 16, 2)
+    np.testing.assert_array_equal(got, _plain_shifted(pattern, shift))
+    uv = np.concatenate([rng.random((4000, 2)), [[0.5, 0.5], [0.0, 0.0], [1.0, 1.0], [0.25, 0.75], [0.5, 0.9]]])
+    with np.errstate(invalid="ignore"):
+        np.testing.assert_array_equal(s.square_to_disk(uv[:, None, :]), _plain_square_to_disk(uv[:, None, :]))
+    p = rng.uniform([-3, -3, -3], [3, 3, 8], size=(3000, 3))  # below and above the lights
+    c, z = np.cos(0.4), np.cos(0.7)
+    rot = np.array([[1, 0, 0], [0, c, -np.sin(0.4)], [0, np.sin(0.4), c]]) @ np.array(
+        [[z, -np.sin(0.7), 0], [np.sin(0.7), z, 0], [0, 0, 1]])  # every row mixes the light's x and y
+    lights = [core.lights.LightParams(type="POINT", matrix_world=matrix((1, 2, 5)), radius=0.3),
+              core.lights.LightParams(type="AREA", matrix_world=matrix((0, 1, 4), (1.5, 2, 1), rot), shape="ELLIPSE",
+                                      size=2.0, size_y=0.5),
+              core.lights.LightParams(type="AREA", matrix_world=matrix((-1, 0, 3)), shape="SQUARE", size=1.0)]
+    for light in lights:
+        d, _, w = core.lights.light_rays(light, p, 16, seed=4)
+        want_d, want_front = _plain_light_rays(light, p, 16, 4, s)
+        np.testing.assert_array_equal(d, want_d)
+        if want_front is not None:
+            np.testing.assert_array_equal(w, want_front.astype(np.float64))
+            assert 0 < w.mean() < 1  # both sides of the light are among the receivers
+
+
 def test_scene_lights_skip_hidden_and_shadowless_with_reasons(ext, empty_scene):
     import importlib
     from addon_env import MODULE
