@@ -18,6 +18,10 @@ EPSILON = 1e-4          # world units, for the "epsilon" method
 _INT_SCALE = 256.0      # ULPs per unit normal
 _FLOAT_SCALE = 1.0 / 65536.0
 _ORIGIN = 1.0 / 32.0    # below this magnitude ULPs are too fine: use an absolute step
+# SurfaceRays.count_meeting tests an even sample of this many rays of a larger set: it only
+# sizes a tree, and on a 491k-vertex bake of two lights at 16 samples (15.7M rays) testing every
+# ray took 1.3 s, more than the trace.
+COUNT_SAMPLE = 1 << 16
 
 
 def scene_magnitude(tree, points):
@@ -36,12 +40,14 @@ def offset_along_normal(points, normals, directions, magnitude=1.0):
     n = np.asarray(normals, np.float32)
     side = np.sign(np.einsum("ij,ij->i", n.astype(np.float64), np.asarray(directions, np.float64)))
     side[side == 0] = 1.0
-    n = (n * side[:, None].astype(np.float32)).astype(np.float32)
+    # Per coordinate, as whole (N, 3) arrays: numpy broadcasts over an axis of 3 several times
+    # slower than it works on arrays of one shape.
+    n = n * np.repeat(side.astype(np.float32), 3).reshape(-1, 3)
     of_i = (_INT_SCALE * n).astype(np.int32)
     bits = p.view(np.int32)
     moved = (bits + np.where(p < 0, -of_i, of_i)).view(np.float32)
     near_zero = np.abs(p) < np.float32(_ORIGIN * magnitude)
-    return np.where(near_zero, p + np.float32(_FLOAT_SCALE * magnitude) * n, moved).astype(np.float32)
+    return np.where(near_zero, p + np.float32(_FLOAT_SCALE * magnitude) * n, moved)
 
 
 class SurfaceRays:
@@ -65,24 +71,30 @@ class SurfaceRays:
         # 0 <= tmin <= tmax: the segment lies between o and its far end, computed in float32
         # (one pass over the rays) and then widened by more than that arithmetic's rounding:
         # at most 3 ulps of the axis's largest magnitude, against 2^-20 of it here.
-        far = self.o + t1[:, None] * self.d
+        # One tmax for all (a bake's segments end at t = 1): a scalar, which numpy multiplies
+        # several times faster than a column broadcast over an axis of 3.
+        t = t1[0] if t1.min() == t1.max() else np.repeat(t1, 3).reshape(-1, 3)
+        far = self.o + t * self.d
         # Per column: numpy reduces a strided column about 9x faster than it reduces axis 0.
         lo = np.array([min(self.o[:, k].min(), far[:, k].min()) for k in range(3)], np.float64)
         hi = np.array([max(self.o[:, k].max(), far[:, k].max()) for k in range(3)], np.float64)
         pad = np.maximum(np.abs(lo), np.abs(hi)) * 2.0 ** -20
         return lo - pad, hi + pad
 
-    def count_meeting(self, lo, hi):
+    def count_meeting(self, lo, hi, sample=COUNT_SAMPLE):
         """How many segments meet the box (lo, hi) (slab test in float32: an estimate, for
-        sizing a tree by the rays that will enter it)."""
-        n = len(self.o)
-        if n == 0:
+        sizing a tree by the rays that will enter it). Of more than `sample` rays, an even
+        sample of about that many is tested and the count scaled to all (None: every ray)."""
+        total = len(self.o)
+        if total == 0:
             return 0
-        near = np.broadcast_to(np.asarray(self.tmin, np.float32), (n,)).copy()
-        far = np.broadcast_to(np.asarray(self.tmax, np.float32), (n,)).copy()
+        step = 1 if sample is None or total <= sample else -(-total // sample)
+        n = len(range(0, total, step))
+        near = np.broadcast_to(np.asarray(self.tmin, np.float32), (total,))[::step].copy()
+        far = np.broadcast_to(np.asarray(self.tmax, np.float32), (total,))[::step].copy()
         with np.errstate(divide="ignore", invalid="ignore"):
             for k in range(3):
-                o, d = self.o[:, k], self.d[:, k]
+                o, d = self.o[::step, k], self.d[::step, k]
                 a = (np.float32(lo[k]) - o) / d
                 b = (np.float32(hi[k]) - o) / d
                 # Parallel to the slab: inside it for every t (-inf, inf), or for none (inf, inf).
@@ -92,7 +104,8 @@ class SurfaceRays:
                 b = np.where(parallel, np.inf, b)
                 np.maximum(near, np.minimum(a, b), out=near)
                 np.minimum(far, np.maximum(a, b), out=far)
-        return int(np.count_nonzero(near <= far))
+        met = int(np.count_nonzero(near <= far))
+        return met if step == 1 else int(round(met * total / n))
 
 
 def prepare_from_surface(points, normals, targets_or_dirs, is_segment, tmax, method, magnitude):

@@ -1,6 +1,8 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """Per-vertex light and camera visibility over a built tree (pure numpy, no bpy)."""
+import os
 import time
+from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
@@ -9,6 +11,9 @@ from .lights import distinct_samples, light_rays
 from .offset import occluded_prepared, prepare_from_surface, scene_magnitude
 
 MAX_RAYS_PER_BATCH = 1 << 20  # bounds memory: ~200 MB of float64 temporaries per batch
+# Threads that make a light plan's batches: two made its rays 1.2x as fast on a 2-core machine
+# (numpy holds the GIL between its loops); each holds a batch's temporaries, so few.
+PLAN_THREADS = min(2, os.cpu_count() or 1)
 
 
 class Tracker:
@@ -92,29 +97,44 @@ def plan_light_rays(points, normals, lights, samples, seed=0, method="normal", m
     v = len(p)
     plan = LightPlan(v, len(lights), samples)
     step = max(1, MAX_RAYS_PER_BATCH // samples)
-    for index, light in enumerate(lights):
-        traced = distinct_samples(light, samples)  # identical samples are traced once
-        for start in range(0, v, step):
-            sl = slice(start, min(v, start + step))
-            n = sl.stop - sl.start
-            plan.skipped += n * (samples - traced)
-            d, tmax, w = light_rays(light, p[sl], traced, seed=seed + 7919 * index)
-            segment = light.type != "SUN"
-            # One traced sample (a light without size) needs no copies of the points.
-            rp = p[sl] if traced == 1 else np.repeat(p[sl], traced, axis=0)
-            rn = nrm[sl] if traced == 1 else np.repeat(nrm[sl], traced, axis=0)
-            flat_d = d.reshape(-1, 3)
-            goal = rp + flat_d if segment else flat_d
-            flat_tmax = tmax.reshape(-1)
-            # Rays of weight 0 cannot add light; skip their traversal entirely.
-            live = w.reshape(-1) > 0
-            dead = int(np.count_nonzero(~live))
-            plan.skipped += dead
-            if dead:
-                rp, rn, goal, flat_tmax = rp[live], rn[live], goal[live], flat_tmax[live]
-            rays = prepare_from_surface(rp, rn, goal, segment, flat_tmax, method, magnitude)
-            plan.batches.append((sl, traced, w.reshape(-1), live, rays))
+    jobs = [(index, light, slice(start, min(v, start + step)))
+            for index, light in enumerate(lights) for start in range(0, v, step)]
+
+    def batch(job):
+        index, light, sl = job
+        return _light_batch(light, p[sl], nrm[sl], samples, seed + 7919 * index, method, magnitude) + (sl,)
+
+    # numpy lets go of the GIL inside its loops, so batches made on several threads overlap.
+    # In the plan's order whatever the threads: the same rays as one thread makes.
+    with ThreadPoolExecutor(max_workers=PLAN_THREADS) as pool:
+        for traced, w, live, rays, skipped, sl in pool.map(batch, jobs):
+            plan.skipped += skipped
+            plan.batches.append((sl, traced, w, live, rays))
     return plan
+
+
+def _light_batch(light, p, nrm, samples, seed, method, magnitude):
+    """One light's rays from the receivers p (normals nrm): (traced samples per receiver,
+    weights, live mask, SurfaceRays of the live ones, samples skipped)."""
+    n = len(p)
+    traced = distinct_samples(light, samples)  # identical samples are traced once
+    skipped = n * (samples - traced)
+    d, tmax, w = light_rays(light, p, traced, seed=seed)
+    segment = light.type != "SUN"
+    # One traced sample (a light without size) needs no copies of the points.
+    rp = p if traced == 1 else np.repeat(p, traced, axis=0)
+    rn = nrm if traced == 1 else np.repeat(nrm, traced, axis=0)
+    flat_d = d.reshape(-1, 3)
+    goal = rp + flat_d if segment else flat_d
+    flat_tmax = tmax.reshape(-1)
+    # Rays of weight 0 cannot add light; skip their traversal entirely.
+    live = w.reshape(-1) > 0
+    dead = int(np.count_nonzero(~live))
+    skipped += dead
+    if dead:
+        rp, rn, goal, flat_tmax = rp[live], rn[live], goal[live], flat_tmax[live]
+    rays = prepare_from_surface(rp, rn, goal, segment, flat_tmax, method, magnitude)
+    return traced, w.reshape(-1), live, rays, skipped
 
 
 def trace_light_plan(tree, plan, receiver_ids=None, triangles=None, tracker=None, **query):

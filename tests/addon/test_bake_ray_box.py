@@ -70,3 +70,45 @@ def test_count_meeting_a_box_agrees_with_sampling_each_segment(offset):
     counted = rays.count_meeting(lo, hi)
     assert 0 < inside.sum() <= counted <= inside.sum() + 5  # sampling can miss a grazing corner
     assert rays.count_meeting(lo + 10, hi + 10) == 0
+
+
+def test_count_meeting_of_many_rays_scales_an_even_sample(offset):
+    """Above COUNT_SAMPLE rays count_meeting tests an even sample and scales its count (it only
+    sizes a tree): within 2 % of every ray's count here, and every ray counted below it."""
+    rng = np.random.default_rng(6)
+    n = 4 * offset.COUNT_SAMPLE + 123
+    points = rng.uniform(-2, 2, size=(n, 3))
+    normals = np.tile([0.0, 0.0, 1.0], (n, 1))
+    rays = offset.prepare_from_surface(points, normals, points + rng.normal(size=(n, 3)), True, 1.0, "normal", 2.0)
+    lo, hi = np.array([-0.5, -0.7, -0.3]), np.array([0.6, 0.4, 0.9])
+    every = rays.count_meeting(lo, hi, sample=None)
+    assert 0.05 * n < every < 0.5 * n
+    assert abs(rays.count_meeting(lo, hi) - every) <= 0.02 * every
+    few = offset.SurfaceRays(rays.method, rays.o[:offset.COUNT_SAMPLE], rays.d[:offset.COUNT_SAMPLE], rays.tmin,
+                             rays.tmax[:offset.COUNT_SAMPLE])
+    assert few.count_meeting(lo, hi) == few.count_meeting(lo, hi, sample=None)
+    assert rays.count_meeting(lo + 10, hi + 10) == 0
+
+
+def test_a_light_plan_is_the_same_on_one_thread_and_on_several(ext, monkeypatch):
+    """plan_light_rays makes its batches on PLAN_THREADS threads; the plan must not depend on it."""
+    vis = importlib.import_module(MODULE + ".addon.core.visibility")
+    lights_mod = importlib.import_module(MODULE + ".addon.core.lights")
+    m = np.eye(4)
+    m[:3, 3] = (0.5, 0.2, 4.0)
+    lights = [lights_mod.LightParams(type="AREA", matrix_world=tuple(map(tuple, m)), size=1.0),
+              lights_mod.LightParams(type="POINT", matrix_world=tuple(map(tuple, m)), radius=0.2)]
+    rng = np.random.default_rng(9)
+    points = rng.uniform([-3, -3, -3], [3, 3, 6], size=(20000, 3))  # some behind the area light
+    normals = np.tile([0.0, 0.0, 1.0], (20000, 1))
+    monkeypatch.setattr(vis, "MAX_RAYS_PER_BATCH", 1 << 16)  # several batches per light
+    plans = []
+    for threads in (1, 3):
+        monkeypatch.setattr(vis, "PLAN_THREADS", threads)
+        plans.append(vis.plan_light_rays(points, normals, lights, 16, seed=2, magnitude=3.0))
+    one, several = plans
+    assert len(one.batches) == len(several.batches) > 4 and one.skipped == several.skipped > 0
+    for a, b in zip(one.batches, several.batches):
+        assert a[0] == b[0] and a[1] == b[1]
+        for x, y in zip(a[2:4] + (a[4].o, a[4].d, a[4].tmax), b[2:4] + (b[4].o, b[4].d, b[4].tmax)):
+            np.testing.assert_array_equal(x, y)
