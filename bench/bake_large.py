@@ -8,10 +8,11 @@ bench.bake times a 100k-vertex bake against Cycles; this one is for the add-on's
 mesh large enough that its Python side (the rays, their offsets, the export) shows beside the
 trace. It runs in its own process (Blender reads the profile location once, at start-up).
 
-    python -m bench.bake_large [--subdivisions 700] [--repeats 3] [--profile] [--zip dist/...zip]
+    python -m bench.bake_large [--subdivisions 700] [--samples 16] [--repeats 3] [--profile] [--zip dist/...zip]
 """
 import argparse
 import cProfile
+import functools
 import glob
 import os
 import pstats
@@ -44,6 +45,7 @@ def make_scene(subdivisions):
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--subdivisions", type=int, default=700)
+    ap.add_argument("--samples", type=int, default=16, help="samples per light of the light bake")
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--profile", action="store_true", help="cProfile one run of each operator")
     ap.add_argument("--zip", default=None)
@@ -59,8 +61,8 @@ def main():
         raise SystemExit(f"installing {zips[-1]} failed: {result}")
     grid = make_scene(args.subdivisions)
     print(f"bpy {bpy.app.version_string}, {len(grid.data.vertices)} receiver vertices, {os.cpu_count()} cores")
-    for name, op in (("light", bpy.ops.sightline.bake_light_visibility),
-                     ("camera", bpy.ops.sightline.bake_camera_visibility)):
+    light = functools.partial(bpy.ops.sightline.bake_light_visibility, samples=args.samples)
+    for name, op in (("light", light), ("camera", bpy.ops.sightline.bake_camera_visibility)):
         seconds = []
         for _ in range(args.repeats):
             start = time.perf_counter()

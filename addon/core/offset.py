@@ -18,9 +18,10 @@ EPSILON = 1e-4          # world units, for the "epsilon" method
 _INT_SCALE = 256.0      # ULPs per unit normal
 _FLOAT_SCALE = 1.0 / 65536.0
 _ORIGIN = 1.0 / 32.0    # below this magnitude ULPs are too fine: use an absolute step
-# SurfaceRays.count_meeting tests an even sample of this many rays of a larger set: it only
-# sizes a tree, and on a 491k-vertex bake of two lights at 16 samples (15.7M rays) testing every
-# ray took 1.3 s, more than the trace.
+# A bake counts the rays that meet the scene's box (SurfaceRays.count_meeting) on an even
+# sample of this many rays per batch (SurfaceRays.sample): the count only sizes a tree, and on
+# a 491k-vertex bake of two lights at 16 samples (15.7M rays) testing every ray took 1.3 s,
+# more than the trace.
 COUNT_SAMPLE = 1 << 16
 
 
@@ -56,6 +57,7 @@ class SurfaceRays:
 
     def __init__(self, method, o, d, tmin, tmax):
         self.method, self.o, self.d, self.tmin, self.tmax = method, o, d, tmin, tmax
+        self.stands_for = len(o)  # the rays count_meeting counts for (sample())
 
     def __len__(self):
         return len(self.o)
@@ -81,20 +83,30 @@ class SurfaceRays:
         pad = np.maximum(np.abs(lo), np.abs(hi)) * 2.0 ** -20
         return lo - pad, hi + pad
 
-    def count_meeting(self, lo, hi, sample=COUNT_SAMPLE):
-        """How many segments meet the box (lo, hi) (slab test in float32: an estimate, for
-        sizing a tree by the rays that will enter it). Of more than `sample` rays, an even
-        sample of about that many is tested and the count scaled to all (None: every ray)."""
+    def sample(self, size=COUNT_SAMPLE):
+        """An even sample of at most about `size` of these rays, which stands for all of them
+        in count_meeting (itself where there are no more)."""
         total = len(self.o)
-        if total == 0:
+        if total <= size:
+            return self
+        step = -(-total // size)
+        pick = lambda a: np.ascontiguousarray(a[::step]) if np.ndim(a) else a  # noqa: E731
+        out = SurfaceRays(self.method, pick(self.o), pick(self.d), pick(self.tmin), pick(self.tmax))
+        out.stands_for = self.stands_for
+        return out
+
+    def count_meeting(self, lo, hi):
+        """How many segments meet the box (lo, hi) (slab test in float32: an estimate, for
+        sizing a tree by the rays that will enter it). A sample's count is scaled to the rays
+        it stands for."""
+        n = len(self.o)
+        if n == 0:
             return 0
-        step = 1 if sample is None or total <= sample else -(-total // sample)
-        n = len(range(0, total, step))
-        near = np.broadcast_to(np.asarray(self.tmin, np.float32), (total,))[::step].copy()
-        far = np.broadcast_to(np.asarray(self.tmax, np.float32), (total,))[::step].copy()
+        near = np.broadcast_to(np.asarray(self.tmin, np.float32), (n,)).copy()
+        far = np.broadcast_to(np.asarray(self.tmax, np.float32), (n,)).copy()
         with np.errstate(divide="ignore", invalid="ignore"):
             for k in range(3):
-                o, d = self.o[::step, k], self.d[::step, k]
+                o, d = self.o[:, k], self.d[:, k]
                 a = (np.float32(lo[k]) - o) / d
                 b = (np.float32(hi[k]) - o) / d
                 # Parallel to the slab: inside it for every t (-inf, inf), or for none (inf, inf).
@@ -105,7 +117,7 @@ class SurfaceRays:
                 np.maximum(near, np.minimum(a, b), out=near)
                 np.minimum(far, np.maximum(a, b), out=far)
         met = int(np.count_nonzero(near <= far))
-        return met if step == 1 else int(round(met * total / n))
+        return met if self.stands_for == n else int(round(met * self.stands_for / n))
 
 
 def prepare_from_surface(points, normals, targets_or_dirs, is_segment, tmax, method, magnitude):

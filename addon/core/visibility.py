@@ -14,6 +14,13 @@ MAX_RAYS_PER_BATCH = 1 << 20  # bounds memory: ~200 MB of float64 temporaries pe
 # Threads that make a light plan's batches: two made its rays 1.2x as fast on a 2-core machine
 # (numpy holds the GIL between its loops); each holds a batch's temporaries, so few.
 PLAN_THREADS = min(2, os.cpu_count() or 1)
+# A light plan keeps the rays of at most this many samples (37 bytes each, 1.2 GB); a larger
+# bake makes the rest again as it traces them, so that its memory stops growing with the
+# samples and the mesh (1M vertices, 3 lights and 256 samples would hold 28 GB) at the cost of
+# making those rays twice. A 491k-vertex bake of two lights at 64 samples (63M rays, `python
+# -m bench.bake_large --samples 64`) peaked at 3.6 GB in 18 s holding every ray, at 2.6 GB in
+# 24 s with this budget (1.9 GB in 28 s with half of it).
+KEEP_RAYS = 1 << 25
 
 
 class Tracker:
@@ -57,30 +64,54 @@ def light_ray_count(vertex_count, lights, samples):
 
 
 class LightPlan:
-    """The shadow rays of a light bake, made before any tree: per batch, the receivers it
-    covers, how many samples are traced, their weights and the prepared rays of weight > 0."""
+    """The shadow rays of a light bake, made before any tree: one _LightBatch per light and
+    slice of the receivers. A batch keeps its rays while the plan holds fewer than KEEP_RAYS;
+    the others are made again as they are traced (trace_light_plan)."""
 
-    def __init__(self, vertex_count, light_count, samples):
+    def __init__(self, vertex_count, light_count, samples, make):
         self.vertex_count, self.light_count, self.samples = vertex_count, light_count, samples
-        self.batches = []   # (slice, traced, weights (n*traced), live mask, SurfaceRays)
+        self.make = make    # _LightBatch.job -> (traced, weights, live mask, SurfaceRays, skipped)
+        self.batches = []   # _LightBatch, in the receivers' and lights' order
         self.skipped = 0    # identical and weight-0 samples: done without a ray, for progress
 
     def box(self):
         """(lo, hi) holding every segment of the bake, or None (a sun's rays are unbounded)."""
-        return _box_of([b[4] for b in self.batches])
+        return _union([b.box for b in self.batches if b.ray_count])
 
     def rays_meeting(self, lo, hi):
         """How many of the plan's rays meet the box (lo, hi): the rays a tree over it is for."""
-        return sum(b[4].count_meeting(lo, hi) for b in self.batches)
+        return sum(b.sample.count_meeting(lo, hi) for b in self.batches)
+
+    def rays(self, batch):
+        """A batch's (weights, live mask, SurfaceRays): kept, or made again (the same rays)."""
+        if batch.kept is not None:
+            return batch.kept
+        _, w, live, rays, _ = self.make(batch.job)
+        return w, live, rays
+
+
+class _LightBatch:
+    """One light's rays from one slice of the receivers: what a plan keeps of them."""
+
+    def __init__(self, job, traced, w, live, rays, skipped, keep):
+        self.job, self.sl, self.traced, self.skipped = job, job[2], traced, skipped
+        self.ray_count = len(rays)
+        self.box = rays.box() if len(rays) else None
+        self.sample = rays.sample()  # for rays_meeting
+        self.kept = (w, live, rays) if keep else None
+
+
+def _union(boxes):
+    """(lo, hi) holding every box, or None when there is none or one is None (unbounded)."""
+    if not boxes or any(b is None for b in boxes):
+        return None
+    return np.min([b[0] for b in boxes], axis=0), np.max([b[1] for b in boxes], axis=0)
 
 
 def _box_of(ray_sets):
     """(lo, hi) holding every segment of the SurfaceRays in `ray_sets`, or None when there is
     none or one is unbounded."""
-    boxes = [rays.box() for rays in ray_sets if len(rays)]
-    if not boxes or any(b is None for b in boxes):
-        return None
-    return np.min([b[0] for b in boxes], axis=0), np.max([b[1] for b in boxes], axis=0)
+    return _union([rays.box() for rays in ray_sets if len(rays)])
 
 
 def plan_light_rays(points, normals, lights, samples, seed=0, method="normal", magnitude=1.0):
@@ -95,21 +126,31 @@ def plan_light_rays(points, normals, lights, samples, seed=0, method="normal", m
     p = np.asarray(points, np.float64)
     nrm = np.asarray(normals, np.float64)
     v = len(p)
-    plan = LightPlan(v, len(lights), samples)
     step = max(1, MAX_RAYS_PER_BATCH // samples)
     jobs = [(index, light, slice(start, min(v, start + step)))
             for index, light in enumerate(lights) for start in range(0, v, step)]
 
-    def batch(job):
+    def make(job):
         index, light, sl = job
-        return _light_batch(light, p[sl], nrm[sl], samples, seed + 7919 * index, method, magnitude) + (sl,)
+        return _light_batch(light, p[sl], nrm[sl], samples, seed + 7919 * index, method, magnitude)
+
+    plan = LightPlan(v, len(lights), samples, make)
+    # Which batches keep their rays: the first ones, up to KEEP_RAYS rays at most.
+    keep, held = [], 0
+    for _, light, sl in jobs:
+        held += (sl.stop - sl.start) * distinct_samples(light, samples)
+        keep.append(held <= KEEP_RAYS)
+
+    def batch(job, kept):
+        traced, w, live, rays, skipped = make(job)
+        return _LightBatch(job, traced, w, live, rays, skipped, kept)
 
     # numpy lets go of the GIL inside its loops, so batches made on several threads overlap.
     # In the plan's order whatever the threads: the same rays as one thread makes.
     with ThreadPoolExecutor(max_workers=PLAN_THREADS) as pool:
-        for traced, w, live, rays, skipped, sl in pool.map(batch, jobs):
-            plan.skipped += skipped
-            plan.batches.append((sl, traced, w, live, rays))
+        for made in pool.map(batch, jobs, keep):
+            plan.skipped += made.skipped
+            plan.batches.append(made)
     return plan
 
 
@@ -144,7 +185,9 @@ def trace_light_plan(tree, plan, receiver_ids=None, triangles=None, tracker=None
     tracker.base += plan.skipped  # they count as done for progress
     total = np.zeros(plan.vertex_count)
     ids = None if receiver_ids is None else np.asarray(receiver_ids, np.int64)
-    for sl, traced, w, live, rays in plan.batches:
+    for batch in plan.batches:
+        sl, traced = batch.sl, batch.traced
+        w, live, rays = plan.rays(batch)
         n = sl.stop - sl.start
         free = np.zeros(n * traced, bool)
         if live.any():
@@ -169,7 +212,7 @@ class CameraPlan:
         return _box_of([b[1] for b in self.batches])
 
     def rays_meeting(self, lo, hi):
-        return sum(b[1].count_meeting(lo, hi) for b in self.batches)
+        return sum(b[1].sample().count_meeting(lo, hi) for b in self.batches)
 
 
 def plan_camera_rays(points, normals, params, matrix_world, method="normal", magnitude=1.0):

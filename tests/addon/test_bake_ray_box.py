@@ -73,42 +73,79 @@ def test_count_meeting_a_box_agrees_with_sampling_each_segment(offset):
 
 
 def test_count_meeting_of_many_rays_scales_an_even_sample(offset):
-    """Above COUNT_SAMPLE rays count_meeting tests an even sample and scales its count (it only
-    sizes a tree): within 2 % of every ray's count here, and every ray counted below it."""
+    """A bake counts the rays that meet the scene's box on sample(), an even sample of at most
+    COUNT_SAMPLE rays that stands for all (it only sizes a tree): within 2 % of every ray's
+    count here, and every ray where there are no more."""
     rng = np.random.default_rng(6)
     n = 4 * offset.COUNT_SAMPLE + 123
     points = rng.uniform(-2, 2, size=(n, 3))
     normals = np.tile([0.0, 0.0, 1.0], (n, 1))
     rays = offset.prepare_from_surface(points, normals, points + rng.normal(size=(n, 3)), True, 1.0, "normal", 2.0)
     lo, hi = np.array([-0.5, -0.7, -0.3]), np.array([0.6, 0.4, 0.9])
-    every = rays.count_meeting(lo, hi, sample=None)
+    every = rays.count_meeting(lo, hi)
     assert 0.05 * n < every < 0.5 * n
-    assert abs(rays.count_meeting(lo, hi) - every) <= 0.02 * every
+    sample = rays.sample()
+    assert len(sample) <= offset.COUNT_SAMPLE and sample.stands_for == n
+    assert abs(sample.count_meeting(lo, hi) - every) <= 0.02 * every
     few = offset.SurfaceRays(rays.method, rays.o[:offset.COUNT_SAMPLE], rays.d[:offset.COUNT_SAMPLE], rays.tmin,
                              rays.tmax[:offset.COUNT_SAMPLE])
-    assert few.count_meeting(lo, hi) == few.count_meeting(lo, hi, sample=None)
-    assert rays.count_meeting(lo + 10, hi + 10) == 0
+    assert few.sample() is few
+    assert sample.count_meeting(lo + 10, hi + 10) == 0
 
 
-def test_a_light_plan_is_the_same_on_one_thread_and_on_several(ext, monkeypatch):
-    """plan_light_rays makes its batches on PLAN_THREADS threads; the plan must not depend on it."""
-    vis = importlib.import_module(MODULE + ".addon.core.visibility")
-    lights_mod = importlib.import_module(MODULE + ".addon.core.lights")
+def _two_lights(core):
     m = np.eye(4)
     m[:3, 3] = (0.5, 0.2, 4.0)
-    lights = [lights_mod.LightParams(type="AREA", matrix_world=tuple(map(tuple, m)), size=1.0),
-              lights_mod.LightParams(type="POINT", matrix_world=tuple(map(tuple, m)), radius=0.2)]
+    return [core.lights.LightParams(type="AREA", matrix_world=tuple(map(tuple, m)), size=1.0),
+            core.lights.LightParams(type="POINT", matrix_world=tuple(map(tuple, m)), radius=0.2)]
+
+
+def _receivers(count):
     rng = np.random.default_rng(9)
-    points = rng.uniform([-3, -3, -3], [3, 3, 6], size=(20000, 3))  # some behind the area light
-    normals = np.tile([0.0, 0.0, 1.0], (20000, 1))
+    points = rng.uniform([-3, -3, -3], [3, 3, 6], size=(count, 3))  # some behind the area light
+    return points, np.tile([0.0, 0.0, 1.0], (count, 1))
+
+
+def test_a_light_plan_is_the_same_on_one_thread_and_on_several(core, monkeypatch):
+    """plan_light_rays makes its batches on PLAN_THREADS threads; the plan must not depend on it."""
+    vis = core.visibility
+    points, normals = _receivers(20000)
     monkeypatch.setattr(vis, "MAX_RAYS_PER_BATCH", 1 << 16)  # several batches per light
     plans = []
     for threads in (1, 3):
         monkeypatch.setattr(vis, "PLAN_THREADS", threads)
-        plans.append(vis.plan_light_rays(points, normals, lights, 16, seed=2, magnitude=3.0))
+        plans.append(vis.plan_light_rays(points, normals, _two_lights(core), 16, seed=2, magnitude=3.0))
     one, several = plans
     assert len(one.batches) == len(several.batches) > 4 and one.skipped == several.skipped > 0
     for a, b in zip(one.batches, several.batches):
-        assert a[0] == b[0] and a[1] == b[1]
-        for x, y in zip(a[2:4] + (a[4].o, a[4].d, a[4].tmax), b[2:4] + (b[4].o, b[4].d, b[4].tmax)):
+        assert (a.sl, a.traced) == (b.sl, b.traced)
+        (wa, la, ra), (wb, lb, rb) = one.rays(a), several.rays(b)
+        for x, y in ((wa, wb), (la, lb), (ra.o, rb.o), (ra.d, rb.d), (ra.tmax, rb.tmax)):
             np.testing.assert_array_equal(x, y)
+
+
+def test_a_light_plan_over_its_memory_budget_makes_its_rays_again_and_bakes_the_same(core, monkeypatch):
+    """A plan keeps the rays of its first batches up to KEEP_RAYS and makes the others again
+    when it traces them: the same box, ray count and visibility as a plan that keeps them all."""
+    vis = core.visibility
+    sk = importlib.import_module(MODULE + ".sightline_kd")
+    points, normals = _receivers(12000)
+    # An occluder over part of the receivers: a square at z = 2.
+    tree = sk.KDTree(np.array([[-1, -1, 2], [1, -1, 2], [1, 1, 2], [-1, 1, 2]], np.float32),
+                     np.array([[0, 1, 2], [0, 2, 3]], np.int32))
+    monkeypatch.setattr(vis, "MAX_RAYS_PER_BATCH", 1 << 14)
+    lo, hi = np.array([-1.0, -1, 1.9]), np.array([1.0, 1, 2.1])
+    results = []
+    for budget in (1 << 30, 3 << 14):
+        monkeypatch.setattr(vis, "KEEP_RAYS", budget)
+        plan = vis.plan_light_rays(points, normals, _two_lights(core), 16, seed=1, magnitude=6.0)
+        held = sum(len(b.kept[2]) for b in plan.batches if b.kept is not None)
+        results.append((plan, held, vis.trace_light_plan(tree, plan)))
+    (every, held_all, lit_all), (bounded, held, lit) = results
+    assert len(bounded.batches) > 8 and held <= 3 << 14 < held_all
+    assert sum(b.kept is None for b in bounded.batches) > 4
+    np.testing.assert_array_equal(bounded.box()[0], every.box()[0])
+    np.testing.assert_array_equal(bounded.box()[1], every.box()[1])
+    assert bounded.rays_meeting(lo, hi) == every.rays_meeting(lo, hi) > 0
+    np.testing.assert_array_equal(lit, lit_all)
+    assert lit.min() == 0 and lit.max() == 1 and np.any((lit > 0) & (lit < 1))  # shadows, light, penumbrae
