@@ -132,7 +132,7 @@ def plan_light_rays(points, normals, lights, samples, seed=0, method="normal", m
 
     def make(job):
         index, light, sl = job
-        return _light_batch(light, p[sl], nrm[sl], samples, seed + 7919 * index, method, magnitude)
+        return light_batch(light, p[sl], nrm[sl], samples, seed + 7919 * index, method, magnitude)
 
     plan = LightPlan(v, len(lights), samples, make)
     # Which batches keep their rays: the first ones, up to KEEP_RAYS rays at most.
@@ -154,7 +154,7 @@ def plan_light_rays(points, normals, lights, samples, seed=0, method="normal", m
     return plan
 
 
-def _light_batch(light, p, nrm, samples, seed, method, magnitude):
+def light_batch(light, p, nrm, samples, seed, method, magnitude):
     """One light's rays from the receivers p (normals nrm): (traced samples per receiver,
     weights, live mask, SurfaceRays of the live ones, samples skipped)."""
     n = len(p)

@@ -10,8 +10,8 @@ from bpy.props import EnumProperty, IntProperty, StringProperty
 from .. import engine
 from ..core import camera as cam
 from ..core import compare
-from ..core.lights import light_rays
-from ..core.offset import magnitude_of, offset_along_normal
+from ..core import visibility
+from ..core.offset import magnitude_of
 from ..export import camera_params, export_scene
 from ..properties import ALGORITHM_ITEMS
 from ..scene_lights import shadow_lights
@@ -22,7 +22,7 @@ MAX_RECEIVERS = 200_000
 
 def shadow_batch(geometry, lights, samples, seed=0, max_receivers=MAX_RECEIVERS):
     """Shadow rays from the scene's own vertices (every k-th past max_receivers) to each light,
-    with origins already offset so that both engines start at t = 0."""
+    with origins already offset so that both engines start at t = 0: (origins, directions, tmax)."""
     if not lights or not len(geometry.vertices):
         return None
     normals = compare.vertex_normals(geometry.vertices, geometry.triangles)
@@ -33,25 +33,12 @@ def shadow_batch(geometry, lights, samples, seed=0, max_receivers=MAX_RECEIVERS)
     p = geometry.vertices[idx].astype(np.float64)
     n = normals[idx]
     magnitude = magnitude_of(geometry.vertices)
-    origins, dirs, far = [], [], []
-    for k, light in enumerate(lights):
-        d, tmax, w = light_rays(light, p, samples, seed=seed + 7919 * k)
-        live = w.reshape(-1) > 0
-        rp = np.repeat(p, samples, axis=0)[live]
-        rn = np.repeat(n, samples, axis=0)[live]
-        fd = d.reshape(-1, 3)[live]
-        if light.type == "SUN":
-            o = offset_along_normal(rp, rn, fd, magnitude)
-            dd = fd
-        else:
-            target = rp + fd
-            o = offset_along_normal(rp, rn, fd, magnitude)
-            dd = target - o
-        origins.append(o)
-        dirs.append(dd)
-        far.append(tmax.reshape(-1)[live])
-    return (np.concatenate(origins).astype(np.float32), np.concatenate(dirs).astype(np.float32),
-            np.concatenate(far).astype(np.float32))
+    # The light bake's own rays from these receivers ("normal" offset, so both engines start
+    # at t = 0): the rays compared are the rays a bake traces.
+    batches = [visibility.light_batch(light, p, n, samples, seed + 7919 * k, "normal", magnitude)[3]
+               for k, light in enumerate(lights)]
+    return (np.concatenate([r.o for r in batches]), np.concatenate([r.d for r in batches]),
+            np.concatenate([np.broadcast_to(r.tmax, (len(r),)) for r in batches]).astype(np.float32))
 
 
 class CompareJob(Job):

@@ -149,3 +149,25 @@ def test_a_light_plan_over_its_memory_budget_makes_its_rays_again_and_bakes_the_
     assert bounded.rays_meeting(lo, hi) == every.rays_meeting(lo, hi) > 0
     np.testing.assert_array_equal(lit, lit_all)
     assert lit.min() == 0 and lit.max() == 1 and np.any((lit > 0) & (lit < 1))  # shadows, light, penumbrae
+
+
+def test_the_compare_mode_traces_the_light_bakes_own_rays(core):
+    """sightline.compare_with_embree's shadow rays (shadow_batch) are the rays a light bake of the
+    same receivers traces, so its agreement figures speak for the bake."""
+    import types
+    compare_op = importlib.import_module(MODULE + ".addon.operators.compare")
+    rng = np.random.default_rng(3)
+    vertices = rng.uniform(-2, 2, size=(600, 3)).astype(np.float32)
+    triangles = rng.integers(0, 600, size=(400, 3)).astype(np.int32)
+    geometry = types.SimpleNamespace(vertices=vertices, triangles=triangles)
+    lights = _two_lights(core)
+    o, d, tmax = compare_op.shadow_batch(geometry, lights, 4, seed=5)
+    normals = core.compare.vertex_normals(vertices, triangles)
+    used = np.linalg.norm(normals, axis=1) > 0
+    plan = core.visibility.plan_light_rays(vertices[used].astype(np.float64), normals[used], lights, 4, seed=5,
+                                           magnitude=core.offset.magnitude_of(vertices))
+    made = [plan.rays(b)[2] for b in plan.batches]
+    assert len(o) == sum(len(r) for r in made) > 0
+    np.testing.assert_array_equal(o, np.concatenate([r.o for r in made]))
+    np.testing.assert_array_equal(d, np.concatenate([r.d for r in made]))
+    np.testing.assert_array_equal(tmax, np.concatenate([r.tmax for r in made]))
