@@ -18,13 +18,19 @@ from ..scene_lights import shadow_lights
 from .common import Job, JobOperator, UserError, not_running, option, record_summary
 
 MAX_RECEIVERS = 200_000
+# At most this many shadow rays (samples x lights per receiver): both engines trace them, five
+# times each by default, and they are held at once (28 bytes each). Without it 200k receivers
+# at the 1,024 samples the operator allows, for two lights, would be 410M rays and 11 GB.
+MAX_SHADOW_RAYS = 1 << 22
 
 
 def shadow_batch(geometry, lights, samples, seed=0, max_receivers=MAX_RECEIVERS):
-    """Shadow rays from the scene's own vertices (every k-th past max_receivers) to each light,
-    with origins already offset so that both engines start at t = 0: (origins, directions, tmax)."""
+    """Shadow rays from the scene's own vertices (every k-th past max_receivers, or past what
+    MAX_SHADOW_RAYS allows at these samples and lights) to each light, with origins already
+    offset so that both engines start at t = 0: (origins, directions, tmax)."""
     if not lights or not len(geometry.vertices):
         return None
+    max_receivers = max(1, min(max_receivers, MAX_SHADOW_RAYS // (samples * len(lights))))
     normals = compare.vertex_normals(geometry.vertices, geometry.triangles)
     used = np.linalg.norm(normals, axis=1) > 0
     idx = np.nonzero(used)[0]

@@ -171,3 +171,17 @@ def test_the_compare_mode_traces_the_light_bakes_own_rays(core):
     np.testing.assert_array_equal(o, np.concatenate([r.o for r in made]))
     np.testing.assert_array_equal(d, np.concatenate([r.d for r in made]))
     np.testing.assert_array_equal(tmax, np.concatenate([r.tmax for r in made]))
+
+
+def test_the_compare_mode_holds_at_most_max_shadow_rays(core, monkeypatch):
+    """At many samples the compare mode takes fewer receivers (every k-th), not more memory."""
+    import types
+    compare_op = importlib.import_module(MODULE + ".addon.operators.compare")
+    rng = np.random.default_rng(4)
+    vertices = rng.uniform(-2, 2, size=(3000, 3)).astype(np.float32)
+    geometry = types.SimpleNamespace(vertices=vertices, triangles=rng.integers(0, 3000, size=(3000, 3)).astype(np.int32))
+    monkeypatch.setattr(compare_op, "MAX_SHADOW_RAYS", 4096)
+    o, d, tmax = compare_op.shadow_batch(geometry, _two_lights(core), 64, seed=1)
+    assert 1024 <= len(o) <= 4096 and len(d) == len(tmax) == len(o)
+    o1, _, _ = compare_op.shadow_batch(geometry, _two_lights(core), 4096, seed=1)  # one receiver at least
+    assert 0 < len(o1) <= 2 * 4096
