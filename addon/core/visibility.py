@@ -25,10 +25,12 @@ KEEP_RAYS = 1 << 25
 
 class Tracker:
     """Progress across several native batches. The worker thread calls `run`; the UI thread
-    reads `fraction` and may call `cancel` (the native call then raises Cancelled)."""
+    reads `fraction` and may call `cancel` (the native call then raises Cancelled, the tree's
+    build too where it was given build_progress)."""
 
-    def __init__(self, progress=None, total=0):
+    def __init__(self, progress=None, total=0, build_progress=None):
         self.progress = progress
+        self.build_progress = build_progress  # a Progress of its own: a build counts triangles
         self.total = int(total)
         self.base = 0
         self.rays = 0
@@ -45,8 +47,13 @@ class Tracker:
         return self.rays / self.seconds / 1e6 if self.seconds > 0 else 0.0
 
     def cancel(self):
-        if self.progress is not None:
-            self.progress.cancel()
+        for progress in (self.progress, self.build_progress):
+            if progress is not None:
+                progress.cancel()
+
+    @property
+    def cancelled(self):
+        return self.progress is not None and self.progress.cancelled
 
     def run(self, fn, n, *args, **kwargs):
         if self.progress is not None:
@@ -114,11 +121,13 @@ def _box_of(ray_sets):
     return _union([rays.box() for rays in ray_sets if len(rays)])
 
 
-def plan_light_rays(points, normals, lights, samples, seed=0, method="normal", magnitude=1.0):
+def plan_light_rays(points, normals, lights, samples, seed=0, method="normal", magnitude=1.0, stop=None):
     """The shadow rays of a light bake, as a LightPlan: for each light, `samples` rays per
     point towards it (one where all samples coincide), offset off the surface by `method` at
     the scene's `magnitude`; trace them with trace_light_plan. Nothing here depends on the
-    scene's triangles, so the plan (and its box) can come before the export."""
+    scene's triangles, so the plan (and its box) can come before the export. stop(), called
+    after each batch, may raise to abandon the plan (a cancelled job): the batches not begun
+    are then not made."""
     if not lights:
         raise ValueError("no shadow-casting lights to bake")
     if samples < 1:
@@ -147,10 +156,15 @@ def plan_light_rays(points, normals, lights, samples, seed=0, method="normal", m
 
     # numpy lets go of the GIL inside its loops, so batches made on several threads overlap.
     # In the plan's order whatever the threads: the same rays as one thread makes.
-    with ThreadPoolExecutor(max_workers=PLAN_THREADS) as pool:
+    pool = ThreadPoolExecutor(max_workers=PLAN_THREADS)
+    try:
         for made in pool.map(batch, jobs, keep):
             plan.skipped += made.skipped
             plan.batches.append(made)
+            if stop is not None:
+                stop()
+    finally:
+        pool.shutdown(cancel_futures=True)  # after a stop, the batches waiting are dropped
     return plan
 
 

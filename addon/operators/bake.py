@@ -36,7 +36,8 @@ class BakeJob(Job):
             lo = [float(v[:, k].min()) for k in range(3)]  # per column: faster than axis 0
             hi = [float(v[:, k].max()) for k in range(3)]
             self.expected_rays = self._rays_meeting_fn(lo, hi)
-        tree = engine.build_tree(self.geometry, expected_rays=self.expected_rays, ray_box=box)
+        tree = engine.build_tree(self.geometry, progress=self.tracker.build_progress,
+                                 expected_rays=self.expected_rays, ray_box=box)
         if tree is not None and box is not None:
             self.culled = int(tree.stats["culled_triangles"])
         self.values = self._compute_fn(tree or engine.EmptyTree(), self)
@@ -63,9 +64,10 @@ PLAN_BEFORE_EXPORT_RAYS = 1 << 21
 
 def _planned_job(scan, receivers, total, make_plan, trace, kind, attribute, domain, query, method,
                  plan_before_export_rays):
-    """A BakeJob whose rays (make_plan() -> a plan with box() and rays_meeting()) are made before
-    the tree, so that it leaves out what none can reach, and for small enough bakes before the
-    export too. trace(tree, plan, geometry, job) -> values."""
+    """A BakeJob whose rays (make_plan(stop=None) -> a plan with box() and rays_meeting()) are
+    made before the tree, so that it leaves out what none can reach, and for small enough bakes
+    before the export too; stop, on the worker, raises once the job is cancelled.
+    trace(tree, plan, geometry, job) -> values."""
     plan = {}
     if total <= plan_before_export_rays:
         plan["rays"] = make_plan()
@@ -76,7 +78,7 @@ def _planned_job(scan, receivers, total, make_plan, trace, kind, attribute, doma
 
     def ray_box(job):
         if "rays" not in plan:
-            plan["rays"] = make_plan()
+            plan["rays"] = make_plan(stop=job.stop_if_cancelled)
         return plan["rays"].box()
 
     def run(tree, job):
@@ -99,9 +101,9 @@ def light_bake_job(context, depsgraph, attribute, samples, lights, domain="POINT
     scan = scan_scene(context, "shadow", depsgraph=depsgraph)
     receivers = Receivers(context, depsgraph, attribute)
 
-    def make_plan():
+    def make_plan(stop=None):
         return visibility.plan_light_rays(receivers.points, receivers.normals, lights, samples, seed=seed,
-                                          method=method, magnitude=scan.magnitude)
+                                          method=method, magnitude=scan.magnitude, stop=stop)
 
     def trace(tree, plan, geometry, job):
         return visibility.trace_light_plan(tree, plan, receiver_ids=receivers.ids, triangles=geometry.triangles,
@@ -122,7 +124,7 @@ def camera_bake_job(context, depsgraph, attribute, domain="POINT", method="norma
     scan = scan_scene(context, "camera", params, matrix, depsgraph=depsgraph)
     receivers = Receivers(context, depsgraph, attribute)
 
-    def make_plan():
+    def make_plan(stop=None):  # one ray per receiver: quick, nothing to stop
         return visibility.plan_camera_rays(receivers.points, receivers.normals, params, matrix, method=method,
                                            magnitude=scan.magnitude)
 

@@ -20,9 +20,16 @@ class UserError(Exception):
 
 class Job:
     def __init__(self, total_rays):
-        self.tracker = Tracker(engine.kd().Progress(), total_rays)
+        kd = engine.kd()
+        self.tracker = Tracker(kd.Progress(), total_rays, build_progress=kd.Progress())
         self.error = None
         self.cancelled = False
+
+    def stop_if_cancelled(self):
+        """Raises Cancelled once the user has cancelled: for compute()'s own Python loops,
+        which no native call interrupts."""
+        if self.tracker.cancelled:
+            raise engine.kd().Cancelled("cancelled")
 
     def compute(self):  # worker thread: no bpy
         raise NotImplementedError

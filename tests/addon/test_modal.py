@@ -94,3 +94,31 @@ def test_esc_cancels_and_changes_nothing(scene):
     assert any("Cancelled" in message for _, message in op.reports)
     assert not bpy.context.scene.sightline.running
     assert np.all(scenes.color_values(scene, "LightVisibility") == 0.25)
+
+
+def test_a_cancelled_light_bake_stops_making_its_rays(scene, monkeypatch):
+    """Cancelled while a large bake makes its rays on the worker (its own Python loop, which no
+    native call interrupts), the plan stops after the batches already begun."""
+    from addon_jobs import light_job
+    vis = importlib.import_module(MODULE + ".addon.core.visibility")
+    made = []
+    make = vis.light_batch
+    monkeypatch.setattr(vis, "light_batch", lambda *args: made.append(1) or make(*args))
+    monkeypatch.setattr(vis, "MAX_RAYS_PER_BATCH", 1 << 12)  # 64 receivers a batch: 27 batches
+    job = light_job(samples=64, plan_before_export_rays=0)  # the rays made on the worker
+    job.tracker.cancel()
+    job.run_compute()
+    assert job.cancelled and job.error is None and job.values is None
+    assert 0 < len(made) <= 2 * vis.PLAN_THREADS + 1
+
+
+def test_a_cancelled_bake_cancels_its_trees_build(scene, monkeypatch):
+    """The tree's build has a Progress of its own (Tracker.build_progress), cancelled with the
+    job's: a cancelled job does not go on to trace."""
+    from addon_jobs import light_job
+    vis = importlib.import_module(MODULE + ".addon.core.visibility")
+    monkeypatch.setattr(vis, "trace_light_plan", lambda *args, **kwargs: pytest.fail("traced after the cancel"))
+    job = light_job(samples=4)  # rays made before the export
+    job.tracker.cancel()
+    job.run_compute()
+    assert job.cancelled and job.error is None and job.values is None
