@@ -2,7 +2,9 @@
 """Per-vertex light and camera visibility over a built tree (pure numpy, no bpy)."""
 import os
 import time
+from collections import deque
 from concurrent.futures import ThreadPoolExecutor
+from itertools import islice
 
 import numpy as np
 
@@ -126,8 +128,8 @@ def plan_light_rays(points, normals, lights, samples, seed=0, method="normal", m
     point towards it (one where all samples coincide), offset off the surface by `method` at
     the scene's `magnitude`; trace them with trace_light_plan. Nothing here depends on the
     scene's triangles, so the plan (and its box) can come before the export. stop(), called
-    after each batch, may raise to abandon the plan (a cancelled job): the batches not begun
-    are then not made."""
+    after each batch, may raise to abandon the plan (a cancelled job): at most PLAN_THREADS
+    more batches are then made."""
     if not lights:
         raise ValueError("no shadow-casting lights to bake")
     if samples < 1:
@@ -156,15 +158,18 @@ def plan_light_rays(points, normals, lights, samples, seed=0, method="normal", m
 
     # numpy lets go of the GIL inside its loops, so batches made on several threads overlap.
     # In the plan's order whatever the threads: the same rays as one thread makes.
-    pool = ThreadPoolExecutor(max_workers=PLAN_THREADS)
-    try:
-        for made in pool.map(batch, jobs, keep):
+    # Taken in the plan's order, with one batch more than the threads begun ahead: after a
+    # stop, at most those are made, and no batch waits long for its turn to be taken.
+    work = zip(jobs, keep)
+    with ThreadPoolExecutor(max_workers=PLAN_THREADS) as pool:
+        ahead = deque(pool.submit(batch, *w) for w in islice(work, PLAN_THREADS + 1))
+        while ahead:
+            made = ahead.popleft().result()
             plan.skipped += made.skipped
             plan.batches.append(made)
             if stop is not None:
                 stop()
-    finally:
-        pool.shutdown(cancel_futures=True)  # after a stop, the batches waiting are dropped
+            ahead.extend(pool.submit(batch, *w) for w in islice(work, 1))
     return plan
 
 

@@ -109,7 +109,7 @@ def test_a_cancelled_light_bake_stops_making_its_rays(scene, monkeypatch):
     job.tracker.cancel()
     job.run_compute()
     assert job.cancelled and job.error is None and job.values is None
-    assert 0 < len(made) <= 2 * vis.PLAN_THREADS + 1
+    assert 0 < len(made) <= vis.PLAN_THREADS + 1  # the first, and those begun ahead of it
 
 
 def test_a_cancelled_bake_cancels_its_trees_build(scene, monkeypatch):
