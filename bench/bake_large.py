@@ -23,6 +23,14 @@ import time
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 
+def peak_gib():
+    """This process's peak resident memory (Linux and macOS report ru_maxrss in KiB and bytes)."""
+    import resource
+    import sys
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    return peak / (2 ** 30 if sys.platform == "darwin" else 2 ** 20)
+
+
 def make_scene(subdivisions):
     import bpy
     bpy.ops.wm.read_homefile(use_empty=True)
@@ -70,7 +78,7 @@ def main():
                 raise SystemExit(f"the {name} bake failed")
             seconds.append(time.perf_counter() - start)
         print(f"{name} bake: median {statistics.median(seconds):.3f} s of {args.repeats} "
-              f"({', '.join(f'{s:.3f}' for s in seconds)})")
+              f"({', '.join(f'{s:.3f}' for s in seconds)}); peak memory so far {peak_gib():.2f} GiB")
         if args.profile:
             profile = cProfile.Profile()
             profile.runcall(op)
