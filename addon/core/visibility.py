@@ -34,11 +34,17 @@ class Tracker:
         self.progress = progress
         self.build_progress = build_progress  # a Progress of its own: a build counts triangles
         self.total = int(total)
+        # What the job does before its traces, where that takes a while ("making rays"), and
+        # how far it is: fraction() reports that stage while it lasts, then the traced rays.
+        self.stage = ""
+        self.stage_done = 0.0
         self.base = 0
         self.rays = 0
         self.seconds = 0.0  # time inside native queries
 
     def fraction(self):
+        if self.stage:
+            return min(1.0, self.stage_done)
         if self.total <= 0:
             return 0.0
         done = self.base + (self.progress.done if self.progress is not None else 0)
@@ -123,13 +129,13 @@ def _box_of(ray_sets):
     return _union([rays.box() for rays in ray_sets if len(rays)])
 
 
-def plan_light_rays(points, normals, lights, samples, seed=0, method="normal", magnitude=1.0, stop=None):
+def plan_light_rays(points, normals, lights, samples, seed=0, method="normal", magnitude=1.0, step=None):
     """The shadow rays of a light bake, as a LightPlan: for each light, `samples` rays per
     point towards it (one where all samples coincide), offset off the surface by `method` at
     the scene's `magnitude`; trace them with trace_light_plan. Nothing here depends on the
-    scene's triangles, so the plan (and its box) can come before the export. stop(), called
-    after each batch, may raise to abandon the plan (a cancelled job): at most PLAN_THREADS
-    more batches are then made."""
+    scene's triangles, so the plan (and its box) can come before the export. step(done, total),
+    called after each of its `total` batches, may raise to abandon the plan (a cancelled job):
+    at most PLAN_THREADS more batches are then made."""
     if not lights:
         raise ValueError("no shadow-casting lights to bake")
     if samples < 1:
@@ -137,9 +143,9 @@ def plan_light_rays(points, normals, lights, samples, seed=0, method="normal", m
     p = np.asarray(points, np.float64)
     nrm = np.asarray(normals, np.float64)
     v = len(p)
-    step = max(1, MAX_RAYS_PER_BATCH // samples)
-    jobs = [(index, light, slice(start, min(v, start + step)))
-            for index, light in enumerate(lights) for start in range(0, v, step)]
+    receivers_per_batch = max(1, MAX_RAYS_PER_BATCH // samples)
+    jobs = [(index, light, slice(start, min(v, start + receivers_per_batch)))
+            for index, light in enumerate(lights) for start in range(0, v, receivers_per_batch)]
 
     def make(job):
         index, light, sl = job
@@ -159,7 +165,7 @@ def plan_light_rays(points, normals, lights, samples, seed=0, method="normal", m
     # numpy lets go of the GIL inside its loops, so batches made on several threads overlap.
     # In the plan's order whatever the threads: the same rays as one thread makes.
     # Taken in the plan's order, with one batch more than the threads begun ahead: after a
-    # stop, at most those are made, and no batch waits long for its turn to be taken.
+    # step raises, at most those are made, and no batch waits long for its turn to be taken.
     work = zip(jobs, keep)
     with ThreadPoolExecutor(max_workers=PLAN_THREADS) as pool:
         ahead = deque(pool.submit(batch, *w) for w in islice(work, PLAN_THREADS + 1))
@@ -167,8 +173,8 @@ def plan_light_rays(points, normals, lights, samples, seed=0, method="normal", m
             made = ahead.popleft().result()
             plan.skipped += made.skipped
             plan.batches.append(made)
-            if stop is not None:
-                stop()
+            if step is not None:
+                step(len(plan.batches), len(jobs))
             ahead.extend(pool.submit(batch, *w) for w in islice(work, 1))
     return plan
 

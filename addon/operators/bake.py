@@ -64,9 +64,9 @@ PLAN_BEFORE_EXPORT_RAYS = 1 << 21
 
 def _planned_job(scan, receivers, total, make_plan, trace, kind, attribute, domain, query, method,
                  plan_before_export_rays):
-    """A BakeJob whose rays (make_plan(stop=None) -> a plan with box() and rays_meeting()) are
+    """A BakeJob whose rays (make_plan(step=None) -> a plan with box() and rays_meeting()) are
     made before the tree, so that it leaves out what none can reach, and for small enough bakes
-    before the export too; stop, on the worker, raises once the job is cancelled.
+    before the export too; on the worker, step is the job's (Job.making_rays).
     trace(tree, plan, geometry, job) -> values."""
     plan = {}
     if total <= plan_before_export_rays:
@@ -78,7 +78,7 @@ def _planned_job(scan, receivers, total, make_plan, trace, kind, attribute, doma
 
     def ray_box(job):
         if "rays" not in plan:
-            plan["rays"] = make_plan(stop=job.stop_if_cancelled)
+            plan["rays"] = make_plan(step=job.making_rays)
         return plan["rays"].box()
 
     def run(tree, job):
@@ -101,9 +101,9 @@ def light_bake_job(context, depsgraph, attribute, samples, lights, domain="POINT
     scan = scan_scene(context, "shadow", depsgraph=depsgraph)
     receivers = Receivers(context, depsgraph, attribute)
 
-    def make_plan(stop=None):
+    def make_plan(step=None):
         return visibility.plan_light_rays(receivers.points, receivers.normals, lights, samples, seed=seed,
-                                          method=method, magnitude=scan.magnitude, stop=stop)
+                                          method=method, magnitude=scan.magnitude, step=step)
 
     def trace(tree, plan, geometry, job):
         return visibility.trace_light_plan(tree, plan, receiver_ids=receivers.ids, triangles=geometry.triangles,
@@ -124,7 +124,7 @@ def camera_bake_job(context, depsgraph, attribute, domain="POINT", method="norma
     scan = scan_scene(context, "camera", params, matrix, depsgraph=depsgraph)
     receivers = Receivers(context, depsgraph, attribute)
 
-    def make_plan(stop=None):  # one ray per receiver: quick, nothing to stop
+    def make_plan(step=None):  # one ray per receiver: quick, no steps to show
         return visibility.plan_camera_rays(receivers.points, receivers.normals, params, matrix, method=method,
                                            magnitude=scan.magnitude)
 

@@ -112,6 +112,37 @@ def test_a_cancelled_light_bake_stops_making_its_rays(scene, monkeypatch):
     assert 0 < len(made) <= vis.PLAN_THREADS + 1  # the first, and those begun ahead of it
 
 
+def test_a_large_light_plan_shows_how_far_its_rays_are_made(scene, monkeypatch):
+    """While a bake makes its rays on the worker, the tracker reports that stage and its share
+    done (Job.making_rays, after each batch), then the traced rays; the panel shows the stage."""
+    from addon_jobs import light_job
+    vis = importlib.import_module(MODULE + ".addon.core.visibility")
+    monkeypatch.setattr(vis, "MAX_RAYS_PER_BATCH", 1 << 12)  # 27 batches
+    job = light_job(samples=64, plan_before_export_rays=0)
+    seen = []
+    step = job.making_rays
+
+    def watch(done, total):
+        step(done, total)
+        seen.append((done, total, job.tracker.stage, job.tracker.fraction()))
+
+    monkeypatch.setattr(job, "making_rays", watch)
+    job.run_compute()
+    assert job.error is None and not job.cancelled and job.values is not None
+    assert [s[:2] for s in seen] == [(done, 27) for done in range(1, 28)]
+    assert all(stage == "making rays" and fraction == done / 27 for done, _, stage, fraction in seen[:-1])
+    assert seen[-1][2] == "" and job.tracker.fraction() == 1.0  # then the rays traced, all of them
+
+    op = harness()
+    assert op.start_modal(bpy.context)  # a small bake: its rays made before the worker starts
+    op._job.tracker.stage, op._job.tracker.stage_done = "making rays", 0.25
+    assert op.modal(bpy.context, Event("TIMER")) == {"RUNNING_MODAL"}
+    s = bpy.context.scene.sightline
+    assert (s.status, s.progress) == ("Bake Light Visibility: making rays", 0.25)
+    op._job.tracker.stage = ""
+    assert drive(op, bpy.context)[0] == {"FINISHED"}
+
+
 def test_a_cancelled_bake_cancels_its_trees_build(scene, monkeypatch):
     """The tree's build has a Progress of its own (Tracker.build_progress), cancelled with the
     job's: a cancelled job does not go on to trace."""
