@@ -109,11 +109,16 @@ class _LightBatch:
     """One light's rays from one slice of the receivers: what a plan keeps of them."""
 
     def __init__(self, job, traced, w, live, rays, skipped, keep):
-        self.job, self.sl, self.traced, self.skipped = job, job[2], traced, skipped
+        self.job, self.traced, self.skipped = job, traced, skipped  # job: (light index, light, slice)
         self.ray_count = len(rays)
         self.box = rays.box() if len(rays) else None
         self.sample = rays.sample()  # for rays_meeting
         self.kept = (w, live, rays) if keep else None
+
+    @property
+    def sl(self):
+        """The receivers' slice."""
+        return self.job[2]
 
 
 def _union(boxes):
@@ -149,7 +154,7 @@ def plan_light_rays(points, normals, lights, samples, seed=0, method="normal", m
 
     def make(job):
         index, light, sl = job
-        return light_batch(light, p[sl], nrm[sl], samples, seed + 7919 * index, method, magnitude)
+        return light_batch(light, index, p[sl], nrm[sl], samples, seed, method, magnitude)
 
     plan = LightPlan(v, len(lights), samples, make)
     # Which batches keep their rays: the first ones, up to KEEP_RAYS rays at most.
@@ -163,9 +168,8 @@ def plan_light_rays(points, normals, lights, samples, seed=0, method="normal", m
         return _LightBatch(job, traced, w, live, rays, skipped, kept)
 
     # numpy lets go of the GIL inside its loops, so batches made on several threads overlap.
-    # In the plan's order whatever the threads: the same rays as one thread makes.
-    # Taken in the plan's order, with one batch more than the threads begun ahead: after a
-    # step raises, at most those are made, and no batch waits long for its turn to be taken.
+    # They are taken in the plan's order (the same rays as one thread makes), with one more
+    # than the threads begun ahead: after a step raises, at most those are made.
     work = zip(jobs, keep)
     with ThreadPoolExecutor(max_workers=PLAN_THREADS) as pool:
         ahead = deque(pool.submit(batch, *w) for w in islice(work, PLAN_THREADS + 1))
@@ -179,13 +183,14 @@ def plan_light_rays(points, normals, lights, samples, seed=0, method="normal", m
     return plan
 
 
-def light_batch(light, p, nrm, samples, seed, method, magnitude):
-    """One light's rays from the receivers p (normals nrm): (traced samples per receiver,
-    weights, live mask, SurfaceRays of the live ones, samples skipped)."""
+def light_batch(light, index, p, nrm, samples, seed, method, magnitude):
+    """The rays of light number `index` of a bake seeded `seed`, from the receivers p (normals
+    nrm): (traced samples per receiver, weights, live mask, SurfaceRays of the live ones,
+    samples skipped)."""
     n = len(p)
     traced = distinct_samples(light, samples)  # identical samples are traced once
     skipped = n * (samples - traced)
-    d, tmax, w = light_rays(light, p, traced, seed=seed)
+    d, tmax, w = light_rays(light, p, traced, seed=seed + 7919 * index)  # each light its own samples
     segment = light.type != "SUN"
     # One traced sample (a light without size) needs no copies of the points.
     rp = p if traced == 1 else np.repeat(p, traced, axis=0)

@@ -41,7 +41,7 @@ def shadow_batch(geometry, lights, samples, seed=0, max_receivers=MAX_RECEIVERS)
     magnitude = magnitude_of(geometry.vertices)
     # The light bake's own rays from these receivers ("normal" offset, so both engines start
     # at t = 0): the rays compared are the rays a bake traces.
-    batches = [visibility.light_batch(light, p, n, samples, seed + 7919 * k, "normal", magnitude)[3]
+    batches = [visibility.light_batch(light, k, p, n, samples, seed, "normal", magnitude)[3]
                for k, light in enumerate(lights)]
     return (np.concatenate([r.o for r in batches]), np.concatenate([r.d for r in batches]),
             np.concatenate([np.broadcast_to(r.tmax, (len(r),)) for r in batches]).astype(np.float32))
