@@ -46,6 +46,27 @@ def distinct_samples(light, samples):
     return samples
 
 
+def target_box(light):
+    """(lo, hi) float64 holding every point light_rays can aim a ray at on this light (a
+    sampled point on its shape), or None for a sun, whose rays have no end. With the light's
+    shape alone, before any ray: bake.py culls the export with it (visibility.light_reach_box)."""
+    m = np.asarray(light.matrix_world, np.float64)
+    center = m[:3, 3]
+    if light.type == "SUN":
+        return None
+    if light.type in ("POINT", "SPOT"):
+        # center + x t1 + y t2 with (x, y) on a disk of the radius and t1, t2 unit and
+        # orthogonal: within the radius of the centre on every axis.
+        reach = np.full(3, abs(light.radius))
+        return center - reach, center + reach
+    # AREA: the shape lies in its square (a disk or an ellipse inside it), and the matrix maps
+    # the square's corners to a parallelogram that holds its image.
+    sx = abs(light.size) / 2.0
+    sy = abs(light.size if light.shape in ("SQUARE", "DISK") else light.size_y) / 2.0
+    corners = np.array([[x, y, 0.0, 1.0] for x in (-sx, sx) for y in (-sy, sy)]) @ m.T
+    return corners[:, :3].min(axis=0), corners[:, :3].max(axis=0)
+
+
 def _basis_around(axis):
     """Two unit vectors orthogonal to each row of `axis` (unit, (V,3)) and to each other."""
     helper = np.where(np.abs(axis[:, :1]) < 0.9, np.array([[1.0, 0, 0]]), np.array([[0, 1.0, 0]]))

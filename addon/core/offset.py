@@ -51,6 +51,64 @@ def offset_along_normal(points, normals, directions, magnitude=1.0):
     return np.where(near_zero, p + np.float32(_FLOAT_SCALE * magnitude) * n, moved)
 
 
+def origin_boxes(points, normals, goal_boxes, method, magnitude):
+    """For each (lo, hi) in goal_boxes, a float64 (lo, hi) holding the origin of every ray
+    prepare_from_surface can make from these points (float64, normals as it gets them)
+    towards a goal inside it; None where there is no point or one is not finite (the rays are
+    then not bounded here). "normal" moves each point to one side of its surface, the one the
+    ray leaves towards: both sides count where the goals lie across the point's tangent plane
+    (or within rounding of it), one where they lie wholly on one side."""
+    p = np.asarray(points, np.float64)
+    if len(p) == 0 or not np.isfinite(p).all():
+        return None
+    column_box = lambda cols: (np.array([c.min() for c in cols], np.float64),  # noqa: E731
+                              np.array([c.max() for c in cols], np.float64))
+    if method != "normal":
+        box = column_box(p.astype(np.float32).T)
+        return [box for _ in goal_boxes]
+    n = np.asarray(normals, np.float32).astype(np.float64)
+    if not np.isfinite(n).all():
+        return None
+    # Per axis, as rows of one shape (numpy broadcasts over an axis of 3 slowly).
+    pt, nt = p.T.copy(), n.T.copy()
+    abs_n = np.abs(nt)
+    abs_np = np.abs(nt * pt).sum(axis=0)
+    sides = []
+    for lo, hi in goal_boxes:
+        centre, half = (np.asarray(lo, np.float64) + hi) / 2.0, (np.asarray(hi, np.float64) - lo) / 2.0
+        # n . (x - p) over the box's points x is linear in x: its extremes lie at
+        # n . (centre - p) -+ sum |n_k| half_k. The side offset_along_normal takes is the sign of
+        # n . (goal - p) as rounded in float64, so a margin far above that rounding decides
+        # nothing on its own.
+        middle = sum(nt[k] * (centre[k] - pt[k]) for k in range(3))
+        spread = sum(abs_n[k] * half[k] for k in range(3))
+        margin = 1e-9 * (sum(abs_n[k] * (abs(centre[k]) + half[k]) for k in range(3)) + abs_np)
+        # Some goal with n . d >= 0 (a sign of 0 is the front's), some with n . d < 0.
+        sides.append((middle + spread >= -margin, middle - spread <= margin))
+    # The origins on each side, from the rays' own offset_along_normal: every point's front,
+    # and the back only of points that some light lies behind (a receiver lit from both
+    # sides, a light across its plane).
+    front_o = offset_along_normal(p, n, n, magnitude).T
+    any_back = np.logical_or.reduce([back for _, back in sides])
+    back_o = offset_along_normal(p[any_back], n[any_back], -n[any_back], magnitude).T
+    boxes = []
+    for front, back in sides:
+        if front.all() and not back.any():
+            boxes.append(column_box(front_o))
+        else:
+            boxes.append(column_box([np.concatenate([front_o[k][front], back_o[k][back[any_back]]])
+                                     for k in range(3)]))
+    return boxes
+
+
+def padded_box(lo, hi):
+    """(lo, hi) widened by more than a float32 segment's rounding: a point o + t d computed
+    from float32 values inside the box lies at most about 3 ulps of the axis's largest
+    magnitude outside it, against 2^-20 of it here."""
+    pad = np.maximum(np.abs(lo), np.abs(hi)) * 2.0 ** -20
+    return lo - pad, hi + pad
+
+
 class SurfaceRays:
     """Rays that start on a surface, offset by `method` and ready for the native query: float32
     origins o, directions d, bounds tmin and tmax ("skip" keeps the surface points)."""
@@ -80,8 +138,7 @@ class SurfaceRays:
         # Per column: numpy reduces a strided column about 9x faster than it reduces axis 0.
         lo = np.array([min(self.o[:, k].min(), far[:, k].min()) for k in range(3)], np.float64)
         hi = np.array([max(self.o[:, k].max(), far[:, k].max()) for k in range(3)], np.float64)
-        pad = np.maximum(np.abs(lo), np.abs(hi)) * 2.0 ** -20
-        return lo - pad, hi + pad
+        return padded_box(lo, hi)
 
     def sample(self, size=COUNT_SAMPLE):
         """An even sample of at most about `size` of these rays, which stands for all of them

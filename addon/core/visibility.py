@@ -9,8 +9,8 @@ from itertools import islice
 import numpy as np
 
 from . import camera as cam
-from .lights import distinct_samples, light_rays
-from .offset import occluded_prepared, prepare_from_surface, scene_magnitude
+from .lights import distinct_samples, light_rays, target_box
+from .offset import occluded_prepared, origin_boxes, padded_box, prepare_from_surface, scene_magnitude
 
 MAX_RAYS_PER_BATCH = 1 << 20  # bounds memory: ~200 MB of float64 temporaries per batch
 # Threads that make a light plan's batches: two made its rays 1.2x as fast on a 2-core machine
@@ -89,10 +89,6 @@ class LightPlan:
         self.batches = []   # _LightBatch, in the receivers' and lights' order
         self.skipped = 0    # identical and weight-0 samples: done without a ray, for progress
 
-    def box(self):
-        """(lo, hi) holding every segment of the bake, or None (a sun's rays are unbounded)."""
-        return _union([b.box for b in self.batches if b.ray_count])
-
     def rays_meeting(self, lo, hi):
         """How many of the plan's rays meet the box (lo, hi): the rays a tree over it is for."""
         return sum(b.sample.count_meeting(lo, hi) for b in self.batches)
@@ -110,8 +106,6 @@ class _LightBatch:
 
     def __init__(self, job, traced, w, live, rays, skipped, keep):
         self.job, self.traced, self.skipped = job, traced, skipped  # job: (light index, light, slice)
-        self.ray_count = len(rays)
-        self.box = rays.box() if len(rays) else None
         self.sample = rays.sample()  # for rays_meeting
         self.kept = (w, live, rays) if keep else None
 
@@ -134,13 +128,31 @@ def _box_of(ray_sets):
     return _union([rays.box() for rays in ray_sets if len(rays)])
 
 
+def light_reach_box(points, normals, lights, method="normal", magnitude=1.0):
+    """(lo, hi) holding every segment a light plan from these points (plan_light_rays, same
+    arguments) can trace, from the lights' shapes and the points alone, before any ray is
+    made; None where some ray is unbounded (a sun) or a point is not finite. bake.py exports
+    only the objects that meet it, and the tree leaves out the triangles that do not. It
+    holds the rays of weight 0 too, which a plan does not trace, so it can be larger than
+    the box of the traced rays, never smaller."""
+    goals = [target_box(light) for light in lights]
+    if not goals or any(g is None for g in goals):
+        return None
+    starts = origin_boxes(points, normals, goals, method, magnitude)
+    if starts is None:
+        return None
+    boxes = [(np.minimum(g[0], o[0]), np.maximum(g[1], o[1])) for g, o in zip(goals, starts)]
+    lo, hi = _union(boxes)
+    return padded_box(lo, hi)
+
+
 def plan_light_rays(points, normals, lights, samples, seed=0, method="normal", magnitude=1.0, step=None):
     """The shadow rays of a light bake, as a LightPlan: for each light, `samples` rays per
     point towards it (one where all samples coincide), offset off the surface by `method` at
     the scene's `magnitude`; trace them with trace_light_plan. Nothing here depends on the
-    scene's triangles, so the plan (and its box) can come before the export. step(done, total),
-    called after each of its `total` batches, may raise to abandon the plan (a cancelled job):
-    at most PLAN_THREADS more batches are then made."""
+    scene's triangles, and light_reach_box gives a box holding them all without making them.
+    step(done, total), called after each of its `total` batches, may raise to abandon the plan
+    (a cancelled job): at most PLAN_THREADS more batches are then made."""
     if not lights:
         raise ValueError("no shadow-casting lights to bake")
     if samples < 1:

@@ -54,22 +54,28 @@ class BakeJob(Job):
         operator.report({"INFO"}, summary)
 
 
-# Bakes of up to this many rays make them on the main thread, before the export, so that the
-# export reads no triangles of objects out of every ray's reach (on the bench scene, the
-# receiver grid: 0.02 s of the bake's 0.11 s). Larger ones would hold up the UI for longer
+# Camera bakes of up to this many rays make them on the main thread, before the export, so
+# that the export reads no triangles of objects out of every ray's reach (on the bench scene,
+# the receiver grid: 0.02 s of the bake's 0.11 s). Larger ones would hold up the UI for longer
 # than the export itself: they make their rays on the worker, and the tree leaves out the
-# same triangles one by one (ray_box).
+# same triangles one by one (ray_box). A light bake needs no rays for its box
+# (visibility.light_reach_box) and makes them on the worker whatever their number.
 PLAN_BEFORE_EXPORT_RAYS = 1 << 21
 
 
 def _planned_job(scan, receivers, total, make_plan, trace, kind, attribute, domain, query, method,
-                 plan_before_export_rays):
-    """A BakeJob whose rays (make_plan(step=None) -> a plan with box() and rays_meeting()) are
-    made before the tree, so that it leaves out what none can reach, and for small enough bakes
-    before the export too; on the worker, step is the job's (Job.making_rays).
-    trace(tree, plan, geometry, job) -> values."""
+                 plan_before_export_rays=0, reach=None):
+    """A BakeJob whose rays (make_plan(step=None) -> a plan with rays_meeting(), and box()
+    unless reach is given) are made before the tree, so that it leaves out what none can
+    reach, and for small enough bakes before the export too; on the worker, step is the job's
+    (Job.making_rays). reach: for a bake whose box is known before its rays (the light bake's),
+    reach() gives it, or None for no box; the export then leaves out what it does not hold, and
+    the rays are made on the worker. trace(tree, plan, geometry, job) -> values."""
     plan = {}
-    if total <= plan_before_export_rays:
+    known = reach() if reach is not None else None
+    if reach is not None:
+        geometry = scan.export(ray_box=known)
+    elif total <= plan_before_export_rays:
         plan["rays"] = make_plan()
         geometry = scan.export(ray_box=plan["rays"].box())
     else:
@@ -79,7 +85,7 @@ def _planned_job(scan, receivers, total, make_plan, trace, kind, attribute, doma
     def ray_box(job):
         if "rays" not in plan:
             plan["rays"] = make_plan(step=job.making_rays)
-        return plan["rays"].box()
+        return known if reach is not None else plan["rays"].box()
 
     def run(tree, job):
         return trace(tree, plan["rays"], geometry, job)
@@ -95,8 +101,10 @@ def _planned_job(scan, receivers, total, make_plan, trace, kind, attribute, doma
 
 
 def light_bake_job(context, depsgraph, attribute, samples, lights, domain="POINT", seed=0, method="normal",
-                   query=None, plan_before_export_rays=PLAN_BEFORE_EXPORT_RAYS):
-    """The light bake's job for the selected meshes (main thread: exports and reads them)."""
+                   query=None, cull=True):
+    """The light bake's job for the selected meshes (main thread: exports and reads them).
+    cull: leave out of the export and of the tree what no ray can reach (False exports and
+    builds over everything, for comparison)."""
     query = query or {}
     scan = scan_scene(context, "shadow", depsgraph=depsgraph)
     receivers = Receivers(context, depsgraph, attribute)
@@ -109,9 +117,15 @@ def light_bake_job(context, depsgraph, attribute, samples, lights, domain="POINT
         return visibility.trace_light_plan(tree, plan, receiver_ids=receivers.ids, triangles=geometry.triangles,
                                            tracker=job.tracker, **query)
 
+    def reach():
+        if not cull:
+            return None
+        return visibility.light_reach_box(receivers.points, receivers.normals, lights, method=method,
+                                          magnitude=scan.magnitude)
+
     total = visibility.light_ray_count(len(receivers), lights, samples)
     return _planned_job(scan, receivers, total, make_plan, trace, "Light visibility", attribute, domain, query,
-                        method, plan_before_export_rays)
+                        method, reach=reach)
 
 
 def camera_bake_job(context, depsgraph, attribute, domain="POINT", method="normal", query=None,

@@ -11,7 +11,7 @@ from addon_env import MODULE
 def light_job(samples, **options):
     """The light bake's job for the current selection, made by the add-on's own light_bake_job
     (as the operator makes it), so a test can stop it between compute and apply. options go
-    to light_bake_job (plan_before_export_rays, method, ...)."""
+    to light_bake_job (method, cull, ...)."""
     bake_mod = importlib.import_module(MODULE + ".addon.operators.bake")
     lights_mod = importlib.import_module(MODULE + ".addon.scene_lights")
     depsgraph = bpy.context.evaluated_depsgraph_get()

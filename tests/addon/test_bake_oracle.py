@@ -153,9 +153,9 @@ def test_camera_bake_leaves_out_what_no_ray_can_reach(oracle_scene):
 
 def test_light_bake_leaves_out_what_no_ray_can_reach(oracle_scene):
     """The grid lies in z = 0 and every shadow ray starts just above it and runs up to the
-    light: the bake makes its rays first, and the export does not read the grid's triangles;
-    only the box's 12 are used, and the values are still the oracle's
-    (test_light_visibility_matches_oracle checks all three offsets)."""
+    light: the bake's box, known before its rays, leaves the grid out, so the export does not
+    read the grid's triangles; only the box's 12 are used, and the values are still the
+    oracle's (test_light_visibility_matches_oracle checks all three offsets)."""
     g, _, _ = oracle_scene
     assert bpy.ops.sightline.bake_light_visibility(samples=1) == {"FINISHED"}
     summary = bpy.context.scene.sightline.last_summary
@@ -166,26 +166,26 @@ def test_light_bake_leaves_out_what_no_ray_can_reach(oracle_scene):
 
 
 @pytest.mark.parametrize("method", ["normal", "epsilon", "skip"])
-def test_large_bake_leaves_out_the_same_triangles_in_the_tree(oracle_scene, method):
-    """A bake of more rays than light_bake_job makes before the export (here: any) exports the
-    grid and, with the normal offset, leaves its 3200 triangles out of the tree one by one
-    (ray_box), with the same values as the bake whose export never read them. The other
-    offsets start their rays on the grid itself (tmin, or skipping its own faces): the grid
-    stays in both ways."""
+def test_a_light_bake_left_to_what_its_rays_reach_bakes_what_one_over_everything_bakes(oracle_scene, method):
+    """A light bake exports only the objects that meet its rays' box (light_reach_box, known
+    before any ray) and builds its tree over what lies inside it. With the normal offset every
+    shadow ray starts just above the grid, so the grid is not even read; the other offsets
+    start their rays on the grid itself (tmin, or skipping its own faces), so it stays. The
+    values are those of a bake whose export and tree keep every triangle (cull=False)."""
     values = {}
-    for plan_first in (1 << 30, 0):
-        job = light_job(samples=1, method=method, plan_before_export_rays=plan_first)
+    for cull in (True, False):
+        job = light_job(samples=1, method=method, cull=cull)
         job.run_compute()
         assert job.error is None
-        values[plan_first] = job.values
+        values[cull] = job.values
         exported, culled = job.geometry.triangle_count, job.culled
-        if method != "normal":
+        if not cull:
+            assert (exported, culled) == (3212, 0) and job.geometry.skipped == {}
+        elif method != "normal":
             assert (exported, culled) == (3212, 0)
-        elif plan_first:
-            assert (exported, culled) == (12, 0) and job.geometry.skipped == {"out of every ray's reach": 1}
         else:
-            assert (exported, culled) == (3212, 3200)
-    np.testing.assert_array_equal(values[1 << 30], values[0])
+            assert (exported, culled) == (12, 0) and job.geometry.skipped == {"out of every ray's reach": 1}
+    np.testing.assert_array_equal(values[True], values[False])
 
 
 def test_corner_domain_takes_each_corners_vertex(oracle_scene):

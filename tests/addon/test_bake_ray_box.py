@@ -126,7 +126,7 @@ def test_a_light_plan_is_the_same_on_one_thread_and_on_several(core, monkeypatch
 
 def test_a_light_plan_over_its_memory_budget_makes_its_rays_again_and_bakes_the_same(core, monkeypatch):
     """A plan keeps the rays of its first batches up to KEEP_RAYS and makes the others again
-    when it traces them: the same box, ray count and visibility as a plan that keeps them all."""
+    when it traces them: the same ray count and visibility as a plan that keeps them all."""
     vis = core.visibility
     sk = importlib.import_module(MODULE + ".sightline_kd")
     points, normals = _receivers(12000)
@@ -144,8 +144,6 @@ def test_a_light_plan_over_its_memory_budget_makes_its_rays_again_and_bakes_the_
     (every, held_all, lit_all), (bounded, held, lit) = results
     assert len(bounded.batches) > 8 and held <= 3 << 14 < held_all
     assert sum(b.kept is None for b in bounded.batches) > 4
-    np.testing.assert_array_equal(bounded.box()[0], every.box()[0])
-    np.testing.assert_array_equal(bounded.box()[1], every.box()[1])
     assert bounded.rays_meeting(lo, hi) == every.rays_meeting(lo, hi) > 0
     np.testing.assert_array_equal(lit, lit_all)
     assert lit.min() == 0 and lit.max() == 1 and np.any((lit > 0) & (lit < 1))  # shadows, light, penumbrae
@@ -185,3 +183,142 @@ def test_the_compare_mode_holds_at_most_max_shadow_rays(core, monkeypatch):
     assert 1024 <= len(o) <= 4096 and len(d) == len(tmax) == len(o)
     o1, _, _ = compare_op.shadow_batch(geometry, _two_lights(core), 4096, seed=1)  # one receiver at least
     assert 0 < len(o1) <= 2 * 4096
+
+
+def _every_light_kind(core, scale, rng):
+    """One light of each kind and shape, turned and stretched, at 2 to 5 from the origin."""
+    L = core.lights.LightParams
+    lights = []
+    for kind, extra in (("POINT", dict(radius=0.0)), ("POINT", dict(radius=0.4)), ("SPOT", dict(radius=0.3)),
+                        ("AREA", dict(shape="SQUARE", size=1.5)), ("AREA", dict(shape="RECTANGLE", size=2.0, size_y=0.3)),
+                        ("AREA", dict(shape="DISK", size=0.7)), ("AREA", dict(shape="ELLIPSE", size=0.4, size_y=1.9))):
+        q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
+        m = np.eye(4)
+        m[:3, :3] = q * rng.uniform(0.5, 2.0, 3)  # turned, and scaled unevenly
+        place = rng.normal(size=3)
+        m[:3, 3] = place / np.linalg.norm(place) * rng.uniform(2.0, 5.0) * scale  # among or beyond the receivers
+        if "radius" in extra:
+            extra = dict(extra, radius=extra["radius"] * scale)
+        if "size" in extra:
+            extra = {k: (v * scale if k.startswith("size") else v) for k, v in extra.items()}
+        lights.append(L(type=kind, matrix_world=tuple(map(tuple, m)), **extra))
+    return lights
+
+
+@pytest.mark.parametrize("method", ["normal", "epsilon", "skip"])
+@pytest.mark.parametrize("scale", [1e-5, 1.0, 1e5])
+def test_the_light_reach_box_holds_every_traced_segment(core, method, scale):
+    """light_reach_box, made from the lights' shapes and the receivers before any ray, holds
+    every segment a plan of the same receivers traces (the export and the tree leave out what
+    it does not hold): each kind of light alone, among or beyond the receivers, so that its
+    shape sets some of the box's sides; normals of every direction, so that many receivers see
+    the light behind their surface (the offset's other side), and of length 0; points at 0
+    (the offset's absolute step); three scales."""
+    vis = core.visibility
+    rng = np.random.default_rng(11)
+    n = 3000
+    points = rng.uniform(-3, 3, size=(n, 3)) * scale
+    points[:50] = 0.0
+    normals = rng.normal(size=(n, 3))
+    normals /= np.linalg.norm(normals, axis=1, keepdims=True)
+    normals[50:60] = 0.0
+    for light in _every_light_kind(core, scale, rng):
+        lo, hi = vis.light_reach_box(points, normals, [light], method=method, magnitude=3.0 * scale)
+        plan = vis.plan_light_rays(points, normals, [light], 16, seed=5, method=method, magnitude=3.0 * scale)
+        for batch in plan.batches:
+            _, _, rays = plan.rays(batch)
+            o, d = rays.o.astype(np.float64), rays.d.astype(np.float64)
+            t1 = np.broadcast_to(np.asarray(rays.tmax, np.float64), (len(o),))
+            t0 = np.broadcast_to(np.asarray(rays.tmin, np.float64), (len(o),))
+            ok = t0 <= t1  # the others are empty (an "epsilon" start past a short segment's end)
+            for t in (t0[ok], t1[ok], 0.5 * (t0[ok] + t1[ok])):
+                p = o[ok] + t[:, None] * d[ok]  # float64: the segment's exact points
+                assert np.all(p >= lo) and np.all(p <= hi), light
+        # and it is no larger than the receivers and the light's shape need (a spot's cone and
+        # an area light's back leave rays out of the plan, not out of the box)
+        centre = np.asarray(light.matrix_world)[:3, 3]
+        reach = 2.0 * max(light.radius, light.size, light.size_y)  # the matrix stretches by at most 2
+        assert np.all(lo >= np.minimum(points.min(0), centre - reach) - 1e-3 * scale), light
+        assert np.all(hi <= np.maximum(points.max(0), centre + reach) + 1e-3 * scale), light
+
+
+def test_the_light_reach_box_is_tight_over_a_lit_floor(core):
+    """Receivers on a floor with lights above: the box's floor side is the traced rays' own, so
+    the floor's plane, just below every offset origin, lies outside it (the export leaves the
+    floor out). Its top may reach as far as the point light's radius above the highest target,
+    which lies on a disk facing the receivers."""
+    vis = core.visibility
+    rng = np.random.default_rng(4)
+    points = np.column_stack([rng.uniform(-5, 5, (20000, 2)), np.zeros(20000)])
+    normals = np.tile([0.0, 0.0, 1.0], (20000, 1))
+    lights = _two_lights(core)
+    lo, hi = vis.light_reach_box(points, normals, lights, magnitude=5.0)
+    plan = vis.plan_light_rays(points, normals, lights, 4, seed=5, magnitude=5.0)
+    rays = [plan.rays(b)[2] for b in plan.batches]
+    exact_lo, exact_hi = vis._box_of(rays)
+    assert lo[2] > 0.0
+    np.testing.assert_allclose(lo, exact_lo, rtol=0, atol=1e-5)
+    assert np.all(hi >= exact_hi) and np.all(hi <= exact_hi + 0.2 + 1e-5)
+
+
+def test_the_light_reach_box_is_none_where_rays_are_unbounded(core):
+    """A sun's rays have no end, and a receiver that is not finite has rays of no known place:
+    no box, so nothing is left out."""
+    vis = core.visibility
+    points, normals = _receivers(100)
+    sun = core.lights.LightParams(type="SUN", matrix_world=tuple(map(tuple, np.eye(4))), angle=0.1)
+    assert vis.light_reach_box(points, normals, [_two_lights(core)[0], sun]) is None
+    points[7, 1] = np.nan
+    assert vis.light_reach_box(points, normals, _two_lights(core)) is None
+    normals[3, 0] = np.inf
+    assert vis.light_reach_box(points[:5], normals[:5], _two_lights(core), method="normal") is None
+    assert vis.light_reach_box(points[:0], normals[:0], _two_lights(core)) is None
+
+
+def test_each_receiver_gets_the_sides_its_rays_leave_from(core, offset):
+    """origin_boxes for one receiver at a time holds the origin of each of its rays: the side
+    of the surface a ray leaves from is decided per ray, so a receiver whose tangent plane
+    passes through the light, or just misses it, gets both sides or the right one."""
+    vis = core.visibility
+    rng = np.random.default_rng(8)
+    m = np.eye(4)
+    m[:3, 3] = (0.3, -0.2, 2.0)
+    light = core.lights.LightParams(type="POINT", matrix_world=tuple(map(tuple, m)), radius=0.5)
+    points = rng.uniform(-2, 2, size=(300, 3))
+    to_light = m[:3, 3] - points
+    # Normals whose plane passes within -1.5 to 1.5 radii of the light's centre.
+    side = np.cross(to_light, rng.normal(size=(300, 3)))
+    side /= np.linalg.norm(side, axis=1, keepdims=True)
+    lean = rng.uniform(-1.5, 1.5, 300) * 0.5 / np.linalg.norm(to_light, axis=1)
+    normals = side + lean[:, None] * to_light / np.linalg.norm(to_light, axis=1, keepdims=True)
+    normals /= np.linalg.norm(normals, axis=1, keepdims=True)
+    plan = vis.plan_light_rays(points, normals, [light], 64, seed=2, magnitude=2.0)
+    (batch,) = plan.batches
+    _, live, rays = plan.rays(batch)
+    owner = np.repeat(np.arange(300), 64)[live]
+    goal = core.lights.target_box(light)
+    both = 0
+    for i in range(300):
+        (lo, hi), = offset.origin_boxes(points[i:i + 1], normals[i:i + 1], [goal], "normal", 2.0)
+        o = rays.o[owner == i].astype(np.float64)
+        assert np.all(o >= lo) and np.all(o <= hi), i
+        both += len(np.unique(o, axis=0)) == 2
+    assert 50 < both < 250  # many receivers' rays leave from both sides, many from one
+
+
+def test_a_sphere_lights_box_reaches_its_radius(core):
+    """Receivers on a ring round a point light, in its horizontal plane: each sees the light as
+    a disk standing upright, so the targets reach almost the radius above and below the
+    centre, and the box holds them with no more than that."""
+    vis = core.visibility
+    angle = np.linspace(0.0, 2.0 * np.pi, 4000, endpoint=False)
+    points = np.column_stack([4.0 * np.cos(angle), 4.0 * np.sin(angle), np.full(4000, 1.0)])
+    normals = np.column_stack([-np.cos(angle), -np.sin(angle), np.zeros(4000)])  # facing the light
+    m = np.eye(4)
+    m[:3, 3] = (0.0, 0.0, 1.0)
+    light = core.lights.LightParams(type="POINT", matrix_world=tuple(map(tuple, m)), radius=0.5)
+    lo, hi = vis.light_reach_box(points, normals, [light], magnitude=4.0)
+    plan = vis.plan_light_rays(points, normals, [light], 16, seed=1, magnitude=4.0)
+    exact_lo, exact_hi = vis._box_of([plan.rays(b)[2] for b in plan.batches])
+    assert lo[2] <= exact_lo[2] < 0.52 and 1.48 < exact_hi[2] <= hi[2]
+    assert lo[2] > 0.5 - 1e-5 and hi[2] < 1.5 + 1e-5

@@ -105,7 +105,7 @@ def test_a_cancelled_light_bake_stops_making_its_rays(scene, monkeypatch):
     make = vis.light_batch
     monkeypatch.setattr(vis, "light_batch", lambda *args: made.append(1) or make(*args))
     monkeypatch.setattr(vis, "MAX_RAYS_PER_BATCH", 1 << 12)  # 64 receivers a batch: 27 batches
-    job = light_job(samples=64, plan_before_export_rays=0)  # the rays made on the worker
+    job = light_job(samples=64)  # a light bake makes its rays on the worker
     job.tracker.cancel()
     job.run_compute()
     assert job.cancelled and job.error is None and job.values is None
@@ -118,7 +118,7 @@ def test_a_large_light_plan_shows_how_far_its_rays_are_made(scene, monkeypatch):
     from addon_jobs import light_job
     vis = importlib.import_module(MODULE + ".addon.core.visibility")
     monkeypatch.setattr(vis, "MAX_RAYS_PER_BATCH", 1 << 12)  # 27 batches
-    job = light_job(samples=64, plan_before_export_rays=0)
+    job = light_job(samples=64)
     seen = []
     step = job.making_rays
 
