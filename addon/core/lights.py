@@ -76,8 +76,9 @@ def _basis_around(axis):
     return t1, t2
 
 
-def light_rays(light, points, samples, seed=0):
-    """Rays from `points` (V,3 float64) towards the light.
+def light_rays(light, points, samples, seed=0, first=0):
+    """Rays from `points` (V,3 float64) towards the light; the points are receivers first to
+    first + V - 1 of the bake (sampling.rotations).
 
     Returns (directions (V,S,3) float64, tmax (V,S), weight (V,S)). For lights at a finite
     position the direction is target - point and tmax = 1 (the segment); for SUN it is a unit
@@ -99,7 +100,7 @@ def light_rays(light, points, samples, seed=0):
         return d, np.ones((v, samples)), weight
 
     pattern = sampling.stratified_square(samples, seed)
-    uv = sampling.shifted(pattern, sampling.rotations(v, seed))
+    uv = sampling.shifted(pattern, sampling.rotations(v, seed, first))
     if light.type == "SUN":
         axis_n = axis / np.linalg.norm(axis)
         to_light = -axis_n

@@ -20,10 +20,13 @@ def stratified_square(count, seed):
     return np.stack([u, v], axis=1)
 
 
-def rotations(count, seed):
+def rotations(count, seed, first=0):
     """Per-receiver Cranley-Patterson shifts in [0,1)^2, so neighbouring vertices do not share
-    one pattern (no banding) while the result stays deterministic."""
-    return np.random.default_rng(seed + 0x5157).random((count, 2))
+    one pattern (no banding) while the result stays deterministic: those of receivers first to
+    first + count - 1 of one sequence, the same however a bake slices its receivers."""
+    stream = np.random.PCG64(seed + 0x5157)  # default_rng's generator, from the same seed
+    stream.advance(2 * first)  # one 64-bit draw per float64
+    return np.random.Generator(stream).random((count, 2))
 
 
 def shifted(pattern, shift):

@@ -4,6 +4,7 @@ import os
 import time
 from collections import deque
 from concurrent.futures import ThreadPoolExecutor
+from contextlib import closing
 from itertools import islice
 
 import numpy as np
@@ -14,15 +15,13 @@ from .offset import occluded_prepared, origin_boxes, padded_box, prepare_from_su
 
 MAX_RAYS_PER_BATCH = 1 << 20  # bounds memory: ~200 MB of float64 temporaries per batch
 # Threads that make a light plan's batches: two made its rays 1.2x as fast on a 2-core machine
-# (numpy holds the GIL between its loops); each holds a batch's temporaries, so few.
+# (numpy holds the GIL between its loops); each holds a batch's temporaries, so few. They make
+# the batches while the trace runs, one more than themselves ahead of it, so a bake holds a few
+# batches' rays whatever its size (every ray of 1M vertices, 3 lights and 256 samples: 28 GB).
 PLAN_THREADS = min(2, os.cpu_count() or 1)
-# A light plan keeps the rays of at most this many samples (37 bytes each, 1.2 GB); a larger
-# bake makes the rest again as it traces them, so that its memory stops growing with the
-# samples and the mesh (1M vertices, 3 lights and 256 samples would hold 28 GB) at the cost of
-# making those rays twice. A 491k-vertex bake of two lights at 64 samples (63M rays, `python
-# -m bench.bake_large --samples 64`) peaked at 3.6 GB in 18 s holding every ray, at 2.6 GB in
-# 24 s with this budget (1.9 GB in 28 s with half of it).
-KEEP_RAYS = 1 << 25
+# The rays a light bake's tree is sized by (LightPlan.rays_meeting) are counted on those of an
+# even sample of the receivers, about this many rays per light: the count only sizes a tree.
+COUNT_RAYS = 1 << 16
 
 
 class Tracker:
@@ -34,17 +33,11 @@ class Tracker:
         self.progress = progress
         self.build_progress = build_progress  # a Progress of its own: a build counts triangles
         self.total = int(total)
-        # What the job does before its traces, where that takes a while ("making rays"), and
-        # how far it is: fraction() reports that stage while it lasts, then the traced rays.
-        self.stage = ""
-        self.stage_done = 0.0
         self.base = 0
         self.rays = 0
-        self.seconds = 0.0  # time inside native queries
+        self.seconds = 0.0  # time inside native queries (a light bake's: its trace's, rays made included)
 
     def fraction(self):
-        if self.stage:
-            return min(1.0, self.stage_done)
         if self.total <= 0:
             return 0.0
         done = self.base + (self.progress.done if self.progress is not None else 0)
@@ -79,40 +72,59 @@ def light_ray_count(vertex_count, lights, samples):
 
 
 class LightPlan:
-    """The shadow rays of a light bake, made before any tree: one _LightBatch per light and
-    slice of the receivers. A batch keeps its rays while the plan holds fewer than KEEP_RAYS;
-    the others are made again as they are traced (trace_light_plan)."""
+    """The shadow rays of a light bake, as jobs: one per light and slice of the receivers, of at
+    most MAX_RAYS_PER_BATCH rays each. batches() makes them as the trace takes them."""
 
-    def __init__(self, vertex_count, light_count, samples, make):
-        self.vertex_count, self.light_count, self.samples = vertex_count, light_count, samples
-        self.make = make    # _LightBatch.job -> (traced, weights, live mask, SurfaceRays, skipped)
-        self.batches = []   # _LightBatch, in the receivers' and lights' order
-        self.skipped = 0    # identical and weight-0 samples: done without a ray, for progress
+    def __init__(self, points, normals, lights, samples, seed, method, magnitude):
+        self.p = np.asarray(points, np.float64)
+        self.nrm = np.asarray(normals, np.float64)
+        self.lights, self.samples, self.seed = lights, samples, seed
+        self.method, self.magnitude = method, magnitude
+        self.vertex_count, self.light_count = len(self.p), len(lights)
+        v = self.vertex_count
+        per_batch = max(1, MAX_RAYS_PER_BATCH // samples)
+        self.jobs = [(index, light, slice(start, min(v, start + per_batch)))
+                     for index, light in enumerate(lights) for start in range(0, v, per_batch)]
+
+    def make(self, job):
+        """One job's (traced samples per receiver, weights, live mask, SurfaceRays, skipped)."""
+        index, light, sl = job
+        return light_batch(light, index, self.p[sl], self.nrm[sl], self.samples, self.seed, self.method,
+                           self.magnitude, first=sl.start)
+
+    def batches(self, stop=None):
+        """Each job with its rays, (job, traced, weights, live, SurfaceRays, skipped), in the
+        plan's order, made on PLAN_THREADS threads with one more batch than the threads begun
+        ahead, while the caller traces the one it was handed (numpy and the native query both
+        let go of the GIL). stop(), called before each is handed on, may raise (a cancelled job):
+        at most those begun ahead are then made."""
+        work = iter(self.jobs)
+        pool = ThreadPoolExecutor(max_workers=PLAN_THREADS)
+        try:
+            ahead = deque((job, pool.submit(self.make, job)) for job in islice(work, PLAN_THREADS + 1))
+            while ahead:
+                job, made = ahead.popleft()
+                made = made.result()
+                ahead.extend((job, pool.submit(self.make, job)) for job in islice(work, 1))
+                if stop is not None:
+                    stop()
+                yield (job,) + made
+        finally:  # a trace that stops (or raises) waits only for the batches already begun
+            pool.shutdown(wait=True, cancel_futures=True)
 
     def rays_meeting(self, lo, hi):
-        """How many of the plan's rays meet the box (lo, hi): the rays a tree over it is for."""
-        return sum(b.sample.count_meeting(lo, hi) for b in self.batches)
-
-    def rays(self, batch):
-        """A batch's (weights, live mask, SurfaceRays): kept, or made again (the same rays)."""
-        if batch.kept is not None:
-            return batch.kept
-        _, w, live, rays, _ = self.make(batch.job)
-        return w, live, rays
-
-
-class _LightBatch:
-    """One light's rays from one slice of the receivers: what a plan keeps of them."""
-
-    def __init__(self, job, traced, w, live, rays, skipped, keep):
-        self.job, self.traced, self.skipped = job, traced, skipped  # job: (light index, light, slice)
-        self.sample = rays.sample()  # for rays_meeting
-        self.kept = (w, live, rays) if keep else None
-
-    @property
-    def sl(self):
-        """The receivers' slice."""
-        return self.job[2]
+        """About how many of the plan's rays meet the box (lo, hi), the rays a tree over it is
+        for: counted on the rays from an even sample of the receivers (COUNT_RAYS per light),
+        which have samples of their own, and scaled to every receiver."""
+        v = self.vertex_count
+        met = 0.0
+        for index, light in enumerate(self.lights):
+            every = -(-v * distinct_samples(light, self.samples) // COUNT_RAYS)
+            pick = slice(0, v, max(1, every))
+            rays = light_batch(light, index, self.p[pick], self.nrm[pick], self.samples, self.seed, self.method,
+                               self.magnitude)[3]
+            met += rays.count_meeting(lo, hi) * v / len(self.p[pick])
+        return int(round(met))
 
 
 def _union(boxes):
@@ -146,63 +158,26 @@ def light_reach_box(points, normals, lights, method="normal", magnitude=1.0):
     return padded_box(lo, hi)
 
 
-def plan_light_rays(points, normals, lights, samples, seed=0, method="normal", magnitude=1.0, step=None):
+def plan_light_rays(points, normals, lights, samples, seed=0, method="normal", magnitude=1.0):
     """The shadow rays of a light bake, as a LightPlan: for each light, `samples` rays per
     point towards it (one where all samples coincide), offset off the surface by `method` at
-    the scene's `magnitude`; trace them with trace_light_plan. Nothing here depends on the
-    scene's triangles, and light_reach_box gives a box holding them all without making them.
-    step(done, total), called after each of its `total` batches, may raise to abandon the plan
-    (a cancelled job): at most PLAN_THREADS more batches are then made."""
+    the scene's `magnitude`; trace_light_plan makes and traces them. Nothing here depends on
+    the scene's triangles, and light_reach_box gives a box holding them all."""
     if not lights:
         raise ValueError("no shadow-casting lights to bake")
     if samples < 1:
         raise ValueError(f"samples per light must be at least 1, got {samples}")
-    p = np.asarray(points, np.float64)
-    nrm = np.asarray(normals, np.float64)
-    v = len(p)
-    receivers_per_batch = max(1, MAX_RAYS_PER_BATCH // samples)
-    jobs = [(index, light, slice(start, min(v, start + receivers_per_batch)))
-            for index, light in enumerate(lights) for start in range(0, v, receivers_per_batch)]
-
-    def make(job):
-        index, light, sl = job
-        return light_batch(light, index, p[sl], nrm[sl], samples, seed, method, magnitude)
-
-    plan = LightPlan(v, len(lights), samples, make)
-    # Which batches keep their rays: the first ones, up to KEEP_RAYS rays at most.
-    keep, held = [], 0
-    for _, light, sl in jobs:
-        held += (sl.stop - sl.start) * distinct_samples(light, samples)
-        keep.append(held <= KEEP_RAYS)
-
-    def batch(job, kept):
-        traced, w, live, rays, skipped = make(job)
-        return _LightBatch(job, traced, w, live, rays, skipped, kept)
-
-    # numpy lets go of the GIL inside its loops, so batches made on several threads overlap.
-    # They are taken in the plan's order (the same rays as one thread makes), with one more
-    # than the threads begun ahead: after a step raises, at most those are made.
-    work = zip(jobs, keep)
-    with ThreadPoolExecutor(max_workers=PLAN_THREADS) as pool:
-        ahead = deque(pool.submit(batch, *w) for w in islice(work, PLAN_THREADS + 1))
-        while ahead:
-            made = ahead.popleft().result()
-            plan.skipped += made.skipped
-            plan.batches.append(made)
-            if step is not None:
-                step(len(plan.batches), len(jobs))
-            ahead.extend(pool.submit(batch, *w) for w in islice(work, 1))
-    return plan
+    return LightPlan(points, normals, lights, samples, seed, method, magnitude)
 
 
-def light_batch(light, index, p, nrm, samples, seed, method, magnitude):
+def light_batch(light, index, p, nrm, samples, seed, method, magnitude, first=0):
     """The rays of light number `index` of a bake seeded `seed`, from the receivers p (normals
-    nrm): (traced samples per receiver, weights, live mask, SurfaceRays of the live ones,
-    samples skipped)."""
+    nrm), the bake's receivers first to first + len(p) - 1: (traced samples per receiver,
+    weights, live mask, SurfaceRays of the live ones, samples skipped)."""
     n = len(p)
     traced = distinct_samples(light, samples)  # identical samples are traced once
     skipped = n * (samples - traced)
-    d, tmax, w = light_rays(light, p, traced, seed=seed + 7919 * index)  # each light its own samples
+    d, tmax, w = light_rays(light, p, traced, seed=seed + 7919 * index, first=first)  # each light its own samples
     segment = light.type != "SUN"
     # One traced sample (a light without size) needs no copies of the points.
     rp = p if traced == 1 else np.repeat(p, traced, axis=0)
@@ -220,23 +195,27 @@ def light_batch(light, index, p, nrm, samples, seed, method, magnitude):
     return traced, w.reshape(-1), live, rays, skipped
 
 
-def trace_light_plan(tree, plan, receiver_ids=None, triangles=None, tracker=None, **query):
+def trace_light_plan(tree, plan, receiver_ids=None, triangles=None, tracker=None, stop=None, **query):
     """Fraction of light samples that reach each point, averaged over the lights: (V,) float64.
-    receiver_ids and triangles: for the "skip own faces" offset (each point's exported vertex)."""
+    receiver_ids and triangles: for the "skip own faces" offset (each point's exported vertex).
+    stop(): LightPlan.batches'. The tracker's seconds grow by the whole trace's, the making of
+    the rays included: it overlaps the native calls, which alone would be a speed no bake has."""
     tracker = tracker or Tracker()
-    tracker.base += plan.skipped  # they count as done for progress
+    start, native = time.perf_counter(), tracker.seconds
     total = np.zeros(plan.vertex_count)
     ids = None if receiver_ids is None else np.asarray(receiver_ids, np.int64)
-    for batch in plan.batches:
-        sl, traced = batch.sl, batch.traced
-        w, live, rays = plan.rays(batch)
-        n = sl.stop - sl.start
-        free = np.zeros(n * traced, bool)
-        if live.any():
-            rid = None if ids is None else np.repeat(ids[sl], traced)[live]
-            blocked = occluded_prepared(tree, rays, receiver_ids=rid, triangles=triangles, run=tracker.run, **query)
-            free[live] = ~np.asarray(blocked, bool)
-        total[sl] += (w * free).reshape(n, traced).sum(axis=1) / traced
+    with closing(plan.batches(stop)) as batches:
+        for (_, _, sl), traced, w, live, rays, skipped in batches:
+            tracker.base += skipped  # they count as done for progress
+            n = sl.stop - sl.start
+            free = np.zeros(n * traced, bool)
+            if live.any():
+                rid = None if ids is None else np.repeat(ids[sl], traced)[live]
+                blocked = occluded_prepared(tree, rays, receiver_ids=rid, triangles=triangles, run=tracker.run,
+                                            **query)
+                free[live] = ~np.asarray(blocked, bool)
+            total[sl] += (w * free).reshape(n, traced).sum(axis=1) / traced
+    tracker.seconds = native + time.perf_counter() - start
     return total / plan.light_count
 
 

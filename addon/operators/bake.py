@@ -65,12 +65,12 @@ PLAN_BEFORE_EXPORT_RAYS = 1 << 21
 
 def _planned_job(scan, receivers, total, make_plan, trace, kind, attribute, domain, query, method,
                  plan_before_export_rays=0, reach=None):
-    """A BakeJob whose rays (make_plan(step=None) -> a plan with rays_meeting(), and box()
-    unless reach is given) are made before the tree, so that it leaves out what none can
-    reach, and for small enough bakes before the export too; on the worker, step is the job's
-    (Job.making_rays). reach: for a bake whose box is known before its rays (the light bake's),
-    reach() gives it, or None for no box; the export then leaves out what it does not hold, and
-    the rays are made on the worker. trace(tree, plan, geometry, job) -> values."""
+    """A BakeJob whose plan (make_plan() -> a plan with rays_meeting(), and box() unless reach
+    is given) comes before the tree, so that the tree leaves out what no ray can reach, and for
+    small enough bakes before the export too. reach: for a bake whose box is known before its
+    rays (the light bake's), reach() gives it, or None for no box; the export then leaves out
+    what it does not hold, and the plan is made on the worker.
+    trace(tree, plan, geometry, job) -> values."""
     plan = {}
     known = reach() if reach is not None else None
     if reach is not None:
@@ -84,7 +84,7 @@ def _planned_job(scan, receivers, total, make_plan, trace, kind, attribute, doma
 
     def ray_box(job):
         if "rays" not in plan:
-            plan["rays"] = make_plan(step=job.making_rays)
+            plan["rays"] = make_plan()
         return known if reach is not None else plan["rays"].box()
 
     def run(tree, job):
@@ -109,13 +109,14 @@ def light_bake_job(context, depsgraph, attribute, samples, lights, domain="POINT
     scan = scan_scene(context, "shadow", depsgraph=depsgraph)
     receivers = Receivers(context, depsgraph, attribute)
 
-    def make_plan(step=None):
+    def make_plan():  # the rays themselves are made as they are traced
         return visibility.plan_light_rays(receivers.points, receivers.normals, lights, samples, seed=seed,
-                                          method=method, magnitude=scan.magnitude, step=step)
+                                          method=method, magnitude=scan.magnitude)
 
     def trace(tree, plan, geometry, job):
+        # The rays are made in Python, which no native call interrupts: Esc stops it between batches.
         return visibility.trace_light_plan(tree, plan, receiver_ids=receivers.ids, triangles=geometry.triangles,
-                                           tracker=job.tracker, **query)
+                                           tracker=job.tracker, stop=job.stop_if_cancelled, **query)
 
     def reach():
         if not cull:
@@ -138,7 +139,7 @@ def camera_bake_job(context, depsgraph, attribute, domain="POINT", method="norma
     scan = scan_scene(context, "camera", params, matrix, depsgraph=depsgraph)
     receivers = Receivers(context, depsgraph, attribute)
 
-    def make_plan(step=None):  # one ray per receiver: quick, no steps to show
+    def make_plan():
         return visibility.plan_camera_rays(receivers.points, receivers.normals, params, matrix, method=method,
                                            magnitude=scan.magnitude)
 

@@ -31,13 +31,6 @@ class Job:
         if self.tracker.cancelled:
             raise engine.kd().Cancelled("cancelled")
 
-    def making_rays(self, done, total):
-        """A plan's step (visibility.plan_light_rays): shows how far the rays are made, and
-        stops there once the user has cancelled."""
-        t = self.tracker
-        t.stage, t.stage_done = ("making rays", done / total) if done < total else ("", 0.0)
-        self.stop_if_cancelled()
-
     def compute(self):  # worker thread: no bpy
         raise NotImplementedError
 
@@ -176,8 +169,7 @@ class JobOperator:
             return {"PASS_THROUGH"}
         s = settings(context)
         s.progress = job.tracker.fraction()
-        t = job.tracker
-        s.status = "Cancelling..." if t.cancelled else f"{self.bl_label}: {t.stage}" if t.stage else self.bl_label
+        s.status = "Cancelling..." if job.tracker.cancelled else self.bl_label
         redraw_panels(context)
         if self._thread.is_alive():
             return {"RUNNING_MODAL"}

@@ -106,47 +106,69 @@ def _receivers(count):
     return points, np.tile([0.0, 0.0, 1.0], (count, 1))
 
 
+def _plan_rays(plan):
+    """Every batch's SurfaceRays, in the plan's order."""
+    return [batch[4] for batch in plan.batches()]
+
+
 def test_a_light_plan_is_the_same_on_one_thread_and_on_several(core, monkeypatch):
-    """plan_light_rays makes its batches on PLAN_THREADS threads; the plan must not depend on it."""
+    """LightPlan.batches makes its batches on PLAN_THREADS threads; the rays must not depend on it."""
     vis = core.visibility
     points, normals = _receivers(20000)
     monkeypatch.setattr(vis, "MAX_RAYS_PER_BATCH", 1 << 16)  # several batches per light
-    plans = []
+    made = []
     for threads in (1, 3):
         monkeypatch.setattr(vis, "PLAN_THREADS", threads)
-        plans.append(vis.plan_light_rays(points, normals, _two_lights(core), 16, seed=2, magnitude=3.0))
-    one, several = plans
-    assert len(one.batches) == len(several.batches) > 4 and one.skipped == several.skipped > 0
-    for a, b in zip(one.batches, several.batches):
-        assert (a.sl, a.traced) == (b.sl, b.traced)
-        (wa, la, ra), (wb, lb, rb) = one.rays(a), several.rays(b)
+        made.append(list(vis.plan_light_rays(points, normals, _two_lights(core), 16, seed=2, magnitude=3.0).batches()))
+    one, several = made
+    assert len(one) == len(several) > 4 and sum(b[5] for b in one) == sum(b[5] for b in several) > 0
+    for (job_a, traced_a, wa, la, ra, _), (job_b, traced_b, wb, lb, rb, _) in zip(one, several):
+        assert (job_a[0], job_a[2], traced_a) == (job_b[0], job_b[2], traced_b)
         for x, y in ((wa, wb), (la, lb), (ra.o, rb.o), (ra.d, rb.d), (ra.tmax, rb.tmax)):
             np.testing.assert_array_equal(x, y)
 
 
-def test_a_light_plan_over_its_memory_budget_makes_its_rays_again_and_bakes_the_same(core, monkeypatch):
-    """A plan keeps the rays of its first batches up to KEEP_RAYS and makes the others again
-    when it traces them: the same ray count and visibility as a plan that keeps them all."""
+def test_a_light_trace_makes_its_rays_a_few_batches_ahead_and_bakes_the_same(core, monkeypatch):
+    """trace_light_plan makes each batch's rays as it goes (LightPlan.batches): when it traces
+    a batch, at most PLAN_THREADS + 1 more have been begun, so a bake holds a few batches' rays
+    whatever its size; and the values do not depend on the batches' size (each receiver has
+    its own samples however the receivers are sliced)."""
     vis = core.visibility
     sk = importlib.import_module(MODULE + ".sightline_kd")
     points, normals = _receivers(12000)
     # An occluder over part of the receivers: a square at z = 2.
     tree = sk.KDTree(np.array([[-1, -1, 2], [1, -1, 2], [1, 1, 2], [-1, 1, 2]], np.float32),
                      np.array([[0, 1, 2], [0, 2, 3]], np.int32))
-    monkeypatch.setattr(vis, "MAX_RAYS_PER_BATCH", 1 << 14)
-    lo, hi = np.array([-1.0, -1, 1.9]), np.array([1.0, 1, 2.1])
-    results = []
-    for budget in (1 << 30, 3 << 14):
-        monkeypatch.setattr(vis, "KEEP_RAYS", budget)
+    make, trace = vis.light_batch, vis.occluded_prepared
+    made, ahead = [], []
+    monkeypatch.setattr(vis, "light_batch", lambda *args, **kw: made.append(1) or make(*args, **kw))
+    monkeypatch.setattr(vis, "occluded_prepared", lambda *args, **kw: ahead.append(len(made)) or trace(*args, **kw))
+    lit = {}
+    for size in (1 << 30, 1 << 14):
+        monkeypatch.setattr(vis, "MAX_RAYS_PER_BATCH", size)
+        made.clear()
+        ahead.clear()
         plan = vis.plan_light_rays(points, normals, _two_lights(core), 16, seed=1, magnitude=6.0)
-        held = sum(len(b.kept[2]) for b in plan.batches if b.kept is not None)
-        results.append((plan, held, vis.trace_light_plan(tree, plan)))
-    (every, held_all, lit_all), (bounded, held, lit) = results
-    assert len(bounded.batches) > 8 and held <= 3 << 14 < held_all
-    assert sum(b.kept is None for b in bounded.batches) > 4
-    assert bounded.rays_meeting(lo, hi) == every.rays_meeting(lo, hi) > 0
-    np.testing.assert_array_equal(lit, lit_all)
+        lit[size] = vis.trace_light_plan(tree, plan)
+        assert len(ahead) == len(made) == len(plan.jobs)
+    assert len(plan.jobs) > 8  # the small batches': the bound below then bites
+    assert all(count <= traced + 1 + vis.PLAN_THREADS + 1 for traced, count in enumerate(ahead))
+    np.testing.assert_array_equal(lit[1 << 14], lit[1 << 30])
+    lit = lit[1 << 14]
     assert lit.min() == 0 and lit.max() == 1 and np.any((lit > 0) & (lit < 1))  # shadows, light, penumbrae
+
+
+def test_a_light_plans_ray_count_from_a_sample_of_its_receivers(core):
+    """LightPlan.rays_meeting, which sizes a bake's tree, counts the rays from an even sample of
+    the receivers: within 3 % of the count over every ray."""
+    vis = core.visibility
+    points, normals = _receivers(40000)
+    plan = vis.plan_light_rays(points, normals, _two_lights(core), 16, seed=1, magnitude=6.0)
+    lo, hi = np.array([-1.0, -1, 1.9]), np.array([1.0, 1, 2.1])
+    every = sum(rays.count_meeting(lo, hi) for rays in _plan_rays(plan))
+    assert sum(len(r) for r in _plan_rays(plan)) > 10 * vis.COUNT_RAYS  # so the count is a sample's
+    assert 0.05 * 40000 * 16 < every and abs(plan.rays_meeting(lo, hi) - every) <= 0.03 * every
+    assert plan.rays_meeting(lo + 100, hi + 100) == 0
 
 
 def test_the_compare_mode_traces_the_light_bakes_own_rays(core):
@@ -164,7 +186,7 @@ def test_the_compare_mode_traces_the_light_bakes_own_rays(core):
     used = np.linalg.norm(normals, axis=1) > 0
     plan = core.visibility.plan_light_rays(vertices[used].astype(np.float64), normals[used], lights, 4, seed=5,
                                            magnitude=core.offset.magnitude_of(vertices))
-    made = [plan.rays(b)[2] for b in plan.batches]
+    made = _plan_rays(plan)
     assert len(o) == sum(len(r) for r in made) > 0
     np.testing.assert_array_equal(o, np.concatenate([r.o for r in made]))
     np.testing.assert_array_equal(d, np.concatenate([r.d for r in made]))
@@ -225,8 +247,7 @@ def test_the_light_reach_box_holds_every_traced_segment(core, method, scale):
     for light in _every_light_kind(core, scale, rng):
         lo, hi = vis.light_reach_box(points, normals, [light], method=method, magnitude=3.0 * scale)
         plan = vis.plan_light_rays(points, normals, [light], 16, seed=5, method=method, magnitude=3.0 * scale)
-        for batch in plan.batches:
-            _, _, rays = plan.rays(batch)
+        for rays in _plan_rays(plan):
             o, d = rays.o.astype(np.float64), rays.d.astype(np.float64)
             t1 = np.broadcast_to(np.asarray(rays.tmax, np.float64), (len(o),))
             t0 = np.broadcast_to(np.asarray(rays.tmin, np.float64), (len(o),))
@@ -254,8 +275,7 @@ def test_the_light_reach_box_is_tight_over_a_lit_floor(core):
     lights = _two_lights(core)
     lo, hi = vis.light_reach_box(points, normals, lights, magnitude=5.0)
     plan = vis.plan_light_rays(points, normals, lights, 4, seed=5, magnitude=5.0)
-    rays = [plan.rays(b)[2] for b in plan.batches]
-    exact_lo, exact_hi = vis._box_of(rays)
+    exact_lo, exact_hi = vis._box_of(_plan_rays(plan))
     assert lo[2] > 0.0
     np.testing.assert_allclose(lo, exact_lo, rtol=0, atol=1e-5)
     assert np.all(hi >= exact_hi) and np.all(hi <= exact_hi + 0.2 + 1e-5)
@@ -293,8 +313,7 @@ def test_each_receiver_gets_the_sides_its_rays_leave_from(core, offset):
     normals = side + lean[:, None] * to_light / np.linalg.norm(to_light, axis=1, keepdims=True)
     normals /= np.linalg.norm(normals, axis=1, keepdims=True)
     plan = vis.plan_light_rays(points, normals, [light], 64, seed=2, magnitude=2.0)
-    (batch,) = plan.batches
-    _, live, rays = plan.rays(batch)
+    ((_, _, _, live, rays, _),) = plan.batches()
     owner = np.repeat(np.arange(300), 64)[live]
     goal = core.lights.target_box(light)
     both = 0
@@ -319,6 +338,23 @@ def test_a_sphere_lights_box_reaches_its_radius(core):
     light = core.lights.LightParams(type="POINT", matrix_world=tuple(map(tuple, m)), radius=0.5)
     lo, hi = vis.light_reach_box(points, normals, [light], magnitude=4.0)
     plan = vis.plan_light_rays(points, normals, [light], 16, seed=1, magnitude=4.0)
-    exact_lo, exact_hi = vis._box_of([plan.rays(b)[2] for b in plan.batches])
+    exact_lo, exact_hi = vis._box_of(_plan_rays(plan))
     assert lo[2] <= exact_lo[2] < 0.52 and 1.48 < exact_hi[2] <= hi[2]
     assert lo[2] > 0.5 - 1e-5 and hi[2] < 1.5 + 1e-5
+
+
+def test_a_light_traces_seconds_count_the_making_of_its_rays(core, monkeypatch):
+    """The rays per second a light bake reports are its trace's, rays made included: the native
+    calls overlap the making of the rays, and their time alone would be a speed no bake has."""
+    import time
+    vis = core.visibility
+    sk = importlib.import_module(MODULE + ".sightline_kd")
+    tree = sk.KDTree(np.array([[-1, -1, 2], [1, -1, 2], [1, 1, 2]], np.float32), np.array([[0, 1, 2]], np.int32))
+    make = vis.LightPlan.make
+    monkeypatch.setattr(vis.LightPlan, "make", lambda self, job: time.sleep(0.1) or make(self, job))
+    monkeypatch.setattr(vis, "PLAN_THREADS", 1)
+    monkeypatch.setattr(vis, "MAX_RAYS_PER_BATCH", 1 << 12)
+    points, normals = _receivers(1024)  # 4 batches a light at 16 samples
+    tracker = vis.Tracker()
+    vis.trace_light_plan(tree, vis.plan_light_rays(points, normals, _two_lights(core), 16), tracker=tracker)
+    assert tracker.rays > 0 and tracker.seconds >= 8 * 0.1

@@ -30,6 +30,17 @@ def test_stratified_pattern_is_seeded_and_one_per_stratum(core, count):
         assert len(np.unique(np.floor(a[:, 1] * count))) == count
 
 
+def test_each_receiver_has_its_own_shift_however_the_receivers_are_sliced(core):
+    """rotations(count, seed, first) are rows first.. of one sequence: a bake that makes its
+    rays slice by slice gives receiver i the shift it would get in one batch (an earlier form
+    drew each slice from the sequence's start, so receiver i and i + slice shared a pattern)."""
+    whole = core.sampling.rotations(5000, 3)
+    parts = [core.sampling.rotations(stop - start, 3, start) for start, stop in ((0, 1024), (1024, 1025), (1025, 5000))]
+    np.testing.assert_array_equal(np.concatenate(parts), whole)
+    assert not np.array_equal(whole[:1024], whole[1024:2048])
+    assert np.all((whole >= 0) & (whole < 1))
+
+
 def test_point_light_samples_a_disk_facing_the_receiver(core):
     L = core.lights.LightParams(type="POINT", matrix_world=matrix((1, 2, 5)), radius=0.5)
     p = np.array([[0.0, 0, 0], [3, -1, 1]])

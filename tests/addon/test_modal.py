@@ -97,50 +97,27 @@ def test_esc_cancels_and_changes_nothing(scene):
 
 
 def test_a_cancelled_light_bake_stops_making_its_rays(scene, monkeypatch):
-    """Cancelled while a large bake makes its rays on the worker (its own Python loop, which no
-    native call interrupts), the plan stops after the batches already begun."""
+    """Cancelled while a bake traces its first batch, it makes no more than the batches already
+    begun: the rays are made in Python, a few batches ahead of the trace, and no native call
+    interrupts that."""
     from addon_jobs import light_job
     vis = importlib.import_module(MODULE + ".addon.core.visibility")
-    made = []
-    make = vis.light_batch
-    monkeypatch.setattr(vis, "light_batch", lambda *args: made.append(1) or make(*args))
-    monkeypatch.setattr(vis, "MAX_RAYS_PER_BATCH", 1 << 12)  # 64 receivers a batch: 27 batches
-    job = light_job(samples=64)  # a light bake makes its rays on the worker
-    job.tracker.cancel()
+    made, traced = [], []
+    make, trace = vis.LightPlan.make, vis.occluded_prepared
+    monkeypatch.setattr(vis.LightPlan, "make", lambda self, job: made.append(1) or make(self, job))
+    monkeypatch.setattr(vis, "MAX_RAYS_PER_BATCH", 1 << 12)  # 64 receivers a batch: 27 batches a light
+    job = light_job(samples=64)
+
+    def esc_while_tracing(*args, **kwargs):
+        traced.append(1)
+        job.tracker.cancel()
+        return trace(*args, **kwargs)
+
+    monkeypatch.setattr(vis, "occluded_prepared", esc_while_tracing)
     job.run_compute()
     assert job.cancelled and job.error is None and job.values is None
-    assert 0 < len(made) <= vis.PLAN_THREADS + 1  # the first, and those begun ahead of it
-
-
-def test_a_large_light_plan_shows_how_far_its_rays_are_made(scene, monkeypatch):
-    """While a bake makes its rays on the worker, the tracker reports that stage and its share
-    done (Job.making_rays, after each batch), then the traced rays; the panel shows the stage."""
-    from addon_jobs import light_job
-    vis = importlib.import_module(MODULE + ".addon.core.visibility")
-    monkeypatch.setattr(vis, "MAX_RAYS_PER_BATCH", 1 << 12)  # 27 batches
-    job = light_job(samples=64)
-    seen = []
-    step = job.making_rays
-
-    def watch(done, total):
-        step(done, total)
-        seen.append((done, total, job.tracker.stage, job.tracker.fraction()))
-
-    monkeypatch.setattr(job, "making_rays", watch)
-    job.run_compute()
-    assert job.error is None and not job.cancelled and job.values is not None
-    assert [s[:2] for s in seen] == [(done, 27) for done in range(1, 28)]
-    assert all(stage == "making rays" and fraction == done / 27 for done, _, stage, fraction in seen[:-1])
-    assert seen[-1][2] == "" and job.tracker.fraction() == 1.0  # then the rays traced, all of them
-
-    op = harness()
-    assert op.start_modal(bpy.context)  # a small bake: its rays made before the worker starts
-    op._job.tracker.stage, op._job.tracker.stage_done = "making rays", 0.25
-    assert op.modal(bpy.context, Event("TIMER")) == {"RUNNING_MODAL"}
-    s = bpy.context.scene.sightline
-    assert (s.status, s.progress) == ("Bake Light Visibility: making rays", 0.25)
-    op._job.tracker.stage = ""
-    assert drive(op, bpy.context)[0] == {"FINISHED"}
+    assert traced == [1]  # that batch's native call stopped, and the trace with it
+    assert 0 < len(made) <= 1 + vis.PLAN_THREADS + 1  # it, and those begun ahead of it
 
 
 def test_a_cancelled_bake_cancels_its_trees_build(scene, monkeypatch):
@@ -149,7 +126,7 @@ def test_a_cancelled_bake_cancels_its_trees_build(scene, monkeypatch):
     from addon_jobs import light_job
     vis = importlib.import_module(MODULE + ".addon.core.visibility")
     monkeypatch.setattr(vis, "trace_light_plan", lambda *args, **kwargs: pytest.fail("traced after the cancel"))
-    job = light_job(samples=4)  # rays made before the export
+    job = light_job(samples=4)
     job.tracker.cancel()
     job.run_compute()
     assert job.cancelled and job.error is None and job.values is None
