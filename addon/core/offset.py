@@ -43,7 +43,11 @@ def offset_along_normal(points, normals, directions, magnitude=1.0):
     side[side == 0] = 1.0
     # Per coordinate, as whole (N, 3) arrays: numpy broadcasts over an axis of 3 several times
     # slower than it works on arrays of one shape.
-    n = n * np.repeat(side.astype(np.float32), 3).reshape(-1, 3)
+    return _moved(p, n * np.repeat(side.astype(np.float32), 3).reshape(-1, 3), magnitude)
+
+
+def _moved(p, n, magnitude):
+    """float32 points p moved along the float32 normals n, turned to their side already."""
     of_i = (_INT_SCALE * n).astype(np.int32)
     bits = p.view(np.int32)
     moved = (bits + np.where(p < 0, -of_i, of_i)).view(np.float32)
@@ -66,31 +70,34 @@ def origin_boxes(points, normals, goal_boxes, method, magnitude):
     if method != "normal":
         box = column_box(p.astype(np.float32).T)
         return [box for _ in goal_boxes]
-    n = np.asarray(normals, np.float32).astype(np.float64)
-    if not np.isfinite(n).all():
+    n32 = np.ascontiguousarray(normals, np.float32)
+    if not np.isfinite(n32).all():
         return None
-    # Per axis, as rows of one shape (numpy broadcasts over an axis of 3 slowly).
-    pt, nt = p.T.copy(), n.T.copy()
-    abs_n = np.abs(nt)
-    abs_np = np.abs(nt * pt).sum(axis=0)
+    n = n32.astype(np.float64)
+    abs_n = np.abs(n)
+    norm1 = float((abs_n @ np.ones(3)).max())
+    reach_p = float(np.abs(p).max())
+    n_dot_p = np.einsum("ij,ij->i", n, p)
     sides = []
     for lo, hi in goal_boxes:
         centre, half = (np.asarray(lo, np.float64) + hi) / 2.0, (np.asarray(hi, np.float64) - lo) / 2.0
         # n . (x - p) over the box's points x is linear in x: its extremes lie at
-        # n . (centre - p) -+ sum |n_k| half_k. The side offset_along_normal takes is the sign of
-        # n . (goal - p) as rounded in float64, so a margin far above that rounding decides
+        # n . centre - n . p -+ sum |n_k| half_k. The side offset_along_normal takes is the sign
+        # of n . (goal - p) as rounded in float64, and these sums round too, each by a few ulps
+        # of |n| (|goal| + |p|) at most: the margin, far above that for every point, decides
         # nothing on its own.
-        middle = sum(nt[k] * (centre[k] - pt[k]) for k in range(3))
-        spread = sum(abs_n[k] * half[k] for k in range(3))
-        margin = 1e-9 * (sum(abs_n[k] * (abs(centre[k]) + half[k]) for k in range(3)) + abs_np)
+        middle = n @ centre - n_dot_p
+        spread = abs_n @ half
+        margin = 1e-9 * norm1 * (float(np.abs(centre).max() + half.max()) + reach_p)
         # Some goal with n . d >= 0 (a sign of 0 is the front's), some with n . d < 0.
         sides.append((middle + spread >= -margin, middle - spread <= margin))
-    # The origins on each side, from the rays' own offset_along_normal: every point's front,
-    # and the back only of points that some light lies behind (a receiver lit from both
+    # The origins on each side, as the rays' own offset_along_normal moves them: every point's
+    # front, and the back only of points that some light lies behind (a receiver lit from both
     # sides, a light across its plane).
-    front_o = offset_along_normal(p, n, n, magnitude).T
+    p32 = np.ascontiguousarray(p, np.float32)
+    front_o = _moved(p32, n32, magnitude).T
     any_back = np.logical_or.reduce([back for _, back in sides])
-    back_o = offset_along_normal(p[any_back], n[any_back], -n[any_back], magnitude).T
+    back_o = _moved(p32[any_back], -n32[any_back], magnitude).T
     boxes = []
     for front, back in sides:
         if front.all() and not back.any():

@@ -21,7 +21,9 @@ MAX_RAYS_PER_BATCH = 1 << 20  # bounds memory: ~200 MB of float64 temporaries pe
 PLAN_THREADS = min(2, os.cpu_count() or 1)
 # The rays a light bake's tree is sized by (LightPlan.rays_meeting) are counted on those of an
 # even sample of the receivers, about this many rays per light: the count only sizes a tree.
-COUNT_RAYS = 1 << 16
+# The sample's rays are made for the count alone: 2^16 of them took 8 ms of a 100k-vertex
+# bake's 0.1 s. With 2^14 the count was 0.7 % off on the test's 1.3M rays (2^16: 1.3 %).
+COUNT_RAYS = 1 << 14
 
 
 class Tracker:
