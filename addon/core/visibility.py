@@ -79,7 +79,7 @@ class LightPlan:
 
     def __init__(self, points, normals, lights, samples, seed, method, magnitude):
         self.p = np.asarray(points, np.float64)
-        self.nrm = np.asarray(normals, np.float64)
+        self.nrm = np.asarray(normals, np.float32)  # as the offset reads them: half the bytes to repeat
         self.lights, self.samples, self.seed = lights, samples, seed
         self.method, self.magnitude = method, magnitude
         self.vertex_count, self.light_count = len(self.p), len(lights)
