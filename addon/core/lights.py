@@ -67,6 +67,41 @@ def target_box(light):
     return corners[:, :3].min(axis=0), corners[:, :3].max(axis=0)
 
 
+
+def may_light(light, points):
+    """A bool per point, false where every ray light_rays makes from it has weight 0: outside
+    a spot's cone by more than its radius can bend a ray, or behind an area light's every
+    point; None where any point may be lit (a sun, a point light). From the light's shape
+    alone: light_reach_box leaves such points' rays out of its box."""
+    m = np.asarray(light.matrix_world, np.float64)
+    axis = m[:3, :3] @ np.array([0.0, 0.0, -1.0])
+    p = np.asarray(points, np.float64)
+    if light.type == "SPOT":
+        # A ray's weight is above 0 only if the angle between p - target and the axis is below
+        # half the cone; the target lies within the radius of the centre, which turns p - target
+        # from p - centre by at most bend = asin(radius / |p - centre|). So a point is dark where
+        # the angle of p - centre is at least half + bend (at most pi), where its cosine is at
+        # most cos(half + bend) = cos(half) cos(bend) - sin(half) sin(bend).
+        u = p - m[:3, 3]
+        length = np.sqrt(np.einsum("ij,ij->i", u, u))
+        half = light.spot_size / 2.0
+        with np.errstate(invalid="ignore", divide="ignore"):
+            cos_u = (u @ (axis / np.linalg.norm(axis))) / length
+            sin_bend = np.minimum(abs(light.radius) / length, 1.0)
+            edge = np.cos(half) * np.sqrt(1.0 - sin_bend * sin_bend) - np.sin(half) * sin_bend
+        # 1e-9 is far above the rounding of these cosines and of the rays' own test.
+        return ~(cos_u < edge - 1e-9)  # NaN (a point at the centre): may be lit
+    if light.type == "AREA":
+        # Lit from the emitting face only: d . axis < 0 for some target, and d . axis is linear
+        # in the target, which lies in the parallelogram of the square's corners.
+        sx = abs(light.size) / 2.0
+        sy = abs(light.size if light.shape in ("SQUARE", "DISK") else light.size_y) / 2.0
+        corners = (np.array([[x, y, 0.0, 1.0] for x in (-sx, sx) for y in (-sy, sy)]) @ m.T)[:, :3]
+        nearest = float((corners @ axis).min()) - p @ axis
+        margin = 1e-9 * float(np.abs(axis).sum()) * (float(np.abs(corners).max()) + float(np.abs(p).max()))
+        return ~(nearest >= margin)  # NaN: may be lit
+    return None
+
 def _basis_around(axis):
     """Two unit vectors orthogonal to each row of `axis` (unit, (V,3)) and to each other."""
     helper = np.where(np.abs(axis[:, :1]) < 0.9, np.array([[1.0, 0, 0]]), np.array([[0, 1.0, 0]]))

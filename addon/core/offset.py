@@ -55,21 +55,28 @@ def _moved(p, n, magnitude):
     return np.where(near_zero, p + np.float32(_FLOAT_SCALE * magnitude) * n, moved)
 
 
-def origin_boxes(points, normals, goal_boxes, method, magnitude):
+def origin_boxes(points, normals, goal_boxes, method, magnitude, only=None):
     """For each (lo, hi) in goal_boxes, a float64 (lo, hi) holding the origin of every ray
     prepare_from_surface can make from these points (float64, normals as it gets them)
-    towards a goal inside it; None where there is no point or one is not finite (the rays are
-    then not bounded here). "normal" moves each point to one side of its surface, the one the
-    ray leaves towards: both sides count where the goals lie across the point's tangent plane
-    (or within rounding of it), one where they lie wholly on one side."""
+    towards a goal inside it, or None where no point counts; only: per goal box, a bool mask
+    of the points that count, or None for all. The whole answer is None where there is no
+    point or one is not finite (the rays are then not bounded here). "normal" moves each
+    point to one side of its surface, the one the ray leaves towards: both sides count where
+    the goals lie across the point's tangent plane (or within rounding of it), one where they
+    lie wholly on one side."""
     p = np.asarray(points, np.float64)
     if len(p) == 0 or not np.isfinite(p).all():
         return None
-    column_box = lambda cols: (np.array([c.min() for c in cols], np.float64),  # noqa: E731
-                              np.array([c.max() for c in cols], np.float64))
+    only = only or [None] * len(goal_boxes)
+
+    def column_box(cols):
+        if len(cols[0]) == 0:
+            return None
+        return np.array([c.min() for c in cols], np.float64), np.array([c.max() for c in cols], np.float64)
+
     if method != "normal":
-        box = column_box(p.astype(np.float32).T)
-        return [box for _ in goal_boxes]
+        o = p.astype(np.float32).T
+        return [column_box(o if mask is None else o[:, mask]) for mask in only]
     n32 = np.ascontiguousarray(normals, np.float32)
     if not np.isfinite(n32).all():
         return None
@@ -91,6 +98,8 @@ def origin_boxes(points, normals, goal_boxes, method, magnitude):
         margin = 1e-9 * norm1 * (float(np.abs(centre).max() + half.max()) + reach_p)
         # Some goal with n . d >= 0 (a sign of 0 is the front's), some with n . d < 0.
         sides.append((middle + spread >= -margin, middle - spread <= margin))
+    if any(mask is not None for mask in only):
+        sides = [(f, b) if mask is None else (f & mask, b & mask) for (f, b), mask in zip(sides, only)]
     # The origins on each side, as the rays' own offset_along_normal moves them: every point's
     # front, and the back only of points that some light lies behind (a receiver lit from both
     # sides, a light across its plane).

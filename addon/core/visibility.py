@@ -10,7 +10,7 @@ from itertools import islice
 import numpy as np
 
 from . import camera as cam
-from .lights import distinct_samples, light_rays, target_box
+from .lights import distinct_samples, light_rays, may_light, target_box
 from .offset import occluded_prepared, origin_boxes, padded_box, prepare_from_surface, scene_magnitude
 
 MAX_RAYS_PER_BATCH = 1 << 20  # bounds memory: ~200 MB of float64 temporaries per batch
@@ -146,16 +146,18 @@ def light_reach_box(points, normals, lights, method="normal", magnitude=1.0):
     """(lo, hi) holding every segment a light plan from these points (plan_light_rays, same
     arguments) can trace, from the lights' shapes and the points alone, before any ray is
     made; None where some ray is unbounded (a sun) or a point is not finite. bake.py exports
-    only the objects that meet it, and the tree leaves out the triangles that do not. It
-    holds the rays of weight 0 too, which a plan does not trace, so it can be larger than
-    the box of the traced rays, never smaller."""
+    only the objects that meet it, and the tree leaves out the triangles that do not. Points
+    that a light cannot light (lights.may_light) add none of its rays; other rays of weight 0
+    are held too, so it can be larger than the box of the traced rays, never smaller."""
     goals = [target_box(light) for light in lights]
-    if not goals or any(g is None for g in goals):
+    if not goals or any(g is None for g in goals) or len(points) == 0:
         return None
-    starts = origin_boxes(points, normals, goals, method, magnitude)
+    starts = origin_boxes(points, normals, goals, method, magnitude, [may_light(light, points) for light in lights])
     if starts is None:
         return None
-    boxes = [(np.minimum(g[0], o[0]), np.maximum(g[1], o[1])) for g, o in zip(goals, starts)]
+    boxes = [(np.minimum(g[0], o[0]), np.maximum(g[1], o[1])) for g, o in zip(goals, starts) if o is not None]
+    if not boxes:
+        return None  # no point any light can light: no ray at all
     lo, hi = _union(boxes)
     return padded_box(lo, hi)
 

@@ -358,3 +358,61 @@ def test_a_light_traces_seconds_count_the_making_of_its_rays(core, monkeypatch):
     tracker = vis.Tracker()
     vis.trace_light_plan(tree, vis.plan_light_rays(points, normals, _two_lights(core), 16), tracker=tracker)
     assert tracker.rays > 0 and tracker.seconds >= 8 * 0.1
+
+
+@pytest.mark.parametrize("kind", ["SPOT", "AREA"])
+def test_may_light_is_false_only_where_every_ray_has_weight_0(core, kind):
+    """lights.may_light, which keeps a dark receiver's rays out of the box: every receiver
+    with a ray of weight above 0 may be lit, at a spot's cone edge (where the light's radius
+    bends a ray into the cone) as behind an area light's plane, sheared or not; and most dark
+    ones are not."""
+    rng = np.random.default_rng(12)
+    q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
+    m = np.eye(4)
+    # An area light's matrix sheared too (a parent's uneven scale turned), so its square's
+    # corners lie at different depths along its axis.
+    m[:3, :3] = q if kind == "SPOT" else q + 0.6 * rng.normal(size=(3, 3))
+    m[:3, 3] = (0.4, -0.3, 0.2)
+    extra = dict(radius=0.6, spot_size=0.8) if kind == "SPOT" else dict(shape="RECTANGLE", size=1.5, size_y=0.5)
+    light = core.lights.LightParams(type=kind, matrix_world=tuple(map(tuple, m)), **extra)
+    points = rng.uniform(-4, 4, size=(20000, 3))
+    _, _, w = core.lights.light_rays(light, points, 64, seed=3)
+    lit = w.max(axis=1) > 0
+    may = core.lights.may_light(light, points)
+    assert lit.sum() > 1000 and not np.any(lit & ~may)
+    assert (~may).sum() > 0.5 * (~lit).sum()
+
+
+def test_a_narrow_spots_box_holds_its_cone_not_the_floor(core):
+    """A spot over a wide floor lights a disk of it: the box holds that disk's rays and the
+    light, not the floor's dark rest (whose rays have weight 0 and are never traced)."""
+    vis = core.visibility
+    side = np.linspace(-10.0, 10.0, 201)
+    x, y = np.meshgrid(side, side)
+    points = np.column_stack([x.ravel(), y.ravel(), np.zeros(x.size)])
+    normals = np.tile([0.0, 0.0, 1.0], (len(points), 1))
+    m = np.eye(4)
+    m[:3, 3] = (1.0, 2.0, 5.0)  # pointing down its -Z
+    spot = core.lights.LightParams(type="SPOT", matrix_world=tuple(map(tuple, m)), radius=0.2, spot_size=0.4)
+    lo, hi = vis.light_reach_box(points, normals, [spot], magnitude=10.0)
+    plan = vis.plan_light_rays(points, normals, [spot], 16, seed=1, magnitude=10.0)
+    exact_lo, exact_hi = vis._box_of(_plan_rays(plan))
+    assert np.all(lo <= exact_lo) and np.all(hi >= exact_hi)
+    footprint = 5.0 * np.tan(0.2) + 0.2 + 0.2  # the cone's radius on the floor, the light's, a grid step
+    assert np.all(lo[:2] > np.array([1.0, 2.0]) - footprint - 0.2) and np.all(hi[:2] < np.array([1.0, 2.0]) + footprint + 0.2)
+
+
+def test_an_area_lights_box_leaves_out_what_lies_behind_it(core):
+    """An area light under a ceiling, facing the floor: the ceiling's receivers lie behind its
+    emitting face, so their rays (all of weight 0) add nothing to the box."""
+    vis = core.visibility
+    rng = np.random.default_rng(2)
+    floor = np.column_stack([rng.uniform(-3, 3, (4000, 2)), np.zeros(4000)])
+    ceiling = np.column_stack([rng.uniform(-3, 3, (4000, 2)), np.full(4000, 5.0)])
+    points = np.concatenate([floor, ceiling])
+    normals = np.concatenate([np.tile([0.0, 0.0, 1.0], (4000, 1)), np.tile([0.0, 0.0, -1.0], (4000, 1))])
+    m = np.eye(4)
+    m[:3, 3] = (0.0, 0.0, 3.0)
+    area = core.lights.LightParams(type="AREA", matrix_world=tuple(map(tuple, m)), size=1.0)
+    lo, hi = vis.light_reach_box(points, normals, [area], magnitude=5.0)
+    assert 3.0 <= hi[2] < 3.0 + 1e-4 and lo[2] > 0.0
