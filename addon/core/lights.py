@@ -46,6 +46,23 @@ def distinct_samples(light, samples):
     return samples
 
 
+def _axis(m):
+    """The direction a light points in, from its matrix (rows): its local -Z, not normalised."""
+    return m[:3, :3] @ np.array([0.0, 0.0, -1.0])
+
+
+def _area_size(light):
+    """An area light's size along its local X and Y (a square and a disk have one size)."""
+    return light.size, light.size if light.shape in ("SQUARE", "DISK") else light.size_y
+
+
+def _area_corners(light, m):
+    """The world corners (4, 3) of an area light's square; a disk or an ellipse lies inside
+    it, and the matrix maps the square to a parallelogram that holds the shape's image."""
+    sx, sy = (abs(size) / 2.0 for size in _area_size(light))
+    return (np.array([[x, y, 0.0, 1.0] for x in (-sx, sx) for y in (-sy, sy)]) @ m.T)[:, :3]
+
+
 def target_box(light):
     """(lo, hi) float64 holding every point light_rays can aim a ray at on this light (a
     sampled point on its shape), or None for a sun, whose rays have no end. With the light's
@@ -59,13 +76,8 @@ def target_box(light):
         # orthogonal: within the radius of the centre on every axis.
         reach = np.full(3, abs(light.radius))
         return center - reach, center + reach
-    # AREA: the shape lies in its square (a disk or an ellipse inside it), and the matrix maps
-    # the square's corners to a parallelogram that holds its image.
-    sx = abs(light.size) / 2.0
-    sy = abs(light.size if light.shape in ("SQUARE", "DISK") else light.size_y) / 2.0
-    corners = np.array([[x, y, 0.0, 1.0] for x in (-sx, sx) for y in (-sy, sy)]) @ m.T
-    return corners[:, :3].min(axis=0), corners[:, :3].max(axis=0)
-
+    corners = _area_corners(light, m)  # AREA
+    return corners.min(axis=0), corners.max(axis=0)
 
 
 def may_light(light, points):
@@ -74,7 +86,7 @@ def may_light(light, points):
     point; None where any point may be lit (a sun, a point light). From the light's shape
     alone: light_reach_box leaves such points' rays out of its box."""
     m = np.asarray(light.matrix_world, np.float64)
-    axis = m[:3, :3] @ np.array([0.0, 0.0, -1.0])
+    axis = _axis(m)
     p = np.asarray(points, np.float64)
     if light.type == "SPOT":
         # A ray's weight is above 0 only if the angle between p - target and the axis is below
@@ -94,13 +106,12 @@ def may_light(light, points):
     if light.type == "AREA":
         # Lit from the emitting face only: d . axis < 0 for some target, and d . axis is linear
         # in the target, which lies in the parallelogram of the square's corners.
-        sx = abs(light.size) / 2.0
-        sy = abs(light.size if light.shape in ("SQUARE", "DISK") else light.size_y) / 2.0
-        corners = (np.array([[x, y, 0.0, 1.0] for x in (-sx, sx) for y in (-sy, sy)]) @ m.T)[:, :3]
+        corners = _area_corners(light, m)
         nearest = float((corners @ axis).min()) - p @ axis
         margin = 1e-9 * float(np.abs(axis).sum()) * (float(np.abs(corners).max()) + float(np.abs(p).max()))
         return ~(nearest >= margin)  # NaN: may be lit
     return None
+
 
 def _basis_around(axis):
     """Two unit vectors orthogonal to each row of `axis` (unit, (V,3)) and to each other."""
@@ -124,7 +135,7 @@ def light_rays(light, points, samples, seed=0, first=0):
     m = np.asarray(light.matrix_world, np.float64)
     weight = np.ones((v, samples))
     center = m[:3, 3]
-    axis = m[:3, :3] @ np.array([0.0, 0.0, -1.0])  # lights point down their local -Z
+    axis = _axis(m)
 
     if light.type in ("POINT", "SPOT") and light.radius == 0.0:
         # A point without size: every sample aims at the centre (what the disk below gives
@@ -170,8 +181,7 @@ def light_rays(light, points, samples, seed=0, first=0):
         local = sampling.square_to_disk(uv) * 0.5
     else:
         local = uv - 0.5
-    sx = light.size
-    sy = light.size if light.shape in ("SQUARE", "DISK") else light.size_y
+    sx, sy = _area_size(light)
     local_pts = np.empty((v * samples, 4))
     np.multiply(local[..., 0].reshape(-1), sx, out=local_pts[:, 0])
     np.multiply(local[..., 1].reshape(-1), sy, out=local_pts[:, 1])
@@ -191,7 +201,7 @@ def light_rays(light, points, samples, seed=0, first=0):
 
 def _spot_weight(light, m, from_light):
     """Blender's spot cone: 0 outside spot_size/2, smoothstep over the blend band inside."""
-    axis = m[:3, :3] @ np.array([0.0, 0.0, -1.0])
+    axis = _axis(m)
     axis = axis / np.linalg.norm(axis)
     length = np.linalg.norm(from_light, axis=-1)
     with np.errstate(invalid="ignore", divide="ignore"):

@@ -18,10 +18,11 @@ EPSILON = 1e-4          # world units, for the "epsilon" method
 _INT_SCALE = 256.0      # ULPs per unit normal
 _FLOAT_SCALE = 1.0 / 65536.0
 _ORIGIN = 1.0 / 32.0    # below this magnitude ULPs are too fine: use an absolute step
-# A bake counts the rays that meet the scene's box (SurfaceRays.count_meeting) on an even
-# sample of this many rays per batch (SurfaceRays.sample): the count only sizes a tree, and on
-# a 491k-vertex bake of two lights at 16 samples (15.7M rays) testing every ray took 1.3 s,
-# more than the trace.
+# A camera bake counts the rays that meet the scene's box (SurfaceRays.count_meeting) on an
+# even sample of this many rays per batch (SurfaceRays.sample): the count only sizes a tree, and
+# on a 491k-vertex light bake of two lights at 16 samples (15.7M rays) testing every ray took
+# 1.3 s, more than the trace. A light bake counts on rays of its own (visibility.COUNT_RAYS),
+# made from a sample of its receivers, since it has not made its rays when its tree is built.
 COUNT_SAMPLE = 1 << 16
 
 
