@@ -15,6 +15,16 @@ def offset(ext):
     return importlib.import_module(MODULE + ".addon.core.offset")
 
 
+def _segment_points(rays):
+    """The exact (float64) starts, ends and middles of the SurfaceRays' segments that are not
+    empty (an "epsilon" start can lie past a short segment's end)."""
+    o, d = rays.o.astype(np.float64), rays.d.astype(np.float64)
+    t1 = np.broadcast_to(np.asarray(rays.tmax, np.float64), (len(o),))
+    t0 = np.broadcast_to(np.asarray(rays.tmin, np.float64), (len(o),))
+    ok = t0 <= t1
+    return [o[ok] + t[:, None] * d[ok] for t in (t0[ok], t1[ok], 0.5 * (t0[ok] + t1[ok]))]
+
+
 @pytest.mark.parametrize("method", ["normal", "epsilon", "skip"])
 @pytest.mark.parametrize("scale", [1e-5, 1.0, 1e5])
 def test_the_box_holds_every_segment(offset, method, scale):
@@ -27,14 +37,12 @@ def test_the_box_holds_every_segment(offset, method, scale):
     tmax = rng.uniform(0.2, 1.0, n)
     rays = offset.prepare_from_surface(points, normals, goals, True, tmax, method, scale * 10)
     lo, hi = rays.box()
+    points_on = _segment_points(rays)
+    assert len(points_on[0]) > 0  # (at 1e-5 the fixed epsilon empties nearly all: that method's known flaw)
+    for p in points_on:
+        assert np.all(p >= lo) and np.all(p <= hi)
     o, d = rays.o.astype(np.float64), rays.d.astype(np.float64)
     t1 = np.asarray(rays.tmax, np.float64)
-    t0 = np.broadcast_to(np.asarray(rays.tmin, np.float64), (n,))
-    ok = t0 <= t1  # the others are empty (the "epsilon" start can lie past a short segment's end)
-    assert ok.any()  # (at 1e-5 the fixed epsilon empties nearly all: that method's known flaw)
-    for t in (t0[ok], t1[ok], 0.5 * (t0[ok] + t1[ok])):
-        p = o[ok] + t[:, None] * d[ok]  # float64: the segment's exact points
-        assert np.all(p >= lo) and np.all(p <= hi)
     # and the box is tight: within a millionth of the points' own extent
     ends = np.concatenate([o, o + t1[:, None] * d])
     assert np.all(np.abs(lo - ends.min(0)) <= 1e-6 * np.abs(ends).max(0))
@@ -248,12 +256,7 @@ def test_the_light_reach_box_holds_every_traced_segment(core, method, scale):
         lo, hi = vis.light_reach_box(points, normals, [light], method=method, magnitude=3.0 * scale)
         plan = vis.plan_light_rays(points, normals, [light], 16, seed=5, method=method, magnitude=3.0 * scale)
         for rays in _plan_rays(plan):
-            o, d = rays.o.astype(np.float64), rays.d.astype(np.float64)
-            t1 = np.broadcast_to(np.asarray(rays.tmax, np.float64), (len(o),))
-            t0 = np.broadcast_to(np.asarray(rays.tmin, np.float64), (len(o),))
-            ok = t0 <= t1  # the others are empty (an "epsilon" start past a short segment's end)
-            for t in (t0[ok], t1[ok], 0.5 * (t0[ok] + t1[ok])):
-                p = o[ok] + t[:, None] * d[ok]  # float64: the segment's exact points
+            for p in _segment_points(rays):
                 assert np.all(p >= lo) and np.all(p <= hi), light
         # and it is no larger than the receivers and the light's shape need (a spot's cone and
         # an area light's back leave rays out of the plan, not out of the box)
