@@ -8,10 +8,13 @@ Two oracles:
   an offset strategy costs in wrong shadows.
 - claimed(): recompute in double only the triangle an engine claims, for every ray: is it
   really hit, and how far off is t.
+nearest_hit() turns the engines' claims into the nearest surface each ray surely meets, which
+a closest-hit engine must not pass (a leak); where the engines differ it asks exact arithmetic.
 """
 import os
 import subprocess
 from dataclasses import dataclass
+from fractions import Fraction
 
 import numpy as np
 
@@ -104,6 +107,60 @@ def claimed(V, T, rays, prim):
     return t64, valid
 
 
+def exact_hit_t(V, T, o, d, prim, tmin=0.0, tmax=float("inf")):
+    """The t (a Fraction) at which the ray o + t d meets triangle `prim` in exact arithmetic, or
+    None where it misses: the ray and the corners taken as the float32 values they are, a point
+    on an edge or corner a hit, both sides alike, a ray in the triangle's plane a miss. It rules
+    on the rays where float32 engines part ways: a ray that passes within a fraction of a float32
+    ulp of a triangle's edge may be hit by one engine and not by another, and `claimed` accepts
+    both (its 16-ulp tolerance)."""
+    O = [Fraction(float(x)) for x in o]
+    D = [Fraction(float(x)) for x in d]
+    P = [[Fraction(float(x)) for x in V[T[prim][k]]] for k in range(3)]
+
+    def sub(a, b):
+        return [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+
+    def cross(a, b):
+        return [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+
+    def dot(a, b):
+        return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+
+    rel = [sub(p, O) for p in P]
+    # The signed volume of each edge with the ray: the ray passes inside where all agree in sign.
+    vol = [dot(cross(rel[k], rel[(k + 1) % 3]), D) for k in range(3)]
+    if not (all(v >= 0 for v in vol) or all(v <= 0 for v in vol)) or all(v == 0 for v in vol):
+        return None
+    n = cross(sub(P[1], P[0]), sub(P[2], P[0]))
+    den = dot(n, D)
+    if den == 0:
+        return None
+    t = dot(n, rel[0]) / den
+    if t < Fraction(float(tmin)) or (tmax != float("inf") and t > Fraction(float(tmax))):
+        return None
+    return t
+
+
+def nearest_hit(V, T, rays, prims):
+    """Per ray, the nearest hit (float64 t, inf where none) that the engines' answers show is
+    there: the closest of their claims that `claimed` verifies, and where the engines do not all
+    agree within 1e-4 of t, the closest claim that exact arithmetic confirms (exact_hit_t). An
+    engine's answer beyond it passed through a surface (measure's leak); an engine's claimed hit
+    on a triangle that the exact ray misses no longer makes the others' right answers leaks."""
+    ts = []
+    for prim in prims:
+        t64, valid = claimed(V, T, rays, prim)
+        ts.append(np.where((prim >= 0) & valid, t64, np.inf))
+    ts = np.array(ts)
+    nearest, farthest = ts.min(0), ts.max(0)
+    for i in np.nonzero(np.isfinite(nearest) & ~(farthest <= nearest + 1e-4 * np.abs(nearest)))[0]:
+        confirmed = [exact_hit_t(V, T, rays.O[i], rays.D[i], p, rays.tmin, rays.tmax)
+                     for p in {int(prim[i]) for prim in prims if prim[i] >= 0}]
+        nearest[i] = min((float(t) for t in confirmed if t is not None), default=np.inf)
+    return nearest
+
+
 def relative_t_error(t_engine, t_ref):
     with np.errstate(divide="ignore", invalid="ignore"):
         e = np.abs(t_engine.astype(np.float64) - t_ref) / np.maximum(np.abs(t_ref), 1e-30)
@@ -114,8 +171,11 @@ def measure(V, T, rays, result, verdict, nearest_t=None):
     """Error of one engine's result on one ray set.
 
     verdict: the brute-force oracle on a sample (or None); nearest_t: for closest-hit sets, the
-    nearest verified hit of any engine on every ray (float64, inf where none), which catches an
-    engine that passes through a surface another engine proved is there.
+    nearest hit the engines show is there on every ray (nearest_hit: float64, inf where none),
+    which catches an engine that passes through a surface another engine found.
+    A leak is a miss or a hit beyond a surface the ray surely meets. A hit nearer than the
+    oracle's nearest is not one: where `claimed` rejects its triangle it is a false hit, else a
+    graze within float32 rounding of the triangle's edge.
     """
     m = dict(oracle_rays=0, ambiguous=0, disagree=0, false_hits=0, leaks=0, t_err_p99=np.nan, t_err_max=np.nan)
     hit = np.asarray(result.hit, bool)
@@ -144,9 +204,9 @@ def measure(V, T, rays, result, verdict, nearest_t=None):
             te = result.t[verdict.idx].astype(np.float64)
             same = h & verdict.hit & ((verdict.flag & NEAREST_UNSURE) == 0)
             err = relative_t_error(te[same], verdict.t[same])
-            near = err < 1e-3  # further away: another surface, counted as a leak below when not already
-            if nearest_t is None:
-                m["leaks"] += int(np.count_nonzero(~near))
+            near = err < 1e-3
+            if nearest_t is None:  # beyond the oracle's certain nearest hit: through that surface
+                m["leaks"] += int(np.count_nonzero(~near & (te[same] > verdict.t[same])))
             if len(err[near]):
                 m["t_err_oracle_max"] = float(err[near].max())
     return m

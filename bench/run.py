@@ -185,14 +185,11 @@ class Bench:
                 c_rows.append((th, info, res))
             except Exception as exc:
                 print(f"  Embree C harness failed: {exc}", file=sys.stderr)
-        # nearest verified hit of any engine: catches one that passes through a surface
+        # the nearest hit the engines show is there: catches one that passes through a surface
         nearest = None
         if rs.query == "intersect":
-            nearest = np.full(n, np.inf)
-            for res in list(results.values()) + [r for _, _, r in c_rows]:
-                t64, valid = oracle.claimed(scene.V, scene.T, rs, res.prim)
-                ok = (res.prim >= 0) & valid
-                nearest[ok] = np.minimum(nearest[ok], t64[ok])
+            nearest = oracle.nearest_hit(scene.V, scene.T, rs,
+                                         [r.prim for r in list(results.values()) + [r for _, _, r in c_rows]])
         ref = ref_cpu = None
         for e in eng:
             if type(e) is engines.Embreex:
