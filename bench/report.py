@@ -412,7 +412,7 @@ def plot(path, rows):
         import matplotlib.pyplot as plt
     except ImportError:
         return None
-    fig, (a1, a2) = plt.subplots(1, 2, figsize=(12, 5))
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(12, 6))
     markers = dict(camera="o", shadow_point="^", shadow_area="v", random="s")
     groups = defaultdict(list)
     for r in rows:
@@ -420,8 +420,12 @@ def plot(path, rows):
             continue
         key = f"{r['engine']} x{r['threads']}" + (" (settings sweep)" if r.get("sweep") else "")
         groups[key].append(r)
+    # tab20's strong shades first, then its light ones: thirteen engines and settings, each its own
+    # colour (the default cycle has ten, and gave Embree's C API and sightline's float32 t one blue)
+    palette = plt.get_cmap("tab20").colors
+    palette = palette[0::2] + palette[1::2]
     for i, (key, rs) in enumerate(sorted(groups.items())):
-        color = f"C{i % 10}"
+        color = palette[i % len(palette)]
         for r in rs:
             # disagreements are scored on the oracle sample; false hits and leaks on closest-hit
             # sets come from every ray's float64-checked claim
@@ -441,10 +445,11 @@ def plot(path, rows):
         a.grid(True, which="both", alpha=0.3)
     a1.set_ylabel("wrong answers per ray (1e-7 = none)")
     a2.set_ylabel("relative t error, p99")
-    a1.legend(fontsize=7, loc="upper left")
+    # below both panels, so that it hides no point
+    fig.legend(*a1.get_legend_handles_labels(), fontsize=8, loc="lower center", ncol=4, frameon=False)
     a1.set_title("hit/miss errors vs speed  (o camera, ^ point, v area, s random)", fontsize=9)
     a2.set_title("t error vs speed", fontsize=9)
-    fig.tight_layout()
+    fig.tight_layout(rect=(0, 0.17, 1, 1))
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
