@@ -278,7 +278,8 @@ def markdown(rows, offset_rows, info, png, bake=None):
          "`ambiguous` rays lie within that bound of an edge or of tmin/tmax and are not scored). "
          "`false hits`: a hit the oracle rules out, or a claimed triangle that float64 says is missed by "
          "more than float32 rounding; `leaks`: a miss where a hit is certain, or a hit behind a surface "
-         "that some engine's float64-verified hit shows is nearer. t error is relative, against float64 "
+         "that some engine's claim shows is nearer (verified in float64, and in exact arithmetic where "
+         "the engines differ). t error is relative, against float64 "
          "recomputed on the claimed triangle.", ""]
     from .targets import targets_section  # here: targets.py builds on this module's tables
     L += targets_section(rows, cores, bake)
