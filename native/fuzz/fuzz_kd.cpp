@@ -20,6 +20,7 @@
 #include "probes.h"
 #include "report.h"
 #include "sightline_kd.h"
+#include "triangle.h"  // exact_edge_sign, for the exact-edges check
 
 namespace fuzz {
 namespace {
@@ -362,6 +363,50 @@ void check_float_t(const Case& c, const std::vector<RayOracle>& oracle, const st
   sl_tree_release(tree);
 }
 
+// Whether ray i meets triangle `prim` in exact arithmetic: its three edge functions' exact signs
+// (the library's exact_edge_sign, itself checked against Fractions in
+// tests/native/test_exact_edges.py) agree, and are not all 0.
+bool exactly_met(const Case& c, size_t i, int prim) {
+  sl::Ray r;
+  if (!sl::setup_ray(r, &c.origins[3 * i], &c.directions[3 * i], c.tmin[i], c.tmax[i])) return false;
+  const float* p[3];
+  for (int j = 0; j < 3; ++j) p[j] = &c.vertices[3 * size_t(c.triangles[3 * size_t(prim) + j])];
+  bool negative = false, positive = false;
+  for (int e = 0; e < 3; ++e) {
+    const int s = sl::exact_edge_sign(r, p[0], p[1], p[2], e);
+    negative |= s < 0;
+    positive |= s > 0;
+  }
+  return negative != positive;
+}
+
+// The same case on a tree built with exact_edges = 1: every check of judge (exact answers lie
+// within the oracle's margins), intersect and occluded hit alike, packets answer bit for bit as
+// single rays, and each hit's triangle is met by the ray in exact arithmetic.
+void check_exact_edges(const Case& c, const std::vector<RayOracle>& oracle, const std::vector<uint8_t>& must_hit) {
+  SlBuildOptions options = c.options;
+  options.exact_edges = 1;
+  SlTree* tree = nullptr;
+  const SlStatus s = sl_tree_build(c.vertices.data(), int64_t(c.vertices.size() / 3), c.triangles.data(),
+                                   int64_t(c.triangles.size() / 3), &options, nullptr, &tree);
+  if (s != SL_OK || !tree) fail(c, "sl_tree_build with exact_edges = 1 failed on valid input: " + status_text(s));
+  const size_t rays = c.ray_count();
+  const bool shared = !c.per_ray_bounds;
+  const Batch a = run(c, tree, c.origins, 0, rays, SL_ALGORITHM_TA_B, 1, shared);
+  for (size_t i = 0; i < rays; ++i) {
+    std::string why = judge(c, oracle[i], must_hit[i], i, a.t[i], a.prim[i], a.u[i], a.v[i], a.occluded[i]);
+    if (why.empty() && (a.prim[i] >= 0) != bool(a.occluded[i]) &&
+        !(a.occluded[i] && only_hit_at_infinity(c, tree, i, SL_ALGORITHM_TA_B, shared)))
+      why = "intersect and occluded disagree";
+    if (why.empty() && a.prim[i] >= 0 && oracle[i].ray_class == RAY_NORMAL && !exactly_met(c, i, a.prim[i]))
+      why = "the hit's triangle is not met in exact arithmetic";
+    if (!why.empty()) fail(c, "ta_b, exact_edges = 1: " + why + "\n" + answer_text(c, a, i, oracle[i]));
+  }
+  const Batch b = run(c, tree, c.origins, 0, rays, SL_ALGORITHM_TA_B_SINGLE, 1, shared);
+  if (!same_bits(a, b)) fail(c, "ta_b, exact_edges = 1: packets answer differently from single rays");
+  sl_tree_release(tree);
+}
+
 void check_case(const Case& c) {
   Counters& n = counters();
   ++n.cases;
@@ -462,6 +507,7 @@ void check_case(const Case& c) {
   }
   check_sorted_batch(c, tree, reference);
   check_float_t(c, oracle, must_hit);
+  check_exact_edges(c, oracle, must_hit);
   if (c.probe_invalid) probe_invalid_arguments(c, tree);
   if (c.probe_cancel) probe_cancel(c, tree);
   sl_tree_release(tree);

@@ -120,7 +120,7 @@ void probe_options(const Case& c) {
     case 12: o.max_depth = -1; break;
     case 13: o.max_depth = INT32_MAX; o.traversal_cost = 0; break;
     case 14: o.perfect_splits = 2; break;
-    case 15: o.precise_t = 2; break;
+    case 15: (c.weird_option & 1 ? o.exact_edges : o.precise_t) = 2; break;
     case 16: o.leaf_cost = c.weird_option & 1 ? -1.0f : nan; break;
     case 17: o.duplicate_cost = c.weird_option & 1 ? -1.0f : nan; break;
     case 18: o.duplicate_cost = 1e30f; break;  // accepted: a split that duplicates is never taken

@@ -98,6 +98,7 @@ unsigned setup_rays(const Tree& tree, const RayBatch& batch, const int64_t* at, 
                   bound(batch.tmax, batch.tmax_stride, i)))
       valid |= 1u << j;
     rays[j].fast_t = tree.options.precise_t == 0;
+    rays[j].exact_edges = tree.options.exact_edges != 0;
   }
   return valid;
 }

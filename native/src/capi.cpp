@@ -13,6 +13,10 @@
 #include "kdtree.h"
 #include "sightline_kd.h"
 
+#ifndef SIGHTLINE_EXACT_EDGES_DEFAULT
+#define SIGHTLINE_EXACT_EDGES_DEFAULT 0
+#endif
+
 namespace {
 
 thread_local std::string g_last_error;
@@ -68,6 +72,7 @@ SlStatus check_options(const SlBuildOptions& o) {
     return fail(SL_ERROR_INVALID_ARGUMENT, "perfect_splits must be 0 or 1");
   if (o.threads < 0) return fail(SL_ERROR_INVALID_ARGUMENT, "threads must be >= 0 (0 = all cores)");
   if (o.precise_t != 0 && o.precise_t != 1) return fail(SL_ERROR_INVALID_ARGUMENT, "precise_t must be 0 or 1");
+  if (o.exact_edges != 0 && o.exact_edges != 1) return fail(SL_ERROR_INVALID_ARGUMENT, "exact_edges must be 0 or 1");
   if (!(std::isfinite(o.duplicate_cost) && o.duplicate_cost >= 0))
     return fail(SL_ERROR_INVALID_ARGUMENT, "duplicate_cost must be a finite number >= 0");
   if (!(std::isfinite(o.expected_rays) && o.expected_rays >= 0))
@@ -138,6 +143,7 @@ void sl_build_options_default(SlBuildOptions* o) {
   o->threads = 0;
   o->expected_rays = 0.0;
   o->precise_t = 1;
+  o->exact_edges = SIGHTLINE_EXACT_EDGES_DEFAULT;
   // A split in a node of up to 32 triangles prices each triangle it lists in both children
   // (build.cpp): gears-104k, whose long thin triangles sat in 7.0 leaves each, went from 64.5
   // to 36.6 bytes per triangle and built 2.2x as fast; one-core builds 1.10x to 1.22x as fast

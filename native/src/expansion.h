@@ -6,7 +6,8 @@
 //
 // The last resort of triangle.h's plane t, where even twice double's precision cancels away:
 // a plane nearly along the ray through corners 1e30 from it, met within a unit of the origin
-// (a fuzzer finding), leaves 30 digits of cancellation in n . (base - o).
+// (a fuzzer finding), leaves 30 digits of cancellation in n . (base - o); and the exact sign of
+// an edge function for exact edges (exact_edge_sign).
 #pragma once
 
 #include "compensated.h"
@@ -38,10 +39,17 @@ class Expansion {
     add(p.lo);
     add(p.hi);
   }
+  // this += sign * x * y for x, y each exactly hi + lo (the four products), exactly.
+  void add_product(const TwoDoubles& x, const TwoDoubles& y, double sign) {
+    for (double xp : {x.hi, x.lo})
+      for (double yp : {y.hi, y.lo}) add_product(sign * xp, yp);
+  }
   // this += e * b, exactly, term by term.
   void add_scaled(const Expansion& e, double b) {
     for (int i = 0; i < e.size_; ++i) add_product(e.c_[i], b);
   }
+  // The exact sign of the value: its largest component's (the components do not overlap).
+  int sign() const { return size_ == 0 ? 0 : (c_[size_ - 1] > 0.0) - (c_[size_ - 1] < 0.0); }
   // The value rounded to about one unit in the last place: the components summed from the
   // smallest up (the largest alone is already within an ulp of the whole).
   double estimate() const {

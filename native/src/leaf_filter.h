@@ -22,6 +22,7 @@ namespace sl {
 // gets the edge values the rest of its test starts from (lane i for triangle ids[i]). Always
 // inlined: as a call, `out` went through memory, and on tree-115k's random rays that cost
 // about what reusing the values saved (callgrind: +0.4 % instructions, against -0.4 % inlined).
+template <bool kExact>
 __attribute__((always_inline)) inline unsigned edge_misses4(const Tree& tree, const Ray& r, const uint32_t* ids,
                                                          LaneEdges<Float4>& out) {
   // Corner c of the four triangles as x, y, z rows: each corner read as four floats (its x, y,
@@ -46,7 +47,7 @@ __attribute__((always_inline)) inline unsigned edge_misses4(const Tree& tree, co
   const Float4 ay[3] = {py[0] - oy, py[1] - oy, py[2] - oy};
   const Float4 az[3] = {pz[0] - oz, pz[1] - oz, pz[2] - oz};
   const EdgeFunctions<Float4> e(ax, ay, az, sx, sy);
-  const unsigned misses = lane_mask(e.opposite_signs());
+  const unsigned misses = lane_mask(e.template misses<kExact>(ax, ay, az, sx, sy));
   if (misses != 15u) set_lane_edges(out, e, ax, ay, az);
   return misses;
 }
@@ -59,13 +60,13 @@ __attribute__((always_inline)) inline unsigned edge_misses4(const Tree& tree, co
 // test() directly: a last group of three filled by repeating one (tried) cost the random ray
 // sets 4 to 7 % more instructions than testing them one by one.
 // Always inlined: as a call, the random ray sets ran 4 to 7 % more instructions.
-template <class Test>
+template <bool kExact, class Test>
 __attribute__((always_inline)) inline bool for_each_candidate(const Tree& tree, const Ray& r, const LeafList& list, Test test) {
   uint32_t i = 0;
 #if defined(__SSE__)
   for (; i + 4 <= list.count; i += 4) {
     LaneEdges<Float4> edges;
-    unsigned left = ~edge_misses4(tree, r, list.ids + i, edges) & 15u;
+    unsigned left = ~edge_misses4<kExact>(tree, r, list.ids + i, edges) & 15u;
     while (left) {
       const int j = __builtin_ctz(left);
       left &= left - 1;

@@ -45,6 +45,7 @@ struct RayPacket {
   int kx, ky, kz;
   bool left_first[3];      // d[k] > 0 in every lane: the left child is the near one
   bool fast_t;             // the rays' Ray::fast_t (one tree's option: the same in every lane)
+  bool exact_edges;        // the rays' Ray::exact_edges (likewise)
 };
 
 // How far the lanes' directions may differ, as the slopes d[kx] / d[kz] and d[ky] / d[kz]
@@ -112,6 +113,7 @@ SL_LANES_INLINE bool make_packet(RayPacket<L>& p, const Ray* rays, float spread)
   p.oy = p.o[p.ky];
   p.oz = p.o[p.kz];
   p.fast_t = r[0].fast_t;
+  p.exact_edges = r[0].exact_edges;
   return true;
 }
 
@@ -119,7 +121,7 @@ SL_LANES_INLINE bool make_packet(RayPacket<L>& p, const Ray* rays, float spread)
 // edge functions have opposite signs, so intersect_triangle would return false at once. The
 // lanes compute the scalar expressions, so a set bit is decided by intersect_triangle itself,
 // and where some lane passes, `out` gets the values the rest of its test starts from.
-template <class L>
+template <bool kExact, class L>
 SL_LANES_INLINE unsigned may_hit(const RayPacket<L>& p, const float* p0, const float* p1, const float* p2,
                                  LaneEdges<typename L::F>& out) {
   using F = typename L::F;
@@ -129,8 +131,18 @@ SL_LANES_INLINE unsigned may_hit(const RayPacket<L>& p, const float* p0, const f
   const F ay[3] = {at(p0[ky]) - p.oy, at(p1[ky]) - p.oy, at(p2[ky]) - p.oy};
   const F az[3] = {at(p0[kz]) - p.oz, at(p1[kz]) - p.oz, at(p2[kz]) - p.oz};
   const EdgeFunctions<F> e(ax, ay, az, p.sx, p.sy);
-  const unsigned pass = ~L::mask(e.opposite_signs()) & L::kAll;
-  if (pass) set_lane_edges(out, e, ax, ay, az);
+  if constexpr (!kExact) {
+    const unsigned pass = ~L::mask(e.opposite_signs()) & L::kAll;
+    if (pass) set_lane_edges(out, e, ax, ay, az);
+    return pass;
+  }
+  F bu, bv, bw;  // exact edges: the lanes with an edge within its bound finish alone (lanes_to_finish)
+  e.error_bounds(ax, ay, az, p.sx, p.sy, bu, bv, bw);
+  const unsigned pass = ~L::mask(e.surely_opposite_signs(bu, bv, bw)) & L::kAll;
+  if (pass) {
+    set_lane_edges(out, e, ax, ay, az);
+    out.unsure = e.unsure(bu, bv, bw);
+  }
   return pass;
 }
 
@@ -218,8 +230,9 @@ SL_LANES_INLINE unsigned pair_mask(const Long2& x) {  // bit i set where lane i 
 // The first steps of hit_after_edges for lanes `m` of a triangle, shared by the two queries'
 // lane functions below: the mailbox (Query::consider's), then the lanes with an edge function
 // of 0 (returned: they run hit_after_edges alone) and those whose det is 0 or not finite (no
-// hit) are taken out of m.
-template <class L, class Query>
+// hit) are taken out of m. With exact edges, the lanes with an edge within its bound and those
+// whose det is 0 or not finite run hit_after_edges alone (exact_edge_values decides them).
+template <bool kExact, class L, class Query>
 SL_LANES_INLINE unsigned lanes_to_finish(Query* lane, int32_t id, const LaneEdges<typename L::F>& e, unsigned& m) {
   using F = typename L::F;
   for (unsigned left = m; left; left &= left - 1) {
@@ -228,9 +241,11 @@ SL_LANES_INLINE unsigned lanes_to_finish(Query* lane, int32_t id, const LaneEdge
   }
   if (!m) return 0;
   const F zero{};
-  const unsigned alone = m & L::mask((e.U == zero) | (e.V == zero) | (e.W == zero));
+  unsigned alone = m & L::mask((e.U == zero) | (e.V == zero) | (e.W == zero));
   const F det = e.U + e.V + e.W;
-  m &= ~alone & L::mask((det != zero) & (fabs_lanes(det) < splat_lanes<F>(kInf)));
+  const unsigned usable = L::mask((det != zero) & (fabs_lanes(det) < splat_lanes<F>(kInf)));
+  if constexpr (kExact) alone |= m & (L::mask(e.unsure) | ~usable);
+  m &= ~alone & usable;
   return alone;
 }
 
@@ -285,13 +300,13 @@ SL_LANES_INLINE unsigned fast_t_lanes(const RayPacket<L>& p, const float* p0, co
 // would. A lane that needs one of hit_after_edges' rare paths (an edge function of 0, the
 // plane's careful terms, a plane parallel in double) runs hit_after_edges itself. Lane by lane,
 // each call cost about 155 instructions on camera rays, three to four lanes a triangle.
-template <class L>
+template <bool kExact, class L>
 SL_LANES_INLINE void closest_hits_of_lanes(ClosestHit* lane, const RayPacket<L>& p, int32_t id, const float* p0,
                                            const float* p1, const float* p2, const LaneEdges<typename L::F>& e,
                                            unsigned m, LazyPlane& shared) {
   using F = typename L::F;
   constexpr int W = L::kWidth;
-  unsigned one_by_one = lanes_to_finish<L>(lane, id, e, m);
+  unsigned one_by_one = lanes_to_finish<kExact, L>(lane, id, e, m);
   const F det = e.U + e.V + e.W;
   F tmax;
   for (int i = 0; i < W; ++i) tmax[i] = lane[i].limit;
@@ -360,13 +375,13 @@ SL_LANES_INLINE void closest_hits_of_lanes(ClosestHit* lane, const RayPacket<L>&
 // time. A lane the bound leaves unsure, or with an edge function of 0, runs hit_after_edges
 // itself, which decides as before. Returns the lanes that hit. Lane by lane, each call cost
 // about 140 instructions on shadow rays, 2.8 lanes a triangle.
-template <class L>
+template <bool kExact, class L>
 SL_LANES_INLINE unsigned any_hits_of_lanes(AnyHit* lane, const RayPacket<L>& p, int32_t id, const float* p0,
                                            const float* p1, const float* p2, const LaneEdges<typename L::F>& e,
                                            unsigned m, LazyPlane& shared) {
   using F = typename L::F;
   constexpr int W = L::kWidth;
-  unsigned one_by_one = lanes_to_finish<L>(lane, id, e, m);
+  unsigned one_by_one = lanes_to_finish<kExact, L>(lane, id, e, m);
   const F zero{};
   unsigned hit = 0;
   if (m && p.fast_t) {
@@ -422,8 +437,17 @@ struct PacketQuery {
   Query lane[L::kWidth];
   unsigned done = 0;  // lanes whose answer is final
 
+  // The ray's exact_edges as a template argument, as TriangleTests::test_leaf has it.
   SL_LANES_INLINE void leaf(const Tree& tree, const RayPacket<L>& p, const KdNode& node, unsigned mask,
                             const typename L::F& t_exit) {
+    if (p.exact_edges)
+      leaf_as<true>(tree, p, node, mask, t_exit);
+    else
+      leaf_as<false>(tree, p, node, mask, t_exit);
+  }
+  template <bool kExact>
+  SL_LANES_INLINE void leaf_as(const Tree& tree, const RayPacket<L>& p, const KdNode& node, unsigned mask,
+                               const typename L::F& t_exit) {
     const LeafList list = tree.leaf_list(node);
     for (uint32_t j = 0; j < list.count; ++j) {
       const int32_t id = int32_t(list.ids[j]);
@@ -431,15 +455,15 @@ struct PacketQuery {
       if (!m) return;
       const float *p0 = tree.vertex(id, 0), *p1 = tree.vertex(id, 1), *p2 = tree.vertex(id, 2);
       LaneEdges<typename L::F> edges;
-      m &= may_hit(p, p0, p1, p2, edges);
+      m &= may_hit<kExact>(p, p0, p1, p2, edges);
       if (!m) continue;
       LazyPlane plane(p0, p1, p2);  // made once for the lanes that need it
       if (m & (m - 1)) {  // two lanes or more at once; one goes on alone, which costs less
         if constexpr (std::is_same<Query, ClosestHit>::value) {
-          closest_hits_of_lanes<L>(lane, p, id, p0, p1, p2, edges, m, plane);
+          closest_hits_of_lanes<kExact, L>(lane, p, id, p0, p1, p2, edges, m, plane);
           continue;
         } else if constexpr (std::is_same<Query, AnyHit>::value) {
-          done |= any_hits_of_lanes<L>(lane, p, id, p0, p1, p2, edges, m, plane);
+          done |= any_hits_of_lanes<kExact, L>(lane, p, id, p0, p1, p2, edges, m, plane);
           continue;
         }
       }

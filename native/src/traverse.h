@@ -299,17 +299,35 @@ struct RecentTriangles {
 // Query::kNeedsT says whether the query reads the hit's t (an any-hit query does not).
 template <class Query>
 struct TriangleTests {
+  template <bool kExact = false>
   bool test(const Tree& tree, const Ray& r, int32_t id) {
     Query& q = static_cast<Query&>(*this);
     return q.consider(id, [&](TriangleHit& h) {
-      return intersect_triangle<Query::kNeedsT>(r, tree.vertex(id, 0), tree.vertex(id, 1), tree.vertex(id, 2), r.tmin,
-                                                q.upper(r), h);
+      return intersect_triangle<Query::kNeedsT, kExact>(r, tree.vertex(id, 0), tree.vertex(id, 1), tree.vertex(id, 2),
+                                                        r.tmin, q.upper(r), h);
     });
   }
   // A leaf's triangle as for_each_candidate hands it on: from its edge values where the
   // four-wide look made them, else the whole test.
+  template <bool kExact>
   bool test(const Tree& tree, const Ray& r, int32_t id, const EdgeValues* e) {
-    return e ? test(tree, r, id, *e, nullptr) : test(tree, r, id);
+    return e ? test(tree, r, id, *e, nullptr) : test<kExact>(tree, r, id);
+  }
+  // A leaf's triangles for one ray, until one answers the query (true). The ray's exact_edges
+  // is a template argument from here on, so that the common path's code is the float test's
+  // alone (as a run-time test in each triangle's first rejection, it cost camera rays 4 to 11 %
+  // with exact edges off, lib_ab); the exact leaves are out of line.
+  __attribute__((always_inline)) bool test_leaf(const Tree& tree, const Ray& r, const KdNode& node) {
+    if (r.exact_edges) return test_leaf_exact(tree, r, node);
+    return test_leaf_as<false>(tree, r, node);
+  }
+  template <bool kExact>
+  __attribute__((always_inline)) bool test_leaf_as(const Tree& tree, const Ray& r, const KdNode& node) {
+    return for_each_candidate<kExact>(tree, r, tree.leaf_list(node),
+                                      [&](int32_t id, const EdgeValues* e) { return test<kExact>(tree, r, id, e); });
+  }
+  __attribute__((noinline)) bool test_leaf_exact(const Tree& tree, const Ray& r, const KdNode& node) {
+    return test_leaf_as<true>(tree, r, node);
   }
   bool test(const Tree& tree, const Ray& r, int32_t id, const EdgeValues& e, LazyPlane* shared) {
     Query& q = static_cast<Query&>(*this);
@@ -336,8 +354,7 @@ struct ClosestHit : TriangleTests<ClosestHit> {
   void set_tree(const Tree& tree) { caller_before = tree.caller_order(); }
 
   __attribute__((always_inline)) bool leaf(const Tree& tree, const Ray& r, const KdNode& node, float t_exit) {
-    for_each_candidate(tree, r, tree.leaf_list(node),
-                       [&](int32_t id, const EdgeValues* e) { return test(tree, r, id, e); });
+    test_leaf(tree, r, node);
     return finished(t_exit);
   }
   float upper(const Ray&) const { return limit; }
@@ -379,8 +396,7 @@ struct AnyHit : TriangleTests<AnyHit> {
   void set_limit(float) {}  // the ray's own tmax bounds the test
   void set_tree(const Tree&) {}  // any hit will do, whatever its id
   __attribute__((always_inline)) bool leaf(const Tree& tree, const Ray& r, const KdNode& node, float) {
-    return for_each_candidate(tree, r, tree.leaf_list(node),
-                              [&](int32_t id, const EdgeValues* e) { return test(tree, r, id, e); });
+    return test_leaf(tree, r, node);
   }
   float upper(const Ray& r) const { return r.tmax; }
   template <class HitTest>

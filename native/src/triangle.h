@@ -35,6 +35,10 @@ struct Ray {
   // The tree's precise_t = 0 (SlBuildOptions): a hit's t from the triangle's plane in float
   // instead of in double (fast_t_hit). setup_ray leaves it false.
   bool fast_t;
+  // The tree's exact_edges = 1: hit or miss exactly as for the caller's ray, an edge within
+  // its rounding bound decided by its exact sign (EdgeFunctions::error_bounds). setup_ray
+  // leaves it false.
+  bool exact_edges;
 };
 
 // std::frexp's exponent of a finite x > 0 (x = f 2^e with f in [0.5, 1)), read from the bits
@@ -141,6 +145,7 @@ inline bool setup_ray(Ray& r, const float* o, const float* d_in, float tmin, flo
   r.sy = d[ky] / d[kz];
   r.sz = r.inv_d[kz];  // 1 / d[kz]
   r.fast_t = false;
+  r.exact_edges = false;
   return true;
 }
 
@@ -167,6 +172,15 @@ __attribute__((noinline, cold)) inline void plane_terms_compensated(const Ray& r
   den = dot3_compensated(n_hi, n_lo, d, zero);
 }
 
+// n = u x v exactly, for u and v given exactly as hi + lo per axis.
+inline void exact_cross(const TwoDoubles* u, const TwoDoubles* v, Expansion* n) {
+  for (int k = 0; k < 3; ++k) {
+    const int i = (k + 1) % 3, j = (k + 2) % 3;
+    n[k].add_product(u[i], v[j], 1.0);
+    n[k].add_product(u[j], v[i], -1.0);
+  }
+}
+
 // The careful path's last resort, exact: num and den as expansions (expansion.h) from the
 // exact edges and base - o, each rounded once at the end. Taken where the compensated terms
 // could still be off by 2^-26 of themselves: a fuzzer finding, a triangle with corners 1e30
@@ -178,16 +192,8 @@ __attribute__((noinline, cold)) inline void plane_terms_exact(const Ray& r, cons
   exact_sub3(b, a, u);
   exact_sub3(c, b, v);
   exact_sub3(base, r.o, to_base);
-  Expansion n[3];  // u x v
-  auto add_product = [](Expansion& e, const TwoDoubles& x, const TwoDoubles& y, double sign) {
-    for (double xp : {x.hi, x.lo})
-      for (double yp : {y.hi, y.lo}) e.add_product(sign * xp, yp);
-  };
-  for (int k = 0; k < 3; ++k) {
-    const int i = (k + 1) % 3, j = (k + 2) % 3;
-    add_product(n[k], u[i], v[j], 1.0);
-    add_product(n[k], u[j], v[i], -1.0);
-  }
+  Expansion n[3];
+  exact_cross(u, v, n);
   Expansion num_exact, den_exact;
   for (int k = 0; k < 3; ++k) {
     num_exact.add_scaled(n[k], to_base[k].hi);
@@ -431,6 +437,7 @@ struct EdgeValues {
 template <class F>
 struct LaneEdges {
   F U, V, W, size[3];
+  decltype(F{} < F{}) unsure;  // exact edges, in a packet (packet.h): lanes with an edge within its bound
   EdgeValues lane(int i) const { return EdgeValues{U[i], V[i], W[i], {size[0][i], size[1][i], size[2][i]}}; }
 };
 
@@ -467,6 +474,68 @@ struct EdgeFunctions {
     else
       return (lo < zero) & (hi > zero);
   }
+
+  // Exact edges (the tree's exact_edges). The float edge functions are those of a ray sheared
+  // with the rounded slopes sx, sy, from rounded offsets, so within a fraction of an ulp of an
+  // edge their sign may not be the exact one of the caller's ray. These bound |U - U*|, U*
+  // the same function of the exact offsets under the exact shear (whose sign is the exact
+  // triple product's: exact_edge_sign). With u = 2^-24:
+  // - each sheared coordinate x = ax - sx az is off by at most 5.3u mx, mx = |ax| + (|sx| +
+  //   2^-126) |az| + 2^-100 (and my alike): the offsets and the product round by u each, the
+  //   slope by u of itself or, below float's normal range, by 2^-150 absolutely (2^-126 |az| in
+  //   mx: a fuzzer finding, a ray from y = -7e35 towards a vertex near 0 had sx = 8e-42), and
+  //   2^-100 covers a product that underflows;
+  // - U = x2 y1 - y2 x1 is then off by at most 8.5u (|x2| my1 + |y1| mx2 + |y2| mx1 + |x1| my2)
+  //   plus terms of u^2, or 2^-149 per product that underflows.
+  // The bound takes 2^-20 = 16u, for room for its own rounding, plus 2^-126. An overflow or a
+  // NaN makes it infinite or NaN, and the edge unsure. The same operations for every F, so a
+  // single ray, a leaf's four triangles and a packet's lanes decide alike.
+  SL_LANES_INLINE void error_bounds(const F* ax, const F* ay, const F* az, const F& sx, const F& sy, F& bu, F& bv,
+                                    F& bw) const {
+    constexpr float kFloor = 0x1p-100f, kNormal = 0x1p-126f, k = 0x1p-20f;
+    const F sx_abs = fabs_lanes(sx) + kNormal, sy_abs = fabs_lanes(sy) + kNormal;
+    F mx[3], my[3], x_abs[3], y_abs[3];
+    for (int i = 0; i < 3; ++i) {
+      const F az_abs = fabs_lanes(az[i]);
+      mx[i] = (fabs_lanes(ax[i]) + sx_abs * az_abs) + kFloor;
+      my[i] = (fabs_lanes(ay[i]) + sy_abs * az_abs) + kFloor;
+      x_abs[i] = fabs_lanes(x[i]);
+      y_abs[i] = fabs_lanes(y[i]);
+    }
+    bu = k * ((x_abs[2] * my[1] + y_abs[1] * mx[2]) + (y_abs[2] * mx[1] + x_abs[1] * my[2])) + kNormal;
+    bv = k * ((x_abs[0] * my[2] + y_abs[2] * mx[0]) + (y_abs[0] * mx[2] + x_abs[2] * my[0])) + kNormal;
+    bw = k * ((x_abs[1] * my[0] + y_abs[0] * mx[1]) + (y_abs[1] * mx[0] + x_abs[0] * my[1])) + kNormal;
+  }
+  // opposite_signs for exact edges, from error_bounds: true (a lane's bit) only where one edge
+  // function is surely negative and another surely positive, beyond their bounds; an edge
+  // within its bound, or with a NaN, is left to hit_after_edges, which takes its exact sign.
+  SL_LANES_INLINE auto surely_opposite_signs(const F& bu, const F& bv, const F& bw) const {
+    const F zero{};
+    if constexpr (std::is_same_v<F, float>) {
+      const bool negative = (U + bu < zero) | (V + bv < zero) | (W + bw < zero);
+      const bool positive = (U - bu > zero) | (V - bv > zero) | (W - bw > zero);
+      return negative && positive;
+    } else {
+      return ((U + bu < zero) | (V + bv < zero) | (W + bw < zero)) & ((U - bu > zero) | (V - bv > zero) | (W - bw > zero));
+    }
+  }
+  // The lanes with an edge function within its bound (or NaN): their sign is not sure.
+  SL_LANES_INLINE auto unsure(const F& bu, const F& bv, const F& bw) const {
+    const F zero{};
+    return ~(((U - bu > zero) | (U + bu < zero)) & ((V - bv > zero) | (V + bv < zero)) &
+             ((W - bw > zero) | (W + bw < zero)));
+  }
+  // The first rejection: the float signs, or with kExact (exact edges) the sure ones.
+  template <bool kExact>
+  SL_LANES_INLINE auto misses(const F* ax, const F* ay, const F* az, const F& sx, const F& sy) const {
+    if constexpr (!kExact) {
+      return opposite_signs();
+    } else {
+      F bu, bv, bw;
+      error_bounds(ax, ay, az, sx, sy, bu, bv, bw);
+      return surely_opposite_signs(bu, bv, bw);
+    }
+  }
 };
 
 // The lanes' edge values that the rest of their tests go on from (hit_after_edges): the edge
@@ -493,6 +562,61 @@ struct ShearedCorners {
         az{p0[r.kz] - r.o[r.kz], p1[r.kz] - r.o[r.kz], p2[r.kz] - r.o[r.kz]},
         edges(ax, ay, az, r.sx, r.sy) {}
 };
+
+// The exact sign of edge function `edge` (0: U, 1: V, 2: W) for exact edges. With the exact
+// shear, U* = Cx By - Cy Bx = (C' x B') . d' / d'z, where C' = p2 - o and B' = p1 - o are in the
+// shear's axes (kx, ky, kz) and d' likewise (V*: A' = p0 - o and C'; W*: B' and A'): a triple
+// product of the caller's floats, here from the exact offsets and exact products (Expansion).
+// Out of line and cold: only an edge within its rounding bound comes here.
+__attribute__((noinline, cold)) inline int exact_edge_sign(const Ray& r, const float* p0, const float* p1,
+                                                           const float* p2, int edge) {
+  const float* first = edge == 0 ? p2 : edge == 1 ? p0 : p1;
+  const float* second = edge == 0 ? p1 : edge == 1 ? p2 : p0;
+  const int axis[3] = {r.kx, r.ky, r.kz};
+  float f[3], g[3], o[3];
+  for (int k = 0; k < 3; ++k) f[k] = first[axis[k]], g[k] = second[axis[k]], o[k] = r.o[axis[k]];
+  TwoDoubles a[3], b[3];
+  exact_sub3(f, o, a);
+  exact_sub3(g, o, b);
+  Expansion n[3], dot;
+  exact_cross(a, b, n);
+  for (int k = 0; k < 3; ++k) dot.add_scaled(n[k], double(r.d[axis[k]]));
+  return r.d[r.kz] < 0.0f ? -dot.sign() : dot.sign();
+}
+
+// Exact edges: U, V, W (the float edge functions of the triangle) with their signs made exact;
+// false where the signs then differ (a miss) or are all 0 (a ray in the triangle's plane, as a
+// zero det is). An edge beyond its bound (EdgeFunctions::error_bounds) keeps its float value,
+// whose sign is exact; one within it takes its exact sign, and its value becomes 0 where the
+// float's sign is not that one (its size is below the bound anyway). Where the three then sum to
+// 0 or beyond float's range (a sliver below float's resolution, or corners far off), they become
+// the signs themselves, so the weights u, v stay in [0, 1].
+__attribute__((noinline)) inline bool exact_edge_values(const Ray& r, const float* p0, const float* p1, const float* p2, float& U, float& V,
+                              float& W) {
+  const ShearedCorners s(r, p0, p1, p2);
+  float bound[3];
+  s.edges.error_bounds(s.ax, s.ay, s.az, r.sx, r.sy, bound[0], bound[1], bound[2]);
+  float value[3] = {s.edges.U, s.edges.V, s.edges.W};
+  int sign[3];
+  for (int i = 0; i < 3; ++i) {
+    if (value[i] - bound[i] > 0.0f) {
+      sign[i] = 1;
+    } else if (value[i] + bound[i] < 0.0f) {
+      sign[i] = -1;
+    } else {
+      sign[i] = exact_edge_sign(r, p0, p1, p2, i);
+      if (!(value[i] * float(sign[i]) > 0.0f)) value[i] = 0.0f;
+    }
+  }
+  const bool negative = sign[0] < 0 || sign[1] < 0 || sign[2] < 0;
+  const bool positive = sign[0] > 0 || sign[1] > 0 || sign[2] > 0;
+  if (negative == positive) return false;  // opposite signs, or all 0
+  const float det = value[0] + value[1] + value[2];
+  if (det == 0.0f || !std::isfinite(det))
+    for (int i = 0; i < 3; ++i) value[i] = float(sign[i]);
+  U = value[0], V = value[1], W = value[2];
+  return true;
+}
 
 // The rest of the hit test where the tree asks for the fast t (precise_t = 0): t from the
 // triangle's plane in float, num / den with num = n . (base - o) and den = n . d, n the float
@@ -537,9 +661,11 @@ __attribute__((noinline)) bool hit_after_edges(const Ray& r, const float* p0, co
                                                EdgeValues e, float tmin, float tmax, TriangleHit& hit,
                                                LazyPlane* shared) {
   float U = e.U, V = e.V, W = e.W;
-  // Only a zero with no pair of opposite signs is left to decide: recomputed in double. (One
-  // vector comparison: the three scalar ones, with their NaN checks, were 15 instructions.)
-  if (lane_mask(Float4{U, V, W, 1.0f} == Float4{}) != 0u) {
+  if (r.exact_edges) {
+    if (!exact_edge_values(r, p0, p1, p2, U, V, W)) return false;
+  } else if (lane_mask(Float4{U, V, W, 1.0f} == Float4{}) != 0u) {
+    // Only a zero with no pair of opposite signs is left to decide: recomputed in double. (One
+    // vector comparison: the three scalar ones, with their NaN checks, were 15 instructions.)
     const ShearedCorners s(r, p0, p1, p2);
     const float *x = s.edges.x, *y = s.edges.y;
     U = float(double(x[2]) * double(y[1]) - double(y[2]) * double(x[1]));
@@ -596,14 +722,14 @@ __attribute__((noinline)) bool hit_after_edges(const Ray& r, const float* p0, co
 }
 
 // Hit test for t in [tmin, tmax]; returns true on a hit and fills `hit` (with kNeedT false, maybe
-// not: hit_after_edges).
-template <bool kNeedT = true>
+// not: hit_after_edges). kExact: the ray's exact_edges, as a template argument (TriangleTests).
+template <bool kNeedT = true, bool kExact = false>
 inline bool intersect_triangle(const Ray& r, const float* p0, const float* p1, const float* p2, float tmin,
                                float tmax, TriangleHit& hit) {
   const ShearedCorners s(r, p0, p1, p2);
   // The common miss costs one min/max test (hit_after_edges recomputes a zero with no pair of
   // opposite signs).
-  if (s.edges.opposite_signs()) return false;
+  if (s.edges.template misses<kExact>(s.ax, s.ay, s.az, r.sx, r.sy)) return false;
   const EdgeValues e{s.edges.U, s.edges.V, s.edges.W,
                      {corner_size(s.ax[0], s.ay[0], s.az[0]), corner_size(s.ax[1], s.ay[1], s.az[1]),
                       corner_size(s.ax[2], s.ay[2], s.az[2])}};

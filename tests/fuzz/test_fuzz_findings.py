@@ -275,3 +275,24 @@ def test_t_where_twice_double_precision_still_cancels():
     origin = np.array([[12.625, 1, 12.625]], np.float32)
     direction = np.array([[-1.01625532e+31, -14.125, -15.625]], np.float32)
     assert_hit_at_t(tree, origin, direction, 1.0, 1e-6)
+
+
+def test_exact_edges_bound_a_denormal_slope():
+    # A tetrahedron 1e-5 across and a ray to it from y = -6.7e35: the direction's x and z are
+    # 8e-42 of its y, so the shear's slopes sx, sy are denormal floats, rounded by 2^-150
+    # absolutely, not by 2^-24 of themselves. The first form of exact edges' error bound took
+    # the relative rounding only, so an edge function off by 5e-4 of itself looked sure, and the
+    # ray hit triangle 1, which it passes by in exact arithmetic. Fixed before exact edges
+    # landed (the bound counts 2^-126 |az| besides |sx az|); found by `make fuzz`.
+    vertices = np.array([[-1.99999999e-06, -1.99999999e-06, -1.99999999e-06],
+                         [3.00000011e-06, -9.99999997e-07, -1.50000005e-06],
+                         [-1.40000002e-05, 3.00000011e-06, -4.99999999e-07],
+                         [-4.99999999e-07, -9.99999997e-07, 3.00000011e-06]], np.float32)
+    triangles = np.array([[0, 1, 2], [0, 3, 1], [0, 2, 3], [1, 3, 2]], np.int32)
+    origin = np.array([[-6.75000001e-06, -6.69847414e+35, -1.35e-05]], np.float32)
+    direction = np.array([[5.43823535e-06, 6.69847414e+35, 1.37941179e-05]], np.float32)
+    tree = sk.KDTree(vertices, triangles, threads=1, exact_edges=True)
+    for algorithm in ("ta_b", "ta_b_single", "ta_a"):
+        hits = tree.intersect(origin, direction, tmin=9.99999975e-05, tmax=1.00000002e+30, algorithm=algorithm)
+        # exact arithmetic: triangles 2 and 3 at t = 1 (their shared edge), 0 and 1 missed
+        assert hits.prim[0] in (2, 3) and abs(hits.t[0] - 1.0) < 1e-6, (algorithm, hits.prim, hits.t)

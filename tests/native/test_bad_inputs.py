@@ -62,6 +62,7 @@ def test_bad_geometry(V, T, error, words):
     ({"duplicate_cost": float("inf")}, ValueError, "duplicate_cost"),
     ({"duplicate_cost": None}, TypeError, "duplicate_cost"),
     ({"precise_t": 0.5}, TypeError, "precise_t"),
+    ({"exact_edges": "yes"}, TypeError, "exact_edges"),
     ({"traversal_cost": "1"}, TypeError, "traversal_cost"),
 ])
 def test_bad_build_options(small, options, error, words):
@@ -78,22 +79,24 @@ def test_build_option_extremes_that_are_allowed(small):
         assert sk.KDTree(V, T, **options).stats["triangles"] == len(T)
 
 
-def test_library_refuses_an_option_the_wrapper_cannot_send(small):
-    """precise_t is 0 or 1 in the C ABI; the wrapper only sends a bool, so 2 is tried directly."""
+@pytest.mark.parametrize("flag, default", [("precise_t", 1), ("exact_edges", 0)])
+def test_library_refuses_an_option_the_wrapper_cannot_send(small, flag, default):
+    """precise_t and exact_edges are 0 or 1 in the C ABI; the wrapper only sends a bool, so 2 is
+    tried directly."""
     from sightline_kd import _abi
     lib = _abi.lib()
     V = np.ascontiguousarray(small[0], np.float32)
     T = np.ascontiguousarray(small[1], np.int32)
     options = _abi.BuildOptionsC()
     lib.sl_build_options_default(ctypes.byref(options))
-    assert options.precise_t == 1
-    options.precise_t = 2
+    assert getattr(options, flag) == default
+    setattr(options, flag, 2)
     handle = ctypes.c_void_p()
     status = lib.sl_tree_build(V.ctypes.data_as(ctypes.POINTER(ctypes.c_float)), len(V),
                                T.ctypes.data_as(ctypes.POINTER(ctypes.c_int32)), len(T), ctypes.byref(options),
                                None, ctypes.byref(handle))
     assert status == _abi.SL_ERROR_INVALID_ARGUMENT and not handle.value
-    assert b"precise_t must be 0 or 1" in lib.sl_last_error()
+    assert f"{flag} must be 0 or 1".encode() in lib.sl_last_error()
 
 
 def query_cases(n):

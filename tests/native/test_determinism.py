@@ -125,4 +125,5 @@ def test_stats_report_is_consistent(scene_by_name):
     assert np.allclose(st["bounds_min"], s.V.min(0)) and np.allclose(st["bounds_max"], s.V.max(0))
     assert set(sk.default_build_options()) == {"traversal_cost", "intersection_cost", "leaf_cost", "empty_bonus",
                                                "max_leaf_size", "max_depth", "perfect_splits", "threads",
-                                               "expected_rays", "ray_box", "precise_t", "duplicate_cost"}
+                                               "expected_rays", "ray_box", "precise_t", "duplicate_cost",
+                                               "exact_edges"}

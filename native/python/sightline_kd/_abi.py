@@ -35,6 +35,7 @@ class BuildOptionsC(ctypes.Structure):
         ("ray_box_max", ctypes.c_float * 3),
         ("precise_t", ctypes.c_int32),
         ("duplicate_cost", ctypes.c_float),
+        ("exact_edges", ctypes.c_int32),
     ]
 
 
