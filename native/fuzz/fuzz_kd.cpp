@@ -380,16 +380,16 @@ bool exactly_met(const Case& c, size_t i, int prim) {
   return negative != positive;
 }
 
-// The same case on a tree built with exact_edges = 0 (the float edge test alone, as before exact
-// edges): every check of judge (the float test's answers lie within the oracle's margins),
-// intersect and occluded hit alike, and packets answer bit for bit as single rays.
-void check_float_edges(const Case& c, const std::vector<RayOracle>& oracle, const std::vector<uint8_t>& must_hit) {
+// The same case on a tree built with exact_edges = 1: every check of judge (exact answers lie
+// within the oracle's margins), intersect and occluded hit alike, packets answer bit for bit as
+// single rays, and each hit's triangle is met by the ray in exact arithmetic.
+void check_exact_edges(const Case& c, const std::vector<RayOracle>& oracle, const std::vector<uint8_t>& must_hit) {
   SlBuildOptions options = c.options;
-  options.exact_edges = 0;
+  options.exact_edges = 1;
   SlTree* tree = nullptr;
   const SlStatus s = sl_tree_build(c.vertices.data(), int64_t(c.vertices.size() / 3), c.triangles.data(),
                                    int64_t(c.triangles.size() / 3), &options, nullptr, &tree);
-  if (s != SL_OK || !tree) fail(c, "sl_tree_build with exact_edges = 0 failed on valid input: " + status_text(s));
+  if (s != SL_OK || !tree) fail(c, "sl_tree_build with exact_edges = 1 failed on valid input: " + status_text(s));
   const size_t rays = c.ray_count();
   const bool shared = !c.per_ray_bounds;
   const Batch a = run(c, tree, c.origins, 0, rays, SL_ALGORITHM_TA_B, 1, shared);
@@ -398,10 +398,12 @@ void check_float_edges(const Case& c, const std::vector<RayOracle>& oracle, cons
     if (why.empty() && (a.prim[i] >= 0) != bool(a.occluded[i]) &&
         !(a.occluded[i] && only_hit_at_infinity(c, tree, i, SL_ALGORITHM_TA_B, shared)))
       why = "intersect and occluded disagree";
-    if (!why.empty()) fail(c, "ta_b, exact_edges = 0: " + why + "\n" + answer_text(c, a, i, oracle[i]));
+    if (why.empty() && a.prim[i] >= 0 && oracle[i].ray_class == RAY_NORMAL && !exactly_met(c, i, a.prim[i]))
+      why = "the hit's triangle is not met in exact arithmetic";
+    if (!why.empty()) fail(c, "ta_b, exact_edges = 1: " + why + "\n" + answer_text(c, a, i, oracle[i]));
   }
   const Batch b = run(c, tree, c.origins, 0, rays, SL_ALGORITHM_TA_B_SINGLE, 1, shared);
-  if (!same_bits(a, b)) fail(c, "ta_b, exact_edges = 0: packets answer differently from single rays");
+  if (!same_bits(a, b)) fail(c, "ta_b, exact_edges = 1: packets answer differently from single rays");
   sl_tree_release(tree);
 }
 
@@ -452,11 +454,6 @@ void check_case(const Case& c) {
         }
         why = "intersect and occluded disagree";
       }
-      // The tree's exact edges (the default): a hit's triangle is met in exact arithmetic. TA_A
-      // runs the same triangle test; TA_B is checked, whose answers carry no tolerated failures.
-      if (why.empty() && alg == SL_ALGORITHM_TA_B && b.prim[i] >= 0 && oracle[i].ray_class == RAY_NORMAL &&
-          !exactly_met(c, i, b.prim[i]))
-        why = "the hit's triangle is not met in exact arithmetic";
       if (why.empty()) continue;
       if (known_bugs_tolerated() && (clip_bug_explains(c, i, alg, shared) || far_vertex_involved(c, oracle[i], b.prim[i]) ||
                                      tiny_drift(&c.directions[3 * i]))) {
@@ -510,7 +507,7 @@ void check_case(const Case& c) {
   }
   check_sorted_batch(c, tree, reference);
   check_float_t(c, oracle, must_hit);
-  check_float_edges(c, oracle, must_hit);
+  check_exact_edges(c, oracle, must_hit);
   if (c.probe_invalid) probe_invalid_arguments(c, tree);
   if (c.probe_cancel) probe_cancel(c, tree);
   sl_tree_release(tree);

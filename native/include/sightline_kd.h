@@ -76,13 +76,13 @@ typedef struct SlBuildOptions {
    * leaves more than 32 in a leaf the plain SAH would split. 0 is the plain SAH; the default
    * 0.2 keeps a scene of long thin triangles from listing each of them in many leaves. */
   float duplicate_cost;
-  /* 1 (the default): hit or miss as exact arithmetic says for the caller's float32 ray and
-   * corners. The watertight edge test works on the ray sheared with rounded slopes, so a ray
-   * passing within a fraction of a float ulp of an edge may land on the wrong side of it (a hit
-   * on a triangle it passes by, or a miss of one it grazes; never a gap between two
-   * triangles); here each edge function within its rounding bound takes its exact sign, at a
-   * cost within the noise of the bench's A/B runs. 0: the float test alone, as Embree's robust
-   * mode. Like precise_t, a property of the tree that its queries use; the build is the same. */
+  /* 1: hit or miss exactly as for the caller's ray and triangle in exact arithmetic. The
+   * watertight edge test works on the ray sheared with rounded slopes, so a ray passing
+   * within a fraction of a float ulp of an edge may be counted on the wrong side of it (a hit
+   * on a triangle it passes by, or a miss of one it grazes, never a gap between two
+   * triangles); with exact_edges each edge function within its rounding bound takes its exact
+   * sign instead. 0 (the default): the float test, as Embree's robust mode, a little faster.
+   * Like precise_t, a property of the tree that its queries use; the build is the same. */
   int32_t exact_edges;
 } SlBuildOptions;
 

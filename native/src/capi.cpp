@@ -13,6 +13,10 @@
 #include "kdtree.h"
 #include "sightline_kd.h"
 
+#ifndef SIGHTLINE_EXACT_EDGES_DEFAULT
+#define SIGHTLINE_EXACT_EDGES_DEFAULT 0
+#endif
+
 namespace {
 
 thread_local std::string g_last_error;
@@ -139,10 +143,7 @@ void sl_build_options_default(SlBuildOptions* o) {
   o->threads = 0;
   o->expected_rays = 0.0;
   o->precise_t = 1;
-  // Hit or miss exact: on 60 bench ray sets in-process (lib_ab, 7 rounds) 1.005x the float
-  // edge test's speed, 0.99 to 1.03 where sets were timed again; it changed 2 of 3.0M answers
-  // there, both to the one exact arithmetic gives (bench/README.md, "Exact edges").
-  o->exact_edges = 1;
+  o->exact_edges = SIGHTLINE_EXACT_EDGES_DEFAULT;
   // A split in a node of up to 32 triangles prices each triangle it lists in both children
   // (build.cpp): gears-104k, whose long thin triangles sat in 7.0 leaves each, went from 64.5
   // to 36.6 bytes per triangle and built 2.2x as fast; one-core builds 1.10x to 1.22x as fast

@@ -79,7 +79,7 @@ def test_build_option_extremes_that_are_allowed(small):
         assert sk.KDTree(V, T, **options).stats["triangles"] == len(T)
 
 
-@pytest.mark.parametrize("flag, default", [("precise_t", 1), ("exact_edges", 1)])
+@pytest.mark.parametrize("flag, default", [("precise_t", 1), ("exact_edges", 0)])
 def test_library_refuses_an_option_the_wrapper_cannot_send(small, flag, default):
     """precise_t and exact_edges are 0 or 1 in the C ABI; the wrapper only sends a bool, so 2 is
     tried directly."""

@@ -1,8 +1,8 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""The build option exact_edges (on by default): hit or miss as exact arithmetic says for the
-caller's float32 ray and corners, where the float edge test (exact_edges=False) may put a ray
-that passes within a fraction of an ulp of an edge on the wrong side of it. The reference is
-bench/oracle.py's exact_hit_t (the ray and corners as Fractions, a point on an edge a hit)."""
+"""The build option exact_edges: hit or miss as exact arithmetic says for the caller's float32
+ray and corners, where the float edge test may put a ray that passes within a fraction of an
+ulp of an edge on the wrong side of it. The reference is bench/oracle.py's exact_hit_t (the
+ray and corners as Fractions, a point on an edge a hit)."""
 import os
 import sys
 
@@ -30,8 +30,8 @@ def test_the_city_graze_misses_the_face_with_exact_edges():
     T = np.array([[0, 1, 2], [3, 4, 5]], np.int32)
     O, D = np.array([EYE], np.float32), np.array([GRAZE], np.float32)
     assert exact_hit_t(V, T, O[0], D[0], 0) is None and exact_hit_t(V, T, O[0], D[0], 1) is not None
-    assert sk.KDTree(V, T, exact_edges=False).intersect(O, D).prim[0] == 0  # the float test: the face
-    tree = sk.KDTree(V, T)
+    assert sk.KDTree(V, T).intersect(O, D).prim[0] == 0  # the float test: the face
+    tree = sk.KDTree(V, T, exact_edges=True)
     for algorithm in ALGORITHMS:
         assert tree.intersect(O, D, algorithm=algorithm).prim[0] == 1, algorithm
 
@@ -105,7 +105,7 @@ def grid_rays():
 def test_rays_at_edges_answer_as_exact_arithmetic(grid_rays, algorithm):
     V, T, O, D, exact = grid_rays
     assert all(exact), "a ray aimed into the grid meets it (watertight, exactly)"
-    tree = sk.KDTree(V, T)
+    tree = sk.KDTree(V, T, exact_edges=True)
     hits = tree.intersect(O, D, algorithm=algorithm)
     wrong = [i for i in range(len(O)) if int(hits.prim[i]) not in exact[i]]
     assert wrong == []
@@ -113,10 +113,10 @@ def test_rays_at_edges_answer_as_exact_arithmetic(grid_rays, algorithm):
 
 
 def test_the_float_test_gets_some_of_them_wrong(grid_rays):
-    """The rays above are hard ones: with the float edge test some hit a triangle they pass by
-    (never a gap: the float test is watertight too)."""
+    """The rays above are hard ones: without exact_edges some hit a triangle they pass by (never
+    a gap: the float test is watertight too)."""
     V, T, O, D, exact = grid_rays
-    hits = sk.KDTree(V, T, exact_edges=False).intersect(O, D)
+    hits = sk.KDTree(V, T).intersect(O, D)
     assert (hits.prim >= 0).all()
     wrong = sum(int(hits.prim[i]) not in exact[i] for i in range(len(O)))
     assert wrong >= 5
@@ -132,14 +132,14 @@ def test_free_edges_answer_as_exact_arithmetic():
     exact = exact_answers(V, T, O, D, a, b)
     hit = np.array([bool(e) for e in exact])
     assert 100 < hit.sum() < 300
-    tree = sk.KDTree(V, T)
+    tree = sk.KDTree(V, T, exact_edges=True)
     for algorithm in ALGORITHMS:
         np.testing.assert_array_equal(tree.occluded(O, D, algorithm=algorithm), hit)
         prim = tree.intersect(O, D, algorithm=algorithm).prim
         assert all((int(p) in e) if e else p == -1 for p, e in zip(prim, exact)), algorithm
 
 
-def test_exact_edges_is_on_by_default_and_checked():
-    assert sk.default_build_options()["exact_edges"] is True
+def test_exact_edges_is_off_by_default_and_checked():
+    assert sk.default_build_options()["exact_edges"] is False
     with pytest.raises(TypeError, match="exact_edges"):
         sk.KDTree(*bumpy_grid(2), exact_edges=1.5)

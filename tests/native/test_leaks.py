@@ -1,22 +1,13 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """Watertightness: rays aimed exactly at the vertices and edge midpoints of closed meshes,
-from inside and from outside, near the origin and 1e4 away. A ray from inside must hit; one
-from outside must hit unless exact arithmetic says it passes by (a float32 direction aimed at
-a convex corner or a silhouette edge passes within rounding of it, on either side). A miss
-otherwise is a leak. TA_B must leak nothing; embreex's leaks on the same rays are printed for
-the report."""
-import os
-import sys
-
+from inside and from outside, near the origin and 1e4 away. Every ray must hit; a miss is a
+leak. TA_B must leak nothing; embreex's leaks on the same rays are printed for the report."""
 import numpy as np
 import pytest
 
 import nk_leaks
 import nk_oracle
 import sightline_kd as sk
-
-sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))))
-from bench.oracle import exact_hit_t  # noqa: E402
 
 OFFSETS = {"origin": (0.0, 0.0, 0.0), "far": (1e4, -1e4, 1e4)}
 MESHES = {name: (V, T, inside) for name, V, T, inside in nk_leaks.closed_meshes()}
@@ -49,12 +40,11 @@ def cases():
                     reason = ta_a_reason(on_planes, off)
                     # TA_A happens to pass every case of the box city: its tree has no split
                     # where these rays would cross one badly (measured since the empty bonus
-                    # went to real cuts only; before, three of the four cases leaked). From
-                    # the torus's nudged centre near the origin it passed from duplicate_cost
-                    # (no split on a vertex those rays aim at) until exact edges (the default
-                    # since 2026-12-24) changed which triangle at a vertex takes the ray: 4 of
-                    # its 9,216 rays leak again. The other cases show each failure.
-                    ta_a_clean = mesh == "boxes"
+                    # went to real cuts only; before, three of the four cases leaked). Nor does
+                    # it leak through the torus's vertices from a nudged centre near the origin
+                    # since the tree prices duplicated triangles (duplicate_cost): no split lies
+                    # on a vertex those rays aim at. The other cases still show each failure.
+                    ta_a_clean = mesh == "boxes" or (mesh == "torus" and not on_planes and off == "origin")
                     if alg == "ta_a" and not ta_a_clean and reason:
                         marks = [pytest.mark.xfail(strict=True, reason=reason)]
                     origin = "centre_on_planes" if on_planes else "centre_nudged"
@@ -69,17 +59,11 @@ def test_no_leaks_through_vertices_and_edge_midpoints(mesh, on_planes, offset, a
     hits = tree.intersect(O, D, algorithm=algorithm)
     occ = tree.occluded(O, D, algorithm=algorithm)
     leaks = ~hits.hit
-    # An outside ray's miss is right where exact arithmetic finds no triangle in its way (the
-    # tree's exact edges decide as it does): 1 to 4 rays of a case, past a convex corner.
-    for i in np.nonzero(leaks[n_in:])[0] + n_in:
-        leaks[i] = any(exact_hit_t(Vs, T, O[i], D[i], p) is not None for p in range(len(T)))
-    passing = int((~hits.hit).sum() - leaks.sum())
     print(f"{mesh} {offset} on_planes={on_planes} {algorithm}: {len(O)} rays, leaks {int(leaks.sum())} "
           f"(inside {int(leaks[:n_in].sum())}, outside {int(leaks[n_in:].sum())}), "
-          f"outside rays that truly pass by {passing}, occluded misses {int((~occ).sum())}")
+          f"occluded misses {int((~occ).sum())}")
     assert leaks.sum() == 0, f"{int(leaks.sum())} leaks, first rays {np.nonzero(leaks)[0][:5].tolist()}"
-    assert hits.hit[:n_in].all()
-    np.testing.assert_array_equal(occ, hits.hit)
+    assert occ.all()
     # Rays from inside reach the surface at the target (t = 1) or before it (non-convex torus);
     # 1e4 away, targets and origins are rounded to float32 (ulp 1e-3 there).
     assert np.all(hits.t[:n_in] <= 1 + (1e-4 if offset == "origin" else 5e-3))

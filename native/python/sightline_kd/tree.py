@@ -167,10 +167,10 @@ class KDTree:
     hit's t from the triangle's plane in double, the default; False: t from the plane in float,
     as Embree's, faster and off by float rounding; hit or miss is the edge test's in both;
     the build is the same), duplicate_cost (the SAH's price of each triangle a split lists in
-    both children, >= 0; 0 is the plain SAH), exact_edges (True, the default: hit or miss as
-    exact arithmetic says for the given float32 ray and corners; False: the float watertight
-    test alone, as Embree's, which a ray passing within a fraction of an ulp of an edge may put
-    on the wrong side of it). The tree is immutable
+    both children, >= 0; 0 is the plain SAH), exact_edges (False, the default: hit or miss is
+    the float watertight test's, which a ray passing within a fraction of an ulp of an edge may
+    fall on the wrong side of; True: as exact arithmetic says for the given float32 ray and
+    corners, at a cost within the noise of the bench's A/B runs). The tree is immutable
     and safe to query from many threads at once.
     """
 
