@@ -117,17 +117,19 @@ INDEPENDENT = "sightline TAB, independent 1-thread calls"
 
 # TA_B on a tree built with precise_t=False: t from the triangle's plane in float.
 FAST_T = "sightline TAB, float32 t"
+# TA_B on a tree built with exact_edges=True: hit or miss as exact arithmetic says.
+EXACT_EDGES = "sightline TAB, exact edges"
 
 
-def precision_table(rows):
-    """The float32 t (FAST_T) against the default t from the plane in double, both TA_B on one
-    thread: speed over the default's per ray set (thread-CPU), and each one's errors, the worst
-    over the four sets (t error) and their sum (disagree + leaks)."""
+def precision_table(rows, variant=FAST_T):
+    """A variant of the triangle test (FAST_T, EXACT_EDGES) against the default, both TA_B on
+    one thread: its speed over the default's per ray set (thread-CPU), and each one's errors,
+    the worst over the four sets (t error) and their sum (disagree + leaks)."""
     idx = _index(rows)
     out = []
     for s in _scenes(rows):
         precise = [idx.get((s, rs, "sightline TAB", 1)) for rs in RAYSETS]
-        fast = [idx.get((s, rs, FAST_T, 1)) for rs in RAYSETS]
+        fast = [idx.get((s, rs, variant, 1)) for rs in RAYSETS]
         if not all(precise) or not all(fast):
             continue
         ratios = [f["mrays_cpu"] / p["mrays_cpu"] if p.get("mrays_cpu") and f.get("mrays_cpu") else None
@@ -360,6 +362,16 @@ def markdown(rows, offset_rows, info, png, bake=None):
                   "leaks over the four sets.", "",
                   _table(["scene", *RAYSETS, "geomean", "t err p99 double", "t err p99 float32", "t err max double",
                           "t err max float32", "wrong double", "wrong float32"], precision), ""]
+        edges = precision_table(rows, EXACT_EDGES)
+        if edges:
+            L += ["## The edge test's precision: exact edges against the float test (TA_B, 1 thread)", "",
+                  "A tree built with `exact_edges=True` decides hit or miss as exact arithmetic does for the "
+                  "given float32 ray and corners: an edge function within its rounding bound takes its exact "
+                  "sign. The default keeps the float watertight test's sign, as Embree's robust mode, which a "
+                  "ray passing within a fraction of an ulp of an edge may get wrong. Speed: exact edges over "
+                  "the default, thread-CPU; wrong: disagree + leaks over the four sets.", "",
+                  _table(["scene", *RAYSETS, "geomean", "t err p99 float", "t err p99 exact", "t err max float",
+                          "t err max exact", "wrong float", "wrong exact"], edges), ""]
         lean = lean_table(rows)
         if lean:
             n = next(r["n_rays"] for r in rows if r["engine"] == LEAN)

@@ -67,13 +67,14 @@ def timed(engine_list, rs, runs):
 # The triangle test's precision: t from the triangle's plane in float (as Embree takes it)
 # instead of the plane in double with its careful path for the hard cases (the default).
 FAST_T_SWEEP = "float32 t (precise_t=0)"
+EXACT_EDGES_SWEEP = "exact edges (exact_edges=1)"
 
 
 def sweep_settings(kind):
     base = [("default", {})]
     if kind == "short":
         return base + [("Ci=6", dict(intersection_cost=6.0)), ("no perfect splits", dict(perfect_splits=False)),
-                       (FAST_T_SWEEP, dict(precise_t=False))]
+                       (FAST_T_SWEEP, dict(precise_t=False)), (EXACT_EDGES_SWEEP, dict(exact_edges=True))]
     # the defaults are traversal 1, intersection 0.4, leaf 1, duplicate 0.2, empty bonus 0.5, leaf size 1
     return base + [
         ("Ci=0.3", dict(intersection_cost=0.3)),
@@ -94,6 +95,7 @@ def sweep_settings(kind):
         ("leaf=4", dict(max_leaf_size=4)),
         ("no perfect splits", dict(perfect_splits=False)),
         (FAST_T_SWEEP, dict(precise_t=False)),
+        (EXACT_EDGES_SWEEP, dict(exact_edges=True)),
     ]
 
 
@@ -135,6 +137,9 @@ class Bench:
             eng.append(engines.Sightline("ta_b", threads=1, label=LEAN, expected_rays=float(self.cfg["rays"])))
             # The float32 t (precise_t=False): the same tree, so its build is not timed again
             eng.append(engines.Sightline("ta_b", threads=1, label=report.FAST_T, time_build=False, precise_t=False))
+            # Exact edges (exact_edges=True): the same tree again
+            eng.append(engines.Sightline("ta_b", threads=1, label=report.EXACT_EDGES, time_build=False,
+                                         exact_edges=True))
             if self.cores > 1:  # the machine's own ceiling for threads: independent calls at once
                 eng.append(engines.SightlineIndependent(self.cores))
         eng.append(engines.Embreex())

@@ -13,10 +13,6 @@
 #include "kdtree.h"
 #include "sightline_kd.h"
 
-#ifndef SIGHTLINE_EXACT_EDGES_DEFAULT
-#define SIGHTLINE_EXACT_EDGES_DEFAULT 0
-#endif
-
 namespace {
 
 thread_local std::string g_last_error;
@@ -143,7 +139,9 @@ void sl_build_options_default(SlBuildOptions* o) {
   o->threads = 0;
   o->expected_rays = 0.0;
   o->precise_t = 1;
-  o->exact_edges = SIGHTLINE_EXACT_EDGES_DEFAULT;
+  // The float edge test: exact edges cost 1.15x to 1.55x the time of a ray set (lib_ab; the
+  // bench's "The edge test's precision") and changed 2 of 3.0M answers on the bench's sets.
+  o->exact_edges = 0;
   // A split in a node of up to 32 triangles prices each triangle it lists in both children
   // (build.cpp): gears-104k, whose long thin triangles sat in 7.0 leaves each, went from 64.5
   // to 36.6 bytes per triangle and built 2.2x as fast; one-core builds 1.10x to 1.22x as fast

@@ -430,6 +430,7 @@ struct TriangleHit {
 struct EdgeValues {
   float U, V, W;
   float size[3];  // max(|ax|, |ay|, |az|) of corner c's offset from the origin
+  bool unsure;    // exact edges: an edge function within its bound (read only then)
 };
 
 // EdgeValues for a packet's lanes at once, in its float vector type F; lane i is filled where
@@ -438,7 +439,9 @@ template <class F>
 struct LaneEdges {
   F U, V, W, size[3];
   decltype(F{} < F{}) unsure;  // exact edges, in a packet (packet.h): lanes with an edge within its bound
-  EdgeValues lane(int i) const { return EdgeValues{U[i], V[i], W[i], {size[0][i], size[1][i], size[2][i]}}; }
+  EdgeValues lane(int i) const {
+    return EdgeValues{U[i], V[i], W[i], {size[0][i], size[1][i], size[2][i]}, unsure[i] != 0};
+  }
 };
 
 // A corner's size, max(|x|, |y|, |z|) of its offset from the origin in the shear's axes: for a
@@ -522,8 +525,12 @@ struct EdgeFunctions {
   // The lanes with an edge function within its bound (or NaN): their sign is not sure.
   SL_LANES_INLINE auto unsure(const F& bu, const F& bv, const F& bw) const {
     const F zero{};
-    return ~(((U - bu > zero) | (U + bu < zero)) & ((V - bv > zero) | (V + bv < zero)) &
-             ((W - bw > zero) | (W + bw < zero)));
+    const auto sure = ((U - bu > zero) | (U + bu < zero)) & ((V - bv > zero) | (V + bv < zero)) &
+                      ((W - bw > zero) | (W + bw < zero));
+    if constexpr (std::is_same_v<F, float>)
+      return !sure;
+    else
+      return ~sure;
   }
   // The first rejection: the float signs, or with kExact (exact edges) the sure ones.
   template <bool kExact>
@@ -546,6 +553,7 @@ template <class F>
 SL_LANES_INLINE void set_lane_edges(LaneEdges<F>& out, const EdgeFunctions<F>& e, const F* ax, const F* ay,
                                     const F* az) {
   out.U = e.U, out.V = e.V, out.W = e.W;
+  out.unsure = decltype(out.unsure){};  // exact edges set it after
   out.size[0] = corner_size(ax[0], ay[0], az[0]);
   out.size[1] = corner_size(ax[1], ay[1], az[1]);
   out.size[2] = corner_size(ax[2], ay[2], az[2]);
@@ -662,7 +670,8 @@ __attribute__((noinline)) bool hit_after_edges(const Ray& r, const float* p0, co
                                                LazyPlane* shared) {
   float U = e.U, V = e.V, W = e.W;
   if (r.exact_edges) {
-    if (!exact_edge_values(r, p0, p1, p2, U, V, W)) return false;
+    // Edges beyond their bounds, as the first look found them, keep their float values.
+    if (e.unsure && !exact_edge_values(r, p0, p1, p2, U, V, W)) return false;
   } else if (lane_mask(Float4{U, V, W, 1.0f} == Float4{}) != 0u) {
     // Only a zero with no pair of opposite signs is left to decide: recomputed in double. (One
     // vector comparison: the three scalar ones, with their NaN checks, were 15 instructions.)
@@ -729,10 +738,19 @@ inline bool intersect_triangle(const Ray& r, const float* p0, const float* p1, c
   const ShearedCorners s(r, p0, p1, p2);
   // The common miss costs one min/max test (hit_after_edges recomputes a zero with no pair of
   // opposite signs).
-  if (s.edges.template misses<kExact>(s.ax, s.ay, s.az, r.sx, r.sy)) return false;
+  bool unsure = false;
+  if constexpr (kExact) {
+    float bu, bv, bw;
+    s.edges.error_bounds(s.ax, s.ay, s.az, r.sx, r.sy, bu, bv, bw);
+    if (s.edges.surely_opposite_signs(bu, bv, bw)) return false;
+    unsure = s.edges.unsure(bu, bv, bw);
+  } else if (s.edges.opposite_signs()) {
+    return false;
+  }
   const EdgeValues e{s.edges.U, s.edges.V, s.edges.W,
                      {corner_size(s.ax[0], s.ay[0], s.az[0]), corner_size(s.ax[1], s.ay[1], s.az[1]),
-                      corner_size(s.ax[2], s.ay[2], s.az[2])}};
+                      corner_size(s.ax[2], s.ay[2], s.az[2])},
+                     unsure};
   return hit_after_edges<kNeedT>(r, p0, p1, p2, e, tmin, tmax, hit, nullptr);
 }
 
