@@ -143,3 +143,22 @@ def test_exact_edges_is_off_by_default_and_checked():
     assert sk.default_build_options()["exact_edges"] is False
     with pytest.raises(TypeError, match="exact_edges"):
         sk.KDTree(*bumpy_grid(2), exact_edges=1.5)
+
+
+@pytest.mark.parametrize("algorithm", ("ta_b", "ta_b_single"))
+def test_closed_meshes_leak_nothing_with_exact_edges(algorithm):
+    """test_leaks' rays at the vertices and edge midpoints of closed meshes, on exact edges: every
+    ray from inside hits, and an outside ray misses only where exact arithmetic finds no triangle
+    in its way (its float32 direction passes a convex corner or a silhouette edge by a rounding)."""
+    import nk_leaks
+    passed_by = 0
+    for name, V, T, inside in nk_leaks.closed_meshes():
+        Vs, O, D, n_in = nk_leaks.leak_rays(V, T, inside, (0.0, 0.0, 0.0), on_planes=True)
+        tree = sk.KDTree(Vs, T, exact_edges=True)
+        hits = tree.intersect(O, D, algorithm=algorithm)
+        assert hits.hit[:n_in].all(), name
+        np.testing.assert_array_equal(tree.occluded(O, D, algorithm=algorithm), hits.hit)
+        for i in np.nonzero(~hits.hit)[0]:
+            assert all(exact_hit_t(Vs, T, O[i], D[i], p) is None for p in range(len(T))), (name, i)
+            passed_by += 1
+    assert passed_by >= 1  # the box city has one: its rays are hard enough to tell
