@@ -352,26 +352,26 @@ def markdown(rows, offset_rows, info, png, bake=None):
               _table(["scene", "triangles", "build s", "s per M triangles", "CPU s per M triangles",
                       "1 core s per M triangles", "1 core s per M, shuffled", "speed shuffled / given",
                       "bytes per triangle"], build_table(rows)), ""]
-        precision = precision_table(rows)
-        if precision:
-            L += ["## The triangle test's precision: float32 t against the plane in double (TA_B, 1 thread)", "",
-                  "A tree built with `precise_t=False` takes a hit's t from the triangle's plane in float, as "
-                  "Embree does, instead of the plane in double with its careful path for the hard cases (the "
-                  "default). Hit or miss is the same watertight edge test's. Speed: float32 t over "
-                  "the default, thread-CPU; t errors: relative, the worst of the four sets; wrong: disagree + "
-                  "leaks over the four sets.", "",
-                  _table(["scene", *RAYSETS, "geomean", "t err p99 double", "t err p99 float32", "t err max double",
-                          "t err max float32", "wrong double", "wrong float32"], precision), ""]
-        edges = precision_table(rows, EXACT_EDGES)
-        if edges:
-            L += ["## The edge test's precision: exact edges against the float test (TA_B, 1 thread)", "",
-                  "A tree built with `exact_edges=True` decides hit or miss as exact arithmetic does for the "
-                  "given float32 ray and corners: an edge function within its rounding bound takes its exact "
-                  "sign. The default keeps the float watertight test's sign, as Embree's robust mode, which a "
-                  "ray passing within a fraction of an ulp of an edge may get wrong. Speed: exact edges over "
-                  "the default, thread-CPU; wrong: disagree + leaks over the four sets.", "",
-                  _table(["scene", *RAYSETS, "geomean", "t err p99 float", "t err p99 exact", "t err max float",
-                          "t err max exact", "wrong float", "wrong exact"], edges), ""]
+        # The two variants of the triangle test, each against the default (precision_table)
+        for variant, title, prose, names in (
+                (FAST_T, "The triangle test's precision: float32 t against the plane in double",
+                 "A tree built with `precise_t=False` takes a hit's t from the triangle's plane in float, as "
+                 "Embree does, instead of the plane in double with its careful path for the hard cases (the "
+                 "default). Hit or miss is the same watertight edge test's. Speed: float32 t over "
+                 "the default, thread-CPU; t errors: relative, the worst of the four sets; wrong: disagree + "
+                 "leaks over the four sets.", ("double", "float32")),
+                (EXACT_EDGES, "The edge test's precision: exact edges against the float test",
+                 "A tree built with `exact_edges=True` decides hit or miss as exact arithmetic does for the "
+                 "given float32 ray and corners: an edge function within its rounding bound takes its exact "
+                 "sign. The default keeps the float watertight test's sign, as Embree's robust mode, which a "
+                 "ray passing within a fraction of an ulp of an edge may get wrong. Speed: exact edges over "
+                 "the default, thread-CPU; wrong: disagree + leaks over the four sets.", ("float", "exact"))):
+            table = precision_table(rows, variant)
+            if table:
+                base, other = names
+                L += [f"## {title} (TA_B, 1 thread)", "", prose, "",
+                      _table(["scene", *RAYSETS, "geomean", f"t err p99 {base}", f"t err p99 {other}",
+                              f"t err max {base}", f"t err max {other}", f"wrong {base}", f"wrong {other}"], table), ""]
         lean = lean_table(rows)
         if lean:
             n = next(r["n_rays"] for r in rows if r["engine"] == LEAN)

@@ -336,33 +336,6 @@ void check_sorted_batch(const Case& c, const SlTree* tree, const Batch reference
   }
 }
 
-// The same case on a tree built with precise_t = 0 (t from the float plane): the sanity, must-miss
-// and leak checks (judge's float_t), intersect and occluded hit alike, and packets answer bit
-// for bit as single rays.
-void check_float_t(const Case& c, const std::vector<RayOracle>& oracle, const std::vector<uint8_t>& must_hit) {
-  SlBuildOptions options = c.options;
-  options.precise_t = 0;
-  SlTree* tree = nullptr;
-  const SlStatus s = sl_tree_build(c.vertices.data(), int64_t(c.vertices.size() / 3), c.triangles.data(),
-                                   int64_t(c.triangles.size() / 3), &options, nullptr, &tree);
-  if (s != SL_OK || !tree) fail(c, "sl_tree_build with precise_t = 0 failed on valid input: " + status_text(s));
-  const size_t rays = c.ray_count();
-  const bool shared = !c.per_ray_bounds;
-  const Batch a = run(c, tree, c.origins, 0, rays, SL_ALGORITHM_TA_B, 1, shared);
-  for (size_t i = 0; i < rays; ++i) {
-    std::string why = judge(c, oracle[i], must_hit[i], i, a.t[i], a.prim[i], a.u[i], a.v[i], a.occluded[i], true);
-    if (why.empty() && (a.prim[i] >= 0) != bool(a.occluded[i]) &&
-        !(a.occluded[i] && only_hit_at_infinity(c, tree, i, SL_ALGORITHM_TA_B, shared)))
-      why = "intersect and occluded disagree";
-    if (!why.empty())
-      fail(c, "ta_b, precise_t = 0: " + why + "\n" + answer_text(c, a, i, oracle[i]));
-  }
-  const Batch b = run(c, tree, c.origins, 0, rays, SL_ALGORITHM_TA_B_SINGLE, 1, shared);
-  if (!same_bits(a, b))
-    fail(c, "ta_b, precise_t = 0: packets answer differently from single rays");
-  sl_tree_release(tree);
-}
-
 // Whether ray i meets triangle `prim` in exact arithmetic: its three edge functions' exact signs
 // (the library's exact_edge_sign, itself checked against Fractions in
 // tests/native/test_exact_edges.py) agree, and are not all 0.
@@ -380,30 +353,34 @@ bool exactly_met(const Case& c, size_t i, int prim) {
   return negative != positive;
 }
 
-// The same case on a tree built with exact_edges = 1: every check of judge (exact answers lie
-// within the oracle's margins), intersect and occluded hit alike, packets answer bit for bit as
-// single rays, and each hit's triangle is met by the ray in exact arithmetic.
-void check_exact_edges(const Case& c, const std::vector<RayOracle>& oracle, const std::vector<uint8_t>& must_hit) {
-  SlBuildOptions options = c.options;
-  options.exact_edges = 1;
+// The same case on a tree built with other options, `label` naming them:
+// - precise_t = 0 (t from the float plane): the sanity, must-miss and leak checks (judge's
+//   float_t), as its t carries float's rounding;
+// - exact_edges = 1: every check of judge (exact answers lie within the oracle's margins), and
+//   each hit's triangle met by the ray in exact arithmetic;
+// and for both, intersect and occluded hit alike, and packets answer bit for bit as single rays.
+void check_variant(const Case& c, const std::vector<RayOracle>& oracle, const std::vector<uint8_t>& must_hit,
+                   const SlBuildOptions& options, const std::string& label) {
   SlTree* tree = nullptr;
   const SlStatus s = sl_tree_build(c.vertices.data(), int64_t(c.vertices.size() / 3), c.triangles.data(),
                                    int64_t(c.triangles.size() / 3), &options, nullptr, &tree);
-  if (s != SL_OK || !tree) fail(c, "sl_tree_build with exact_edges = 1 failed on valid input: " + status_text(s));
+  if (s != SL_OK || !tree) fail(c, "sl_tree_build with " + label + " failed on valid input: " + status_text(s));
   const size_t rays = c.ray_count();
   const bool shared = !c.per_ray_bounds;
+  const bool float_t = options.precise_t == 0;
   const Batch a = run(c, tree, c.origins, 0, rays, SL_ALGORITHM_TA_B, 1, shared);
   for (size_t i = 0; i < rays; ++i) {
-    std::string why = judge(c, oracle[i], must_hit[i], i, a.t[i], a.prim[i], a.u[i], a.v[i], a.occluded[i]);
+    std::string why = judge(c, oracle[i], must_hit[i], i, a.t[i], a.prim[i], a.u[i], a.v[i], a.occluded[i], float_t);
     if (why.empty() && (a.prim[i] >= 0) != bool(a.occluded[i]) &&
         !(a.occluded[i] && only_hit_at_infinity(c, tree, i, SL_ALGORITHM_TA_B, shared)))
       why = "intersect and occluded disagree";
-    if (why.empty() && a.prim[i] >= 0 && oracle[i].ray_class == RAY_NORMAL && !exactly_met(c, i, a.prim[i]))
+    if (why.empty() && options.exact_edges && a.prim[i] >= 0 && oracle[i].ray_class == RAY_NORMAL &&
+        !exactly_met(c, i, a.prim[i]))
       why = "the hit's triangle is not met in exact arithmetic";
-    if (!why.empty()) fail(c, "ta_b, exact_edges = 1: " + why + "\n" + answer_text(c, a, i, oracle[i]));
+    if (!why.empty()) fail(c, "ta_b, " + label + ": " + why + "\n" + answer_text(c, a, i, oracle[i]));
   }
   const Batch b = run(c, tree, c.origins, 0, rays, SL_ALGORITHM_TA_B_SINGLE, 1, shared);
-  if (!same_bits(a, b)) fail(c, "ta_b, exact_edges = 1: packets answer differently from single rays");
+  if (!same_bits(a, b)) fail(c, "ta_b, " + label + ": packets answer differently from single rays");
   sl_tree_release(tree);
 }
 
@@ -506,8 +483,11 @@ void check_case(const Case& c) {
       fail(c, "ta_b: packets answer differently from single rays");
   }
   check_sorted_batch(c, tree, reference);
-  check_float_t(c, oracle, must_hit);
-  check_exact_edges(c, oracle, must_hit);
+  SlBuildOptions float_t = c.options, exact_edges = c.options;
+  float_t.precise_t = 0;
+  exact_edges.exact_edges = 1;
+  check_variant(c, oracle, must_hit, float_t, "precise_t = 0");
+  check_variant(c, oracle, must_hit, exact_edges, "exact_edges = 1");
   if (c.probe_invalid) probe_invalid_arguments(c, tree);
   if (c.probe_cancel) probe_cancel(c, tree);
   sl_tree_release(tree);
