@@ -47,20 +47,10 @@ __attribute__((always_inline)) inline unsigned edge_misses4(const Tree& tree, co
   const Float4 ay[3] = {py[0] - oy, py[1] - oy, py[2] - oy};
   const Float4 az[3] = {pz[0] - oz, pz[1] - oz, pz[2] - oz};
   const EdgeFunctions<Float4> e(ax, ay, az, sx, sy);
-  if constexpr (!kExact) {
-    const unsigned misses = lane_mask(e.opposite_signs());
-    if (misses != 15u) set_lane_edges(out, e, ax, ay, az);
-    return misses;
-  } else {  // exact edges: the lanes' bounds also say which survivors hit_after_edges must settle
-    Float4 bu, bv, bw;
-    e.error_bounds(ax, ay, az, sx, sy, bu, bv, bw);
-    const unsigned misses = lane_mask(e.surely_opposite_signs(bu, bv, bw));
-    if (misses != 15u) {
-      set_lane_edges(out, e, ax, ay, az);
-      out.unsure = e.unsure(bu, bv, bw);
-    }
-    return misses;
-  }
+  Int4 unsure;  // exact edges: the survivors hit_after_edges must settle
+  const unsigned misses = lane_mask(e.template misses<kExact>(ax, ay, az, sx, sy, unsure));
+  if (misses != 15u) set_lane_edges(out, e, ax, ay, az, unsure);
+  return misses;
 }
 #endif
 

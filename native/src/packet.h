@@ -131,18 +131,9 @@ SL_LANES_INLINE unsigned may_hit(const RayPacket<L>& p, const float* p0, const f
   const F ay[3] = {at(p0[ky]) - p.oy, at(p1[ky]) - p.oy, at(p2[ky]) - p.oy};
   const F az[3] = {at(p0[kz]) - p.oz, at(p1[kz]) - p.oz, at(p2[kz]) - p.oz};
   const EdgeFunctions<F> e(ax, ay, az, p.sx, p.sy);
-  if constexpr (!kExact) {
-    const unsigned pass = ~L::mask(e.opposite_signs()) & L::kAll;
-    if (pass) set_lane_edges(out, e, ax, ay, az);
-    return pass;
-  }
-  F bu, bv, bw;  // exact edges: the lanes with an edge within its bound finish alone (lanes_to_finish)
-  e.error_bounds(ax, ay, az, p.sx, p.sy, bu, bv, bw);
-  const unsigned pass = ~L::mask(e.surely_opposite_signs(bu, bv, bw)) & L::kAll;
-  if (pass) {
-    set_lane_edges(out, e, ax, ay, az);
-    out.unsure = e.unsure(bu, bv, bw);
-  }
+  typename L::I unsure;  // exact edges: the lanes with an edge within its bound finish alone (lanes_to_finish)
+  const unsigned pass = ~L::mask(e.template misses<kExact>(ax, ay, az, p.sx, p.sy, unsure)) & L::kAll;
+  if (pass) set_lane_edges(out, e, ax, ay, az, unsure);
   return pass;
 }
 

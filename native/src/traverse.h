@@ -315,8 +315,7 @@ struct TriangleTests {
   }
   // A leaf's triangles for one ray, until one answers the query (true). The ray's exact_edges
   // is a template argument from here on, so that the common path's code is the float test's
-  // alone (as a run-time test in each triangle's first rejection, it cost camera rays 4 to 11 %
-  // with exact edges off, lib_ab); the exact leaves are out of line.
+  // alone, with one test per leaf; the exact leaves are out of line.
   __attribute__((always_inline)) bool test_leaf(const Tree& tree, const Ray& r, const KdNode& node) {
     if (r.exact_edges) return test_leaf_exact(tree, r, node);
     return test_leaf_as<false>(tree, r, node);

@@ -532,14 +532,19 @@ struct EdgeFunctions {
     else
       return ~sure;
   }
-  // The first rejection: the float signs, or with kExact (exact edges) the sure ones.
-  template <bool kExact>
-  SL_LANES_INLINE auto misses(const F* ax, const F* ay, const F* az, const F& sx, const F& sy) const {
+  // The first rejection, for a single ray, a leaf's four triangles and a packet's lanes alike:
+  // the float signs, or with kExact (exact edges) the sure ones; `unsure` gets the lanes (for a
+  // single ray, whether) an edge lies within its bound, which hit_after_edges must settle (none
+  // without kExact).
+  template <bool kExact, class Mask>
+  SL_LANES_INLINE auto misses(const F* ax, const F* ay, const F* az, const F& sx, const F& sy, Mask& unsure) const {
     if constexpr (!kExact) {
+      unsure = Mask{};
       return opposite_signs();
     } else {
       F bu, bv, bw;
       error_bounds(ax, ay, az, sx, sy, bu, bv, bw);
+      unsure = this->unsure(bu, bv, bw);
       return surely_opposite_signs(bu, bv, bw);
     }
   }
@@ -551,9 +556,9 @@ struct EdgeFunctions {
 // out: as a loop the arrays went to memory (+1.5 to 3.3 % instructions on packets).
 template <class F>
 SL_LANES_INLINE void set_lane_edges(LaneEdges<F>& out, const EdgeFunctions<F>& e, const F* ax, const F* ay,
-                                    const F* az) {
+                                    const F* az, const decltype(F{} < F{})& unsure) {
   out.U = e.U, out.V = e.V, out.W = e.W;
-  out.unsure = decltype(out.unsure){};  // exact edges set it after
+  out.unsure = unsure;
   out.size[0] = corner_size(ax[0], ay[0], az[0]);
   out.size[1] = corner_size(ax[1], ay[1], az[1]);
   out.size[2] = corner_size(ax[2], ay[2], az[2]);
@@ -599,8 +604,8 @@ __attribute__((noinline, cold)) inline int exact_edge_sign(const Ray& r, const f
 // float's sign is not that one (its size is below the bound anyway). Where the three then sum to
 // 0 or beyond float's range (a sliver below float's resolution, or corners far off), they become
 // the signs themselves, so the weights u, v stay in [0, 1].
-__attribute__((noinline)) inline bool exact_edge_values(const Ray& r, const float* p0, const float* p1, const float* p2, float& U, float& V,
-                              float& W) {
+__attribute__((noinline)) inline bool exact_edge_values(const Ray& r, const float* p0, const float* p1,
+                                                       const float* p2, float& U, float& V, float& W) {
   const ShearedCorners s(r, p0, p1, p2);
   float bound[3];
   s.edges.error_bounds(s.ax, s.ay, s.az, r.sx, r.sy, bound[0], bound[1], bound[2]);
@@ -738,15 +743,8 @@ inline bool intersect_triangle(const Ray& r, const float* p0, const float* p1, c
   const ShearedCorners s(r, p0, p1, p2);
   // The common miss costs one min/max test (hit_after_edges recomputes a zero with no pair of
   // opposite signs).
-  bool unsure = false;
-  if constexpr (kExact) {
-    float bu, bv, bw;
-    s.edges.error_bounds(s.ax, s.ay, s.az, r.sx, r.sy, bu, bv, bw);
-    if (s.edges.surely_opposite_signs(bu, bv, bw)) return false;
-    unsure = s.edges.unsure(bu, bv, bw);
-  } else if (s.edges.opposite_signs()) {
-    return false;
-  }
+  bool unsure;
+  if (s.edges.template misses<kExact>(s.ax, s.ay, s.az, r.sx, r.sy, unsure)) return false;
   const EdgeValues e{s.edges.U, s.edges.V, s.edges.W,
                      {corner_size(s.ax[0], s.ay[0], s.az[0]), corner_size(s.ax[1], s.ay[1], s.az[1]),
                       corner_size(s.ax[2], s.ay[2], s.az[2])},
