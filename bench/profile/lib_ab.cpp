@@ -33,12 +33,15 @@ double thread_seconds() {
 }
 
 struct Library {
+  decltype(&sl_abi_version) abi_version = nullptr;
   decltype(&sl_build_options_default) options = nullptr;
   decltype(&sl_tree_build) build = nullptr;
   decltype(&sl_intersect) intersect = nullptr;
   decltype(&sl_occluded) occluded = nullptr;
   decltype(&sl_tree_release) release = nullptr;
-  SlBuildOptions build_options;  // the library's defaults, one thread
+  // The library's defaults, one thread; zeroed first so that the fields an older library does
+  // not know (appended since its ABI) are 0, and never read by it.
+  SlBuildOptions build_options{};
   SlTree* tree = nullptr;
   double best = 1e30;
   std::vector<double> seconds;  // per round
@@ -94,6 +97,18 @@ int main(int argc, char** argv) {
       return 2;
     }
     Library lib;
+    resolve(handle, "sl_abi_version", lib.abi_version, argv[i]);
+    // A library newer than this harness's header would write options past the struct this
+    // harness passes, and read the fields it lacks as garbage: rebuild the harness instead.
+    // An older one reads a prefix of it (fields are only appended, each time with a new ABI).
+    if (lib.abi_version() > SL_ABI_VERSION) {
+      std::fprintf(stderr, "%s has ABI %d, newer than this harness's %d: rebuild it (make bench-lib-ab)\n", argv[i],
+                   lib.abi_version(), SL_ABI_VERSION);
+      return 2;
+    }
+    if (lib.abi_version() < SL_ABI_VERSION)
+      std::fprintf(stderr, "note: %s has ABI %d (this harness %d): the options it lacks take no part\n", argv[i],
+                   lib.abi_version(), SL_ABI_VERSION);
     resolve(handle, "sl_build_options_default", lib.options, argv[i]);
     resolve(handle, "sl_tree_build", lib.build, argv[i]);
     resolve(handle, "sl_intersect", lib.intersect, argv[i]);

@@ -32,6 +32,11 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "ray arrays disagree in length\n");
     return 2;
   }
+  if (sl_abi_version() != SL_ABI_VERSION) {  // a stale binary would misread the options
+    std::fprintf(stderr, "the library has ABI %d, this binary %d: rebuild it (make build/bench/trace)\n",
+                 sl_abi_version(), SL_ABI_VERSION);
+    return 2;
+  }
   SlBuildOptions options;
   sl_build_options_default(&options);
   options.threads = 1;

@@ -27,7 +27,7 @@
 extern "C" {
 #endif
 
-#define SL_ABI_VERSION 5
+#define SL_ABI_VERSION 6
 
 typedef enum SlStatus {
   SL_OK = 0,

@@ -9,7 +9,7 @@ import os
 import platform
 import sys
 
-ABI_VERSION = 5
+ABI_VERSION = 6
 
 SL_OK = 0
 SL_ERROR_INVALID_ARGUMENT = 1
