@@ -127,3 +127,17 @@ def test_stats_report_is_consistent(scene_by_name):
                                                "max_leaf_size", "max_depth", "perfect_splits", "threads",
                                                "expected_rays", "ray_box", "precise_t", "duplicate_cost",
                                                "exact_edges"}
+
+
+def test_a_tree_says_what_it_was_built_with():
+    V, T = nk_scenes.random_soup(200, seed=5)
+    tree = sk.KDTree(V, T, exact_edges=True, leaf_cost=2.0, threads=1)
+    expected = dict(sk.default_build_options(), exact_edges=True, leaf_cost=2.0, threads=1)
+    assert tree.options == expected
+    tree.options["exact_edges"] = False  # a copy: the tree's own stays
+    assert tree.options["exact_edges"] is True
+    lo, hi = (-1.0, -2.0, -3.0), (1.0, 2.0, 0.1)
+    lo32, hi32 = sk.KDTree(V, T, ray_box=(lo, hi)).options["ray_box"]
+    # Rounded outward to float32 (the box still holds every segment), and no further.
+    assert all(a < b and b - a < 1e-6 for a, b in zip(lo32, lo)) and all(a > b and a - b < 1e-6 for a, b in zip(hi32, hi))
+    assert sk.KDTree(V, T).options["ray_box"] is None

@@ -93,12 +93,18 @@ BUILD_OPTION_TYPES = {
 }
 
 
+def _options_of(c):
+    """BuildOptionsC as KDTree's keyword arguments: ray_box None for the empty box (any ray)."""
+    options = {name: kind(getattr(c, name)) for name, kind in BUILD_OPTION_TYPES.items()}
+    lo, hi = tuple(c.ray_box_min), tuple(c.ray_box_max)
+    options["ray_box"] = (lo, hi) if all(a <= b for a, b in zip(lo, hi)) else None
+    return options
+
+
 def default_build_options():
     c = _abi.BuildOptionsC()
     _abi.lib().sl_build_options_default(ctypes.byref(c))
-    options = {name: kind(getattr(c, name)) for name, kind in BUILD_OPTION_TYPES.items()}
-    options["ray_box"] = None  # any ray
-    return options
+    return _options_of(c)
 
 
 def _ray_box(value, c):
@@ -170,8 +176,8 @@ class KDTree:
     both children, >= 0; 0 is the plain SAH), exact_edges (False, the default: hit or miss is
     the float watertight test's, which a ray passing within a fraction of an ulp of an edge may
     fall on the wrong side of; True: as exact arithmetic says for the given float32 ray and
-    corners, at a cost within the noise of the bench's A/B runs). The tree is immutable
-    and safe to query from many threads at once.
+    corners, at 1.1x to 1.5x the trace time; the build is the same). `options` holds what the
+    tree was built with. The tree is immutable and safe to query from many threads at once.
     """
 
     def __init__(self, vertices, triangles, progress=None, **build_options):
@@ -187,6 +193,12 @@ class KDTree:
         self._handle = handle
         self._lib = lib
         self.triangle_count = len(t)
+        self._options = _options_of(options)
+
+    @property
+    def options(self):
+        """The build options this tree was built with, defaults filled in (a new dict)."""
+        return dict(self._options)
 
     def close(self):
         handle, self._handle = getattr(self, "_handle", None), None
