@@ -23,6 +23,9 @@ def _parser():
     def common(sp):
         sp.add_argument("blend", help="the .blend file to open")
         sp.add_argument("--algorithm", choices=("TA_B", "TA_A"), default="TA_B", help="kd-tree traversal")
+        sp.add_argument("--exact-edges", action="store_true",
+                        help="decide hit or miss in exact arithmetic where float rounding could be wrong "
+                             "(1.1 to 1.5x the trace time)")
 
     b = sub.add_parser("bake", help="bake light and/or camera visibility into color attributes",
                        description="Bake visibility into color attributes of meshes and save the result.")
@@ -107,11 +110,12 @@ def cmd_bake(args):
     print(f"sightline bake: {len(chosen)} meshes")
     if args.light or both:
         _call(bpy.ops.sightline.bake_light_visibility, attribute=args.light_attribute, samples=args.samples,
-              lights=args.lights, domain=args.domain, algorithm=args.algorithm, offset=args.offset)
+              lights=args.lights, domain=args.domain, algorithm=args.algorithm, exact_edges=args.exact_edges,
+              offset=args.offset)
         print(_summary())
     if args.camera or (both and bpy.context.scene.camera is not None):
         _call(bpy.ops.sightline.bake_camera_visibility, attribute=args.camera_attribute, domain=args.domain,
-              algorithm=args.algorithm, offset=args.offset)
+              algorithm=args.algorithm, exact_edges=args.exact_edges, offset=args.offset)
         print(_summary())
     out = os.path.abspath(args.output)
     os.makedirs(os.path.dirname(out), exist_ok=True)
@@ -123,7 +127,7 @@ def cmd_compare(args):
     _open(args.blend)
     report = args.report or os.path.join(bpy.app.tempdir or ".", "sightline-compare.json")
     _call(bpy.ops.sightline.compare_with_embree, report_path=os.path.abspath(report), samples=args.samples,
-          repeats=args.repeats, algorithm=args.algorithm)
+          repeats=args.repeats, algorithm=args.algorithm, exact_edges=args.exact_edges)
     print(_summary())
     with open(report) as f:
         data = json.load(f)
@@ -135,7 +139,8 @@ def cmd_compare(args):
 
 def cmd_cast(args):
     _open(args.blend)
-    _call(bpy.ops.sightline.cast_camera_rays, image_path=os.path.abspath(args.output), algorithm=args.algorithm)
+    _call(bpy.ops.sightline.cast_camera_rays, image_path=os.path.abspath(args.output), algorithm=args.algorithm,
+          exact_edges=args.exact_edges)
     print(_summary())
 
 

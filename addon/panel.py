@@ -25,6 +25,7 @@ class SIGHTLINE_PT_main(bpy.types.Panel):
         col = layout.column(heading="Options")
         col.prop(s, "domain")
         col.prop(s, "algorithm")
+        col.prop(s, "exact_edges")
         col.prop(s, "offset")
         col.prop(s, "seed")
         col = layout.column(heading="Output")

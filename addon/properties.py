@@ -15,6 +15,9 @@ DOMAIN_ITEMS = [
     ("POINT", "Vertex", "One color per vertex"),
     ("CORNER", "Face Corner", "One color per face corner (each corner takes its vertex's value)"),
 ]
+EXACT_EDGES_DESCRIPTION = (
+    "Decide hit or miss in exact arithmetic where float rounding could put a ray on the wrong side of a "
+    "triangle's edge (a ray grazing an edge within a fraction of a float step); 1.1 to 1.5 times the trace time")
 OFFSET_ITEMS = [
     ("NORMAL", "Normal Offset", "Move ray origins off the surface along the normal, scaled to "
      "the coordinates' magnitude (robust at any scale)"),
@@ -30,6 +33,7 @@ class SightlineSettings(bpy.types.PropertyGroup):
     lights: EnumProperty(name="Lights", items=LIGHTS_ITEMS, default="ALL")
     domain: EnumProperty(name="Domain", items=DOMAIN_ITEMS, default="POINT")
     algorithm: EnumProperty(name="Traversal", items=ALGORITHM_ITEMS, default="TA_B")
+    exact_edges: BoolProperty(name="Exact Edges", default=False, description=EXACT_EDGES_DESCRIPTION)
     offset: EnumProperty(name="Ray Offset", items=OFFSET_ITEMS, default="NORMAL")
     seed: IntProperty(name="Seed", default=0, min=0)
     image_path: StringProperty(name="Image File", subtype="FILE_PATH", default="",

@@ -84,6 +84,7 @@ def compare(tree, vertices, triangles, camera=None, shadow=None, algorithm="ta_b
     report["sightline_query_seconds"] = ours_s
     report["embreex_query_seconds"] = theirs_s
     report["algorithm"] = algorithm
+    report["exact_edges"] = bool(tree.options["exact_edges"])  # what the tree was built with
     report["threads"] = 1
     report["repeats"] = repeats
     report["seconds"] = time.perf_counter() - start
@@ -101,7 +102,7 @@ def merge(reports):
     ours, theirs = out["sightline_query_seconds"], out["embreex_query_seconds"]
     out["sightline_mrays_per_s"] = rays / ours / 1e6 if ours > 0 else 0.0
     out["embreex_mrays_per_s"] = rays / theirs / 1e6 if theirs > 0 else 0.0
-    for key in ("algorithm", "threads", "repeats"):
+    for key in ("algorithm", "exact_edges", "threads", "repeats"):
         out[key] = reports[0][key] if reports else None
     return out
 

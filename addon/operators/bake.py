@@ -1,30 +1,32 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """sightline.bake_light_visibility and sightline.bake_camera_visibility."""
 import bpy
-from bpy.props import EnumProperty, IntProperty, StringProperty
+from bpy.props import BoolProperty, EnumProperty, IntProperty, StringProperty
 
 from .. import engine
 from ..core import visibility
 from ..export import camera_params, scan_scene
-from ..properties import ALGORITHM_ITEMS, DOMAIN_ITEMS, LIGHTS_ITEMS, OFFSET_ITEMS
+from ..properties import ALGORITHM_ITEMS, DOMAIN_ITEMS, EXACT_EDGES_DESCRIPTION, LIGHTS_ITEMS, OFFSET_ITEMS
 from ..scene_lights import shadow_lights
 from .common import (Job, JobOperator, UserError, has_selected_mesh, not_running, not_running_with_camera,
-                     option, record_summary)
+                     option, ray_options, record_summary)
 from .receivers import Receivers
 
 
 class BakeJob(Job):
     """compute_fn(tree, job) -> values. ray_box_fn(job) returns a box holding every ray segment
     of the bake (or None): the tree then leaves out what no ray can reach. rays_meeting_fn(lo,
-    hi) counts the rays that meet the scene's box: the tree is built for those."""
+    hi) counts the rays that meet the scene's box: the tree is built for those. tree_options:
+    engine.build_tree's (exact_edges)."""
 
     def __init__(self, geometry, receivers, attribute, domain, query, method, total_rays, kind, compute_fn,
-                 ray_box_fn, rays_meeting_fn):
+                 ray_box_fn, rays_meeting_fn, tree_options=None):
         super().__init__(total_rays)
         self.geometry, self.receivers = geometry, receivers
         self.attribute, self.domain, self.query, self.method = attribute, domain, query, method
         self.kind, self._compute_fn, self._ray_box_fn = kind, compute_fn, ray_box_fn
         self._rays_meeting_fn = rays_meeting_fn
+        self.tree_options = dict(tree_options or {})
         self.culled = 0
         self.expected_rays = total_rays
         self.values = None
@@ -37,10 +39,12 @@ class BakeJob(Job):
             hi = [float(v[:, k].max()) for k in range(3)]
             self.expected_rays = self._rays_meeting_fn(lo, hi)
         tree = engine.build_tree(self.geometry, progress=self.tracker.build_progress,
-                                 expected_rays=self.expected_rays, ray_box=box)
+                                 expected_rays=self.expected_rays, ray_box=box, **self.tree_options)
         if tree is not None and box is not None:
             self.culled = int(tree.stats["culled_triangles"])
-        self.values = self._compute_fn(tree or engine.EmptyTree(), self)
+        tree = tree or engine.EmptyTree(**self.tree_options)
+        self.edges = engine.exact_edges_note(tree)
+        self.values = self._compute_fn(tree, self)
 
     def apply(self, context, operator):
         self.receivers.write(context, self.attribute, self.values, self.domain)
@@ -48,8 +52,8 @@ class BakeJob(Job):
         lit = float(self.values.mean()) if len(self.values) else 0.0
         culled = f"; {self.culled} triangles no ray could reach left out" if self.culled else ""
         summary = (f"{self.kind}: {len(self.receivers)} vertices on {len(self.receivers.names)} meshes, "
-                   f"{t.rays} rays, {t.mrays_per_s:.2f} Mrays/s, mean {lit:.3f}; scene {self.geometry.summary()}"
-                   f"{culled}")
+                   f"{t.rays} rays, {t.mrays_per_s:.2f} Mrays/s, mean {lit:.3f}{self.edges}; "
+                   f"scene {self.geometry.summary()}{culled}")
         record_summary(context, self.kind, t.rays, t.mrays_per_s, t.seconds, summary, attribute=self.attribute)
         operator.report({"INFO"}, summary)
 
@@ -64,7 +68,7 @@ PLAN_BEFORE_EXPORT_RAYS = 1 << 21
 
 
 def _planned_job(scan, receivers, total, make_plan, trace, kind, attribute, domain, query, method,
-                 plan_before_export_rays=0, reach=None):
+                 plan_before_export_rays=0, reach=None, tree_options=None):
     """A BakeJob whose plan (make_plan() -> a plan with rays_meeting(), and box() unless reach
     is given) comes before the tree, so that the tree leaves out what no ray can reach, and for
     small enough bakes before the export too. reach: for a bake whose box is known before its
@@ -97,14 +101,15 @@ def _planned_job(scan, receivers, total, make_plan, trace, kind, attribute, doma
         return max(1, plan["rays"].rays_meeting(lo, hi))
 
     return BakeJob(geometry, receivers, attribute, domain, query, method, total, kind, run,
-                   ray_box_fn=ray_box, rays_meeting_fn=rays_meeting)
+                   ray_box_fn=ray_box, rays_meeting_fn=rays_meeting, tree_options=tree_options)
 
 
 def light_bake_job(context, depsgraph, attribute, samples, lights, domain="POINT", seed=0, method="normal",
-                   query=None, cull=True):
+                   query=None, cull=True, tree_options=None):
     """The light bake's job for the selected meshes (main thread: exports and reads them).
     cull: leave out of the export and of the tree what no ray can reach (False exports and
-    builds over everything, for comparison)."""
+    builds over everything, for comparison). query: the traces' options (algorithm);
+    tree_options: the tree's (exact_edges)."""
     query = query or {}
     scan = scan_scene(context, "shadow", depsgraph=depsgraph)
     receivers = Receivers(context, depsgraph, attribute)
@@ -126,12 +131,13 @@ def light_bake_job(context, depsgraph, attribute, samples, lights, domain="POINT
 
     total = visibility.light_ray_count(len(receivers), lights, samples)
     return _planned_job(scan, receivers, total, make_plan, trace, "Light visibility", attribute, domain, query,
-                        method, reach=reach)
+                        method, reach=reach, tree_options=tree_options)
 
 
 def camera_bake_job(context, depsgraph, attribute, domain="POINT", method="normal", query=None,
-                    plan_before_export_rays=PLAN_BEFORE_EXPORT_RAYS):
-    """The camera bake's job for the selected meshes (main thread: exports and reads them)."""
+                    plan_before_export_rays=PLAN_BEFORE_EXPORT_RAYS, tree_options=None):
+    """The camera bake's job for the selected meshes (main thread: exports and reads them);
+    query and tree_options as light_bake_job's."""
     query = query or {}
     scene = context.scene
     params = camera_params(scene, scene.camera)
@@ -148,11 +154,7 @@ def camera_bake_job(context, depsgraph, attribute, domain="POINT", method="norma
                                             tracker=job.tracker, **query)
 
     return _planned_job(scan, receivers, len(receivers), make_plan, trace, "Camera visibility", attribute, domain,
-                        query, method, plan_before_export_rays)
-
-
-def _query(operator, context):
-    return {"algorithm": engine.ALGORITHMS[option(operator, context, "algorithm")]}
+                        query, method, plan_before_export_rays, tree_options=tree_options)
 
 
 def _method(operator, context):
@@ -170,6 +172,7 @@ class SIGHTLINE_OT_bake_light_visibility(JobOperator, bpy.types.Operator):
     lights: EnumProperty(name="Lights", items=LIGHTS_ITEMS, default="ALL")
     domain: EnumProperty(name="Domain", items=DOMAIN_ITEMS, default="POINT")
     algorithm: EnumProperty(name="Traversal", items=ALGORITHM_ITEMS, default="TA_B")
+    exact_edges: BoolProperty(name="Exact Edges", default=False, description=EXACT_EDGES_DESCRIPTION)
     offset: EnumProperty(name="Ray Offset", items=OFFSET_ITEMS, default="NORMAL")
     seed: IntProperty(name="Seed", default=0, min=0)
 
@@ -185,8 +188,10 @@ class SIGHTLINE_OT_bake_light_visibility(JobOperator, bpy.types.Operator):
         if not lights:
             why = "; ".join(f"{k}: {v}" for k, v in skipped.items()) or "the scene has none"
             raise UserError(f"No shadow-casting lights to bake ({why})")
+        query, tree_options = ray_options(self, context)
         return light_bake_job(context, depsgraph, attribute, samples, lights, option(self, context, "domain"),
-                              option(self, context, "seed"), _method(self, context), _query(self, context))
+                              option(self, context, "seed"), _method(self, context), query,
+                              tree_options=tree_options)
 
 
 class SIGHTLINE_OT_bake_camera_visibility(JobOperator, bpy.types.Operator):
@@ -198,6 +203,7 @@ class SIGHTLINE_OT_bake_camera_visibility(JobOperator, bpy.types.Operator):
     attribute: StringProperty(name="Attribute", default="CameraVisibility")
     domain: EnumProperty(name="Domain", items=DOMAIN_ITEMS, default="POINT")
     algorithm: EnumProperty(name="Traversal", items=ALGORITHM_ITEMS, default="TA_B")
+    exact_edges: BoolProperty(name="Exact Edges", default=False, description=EXACT_EDGES_DESCRIPTION)
     offset: EnumProperty(name="Ray Offset", items=OFFSET_ITEMS, default="NORMAL")
 
     @classmethod
@@ -206,8 +212,9 @@ class SIGHTLINE_OT_bake_camera_visibility(JobOperator, bpy.types.Operator):
 
     def make_job(self, context):
         attribute = option(self, context, "attribute", "camera_attribute")
+        query, tree_options = ray_options(self, context)
         return camera_bake_job(context, context.evaluated_depsgraph_get(), attribute, option(self, context, "domain"),
-                               _method(self, context), _query(self, context))
+                               _method(self, context), query, tree_options=tree_options)
 
 
 CLASSES = (SIGHTLINE_OT_bake_light_visibility, SIGHTLINE_OT_bake_camera_visibility)

@@ -4,13 +4,13 @@ import os
 
 import bpy
 import numpy as np
-from bpy.props import EnumProperty, StringProperty
+from bpy.props import BoolProperty, EnumProperty, StringProperty
 
 from .. import engine
 from ..core import visibility
 from ..export import camera_params, export_scene
-from ..properties import ALGORITHM_ITEMS
-from .common import Job, JobOperator, UserError, not_running_with_camera, option, record_summary
+from ..properties import ALGORITHM_ITEMS, EXACT_EDGES_DESCRIPTION
+from .common import Job, JobOperator, UserError, not_running_with_camera, option, ray_options, record_summary
 
 IMAGE_NAME = "Sightline Camera"
 FILE_KINDS = (".exr", ".npz")
@@ -55,13 +55,16 @@ def save_result(path, image, depth, obj, names):
 
 
 class CastJob(Job):
-    def __init__(self, geometry, params, matrix, query):
+    def __init__(self, geometry, params, matrix, query, tree_options=None):
         w, h = params.size
         super().__init__(w * h)
         self.geometry, self.params, self.matrix, self.query = geometry, params, matrix, query
+        self.tree_options = dict(tree_options or {})
 
     def compute(self):
-        tree = engine.build_tree(self.geometry, expected_rays=self.tracker.total) or engine.EmptyTree()
+        tree = (engine.build_tree(self.geometry, expected_rays=self.tracker.total, **self.tree_options)
+                or engine.EmptyTree(**self.tree_options))
+        self.edges = engine.exact_edges_note(tree)
         self.depth, self.obj, _ = visibility.cast_camera(tree, self.params, self.matrix,
                                                          self.geometry.triangle_object, tracker=self.tracker,
                                                          **self.query)
@@ -72,7 +75,7 @@ class CastJob(Job):
         saved = f", saved {save_result(path, image, self.depth, self.obj, self.geometry.objects)}" if path else ""
         t = self.tracker
         w, h = self.params.size
-        summary = (f"Camera rays: {w}x{h}, {int((self.obj >= 0).sum())} hits, {t.mrays_per_s:.2f} Mrays/s; "
+        summary = (f"Camera rays: {w}x{h}, {int((self.obj >= 0).sum())} hits, {t.mrays_per_s:.2f} Mrays/s{self.edges}; "
                    f"image {image.name!r}{saved}; scene {self.geometry.summary()}")
         record_summary(context, "Camera rays", t.rays, t.mrays_per_s, t.seconds, summary)
         operator.report({"INFO"}, summary)
@@ -87,6 +90,7 @@ class SIGHTLINE_OT_cast_camera_rays(JobOperator, bpy.types.Operator):
     image_path: StringProperty(name="Image File", subtype="FILE_PATH", default="",
                                description="Also save the result here (.exr image or .npz arrays)")
     algorithm: EnumProperty(name="Traversal", items=ALGORITHM_ITEMS, default="TA_B")
+    exact_edges: BoolProperty(name="Exact Edges", default=False, description=EXACT_EDGES_DESCRIPTION)
 
     @classmethod
     def poll(cls, context):
@@ -101,7 +105,7 @@ class SIGHTLINE_OT_cast_camera_rays(JobOperator, bpy.types.Operator):
         params = camera_params(scene, scene.camera)
         matrix = [list(row) for row in scene.camera.evaluated_get(depsgraph).matrix_world]
         geometry = export_scene(context, "camera", params, matrix, depsgraph=depsgraph)
-        return CastJob(geometry, params, matrix, {"algorithm": engine.ALGORITHMS[option(self, context, "algorithm")]})
+        return CastJob(geometry, params, matrix, *ray_options(self, context))
 
 
 CLASSES = (SIGHTLINE_OT_cast_camera_rays,)

@@ -59,6 +59,13 @@ def option(operator, context, name, setting=None):
     return getattr(settings(context), setting or name)
 
 
+def ray_options(operator, context):
+    """(query, tree options) from the operator's properties or the scene's settings: the
+    traversal the rays take, and the tree's edge test (engine.build_tree's exact_edges)."""
+    return ({"algorithm": engine.ALGORITHMS[option(operator, context, "algorithm")]},
+            {"exact_edges": bool(option(operator, context, "exact_edges"))})
+
+
 def not_running(cls, context):
     if context.scene is None:
         cls.poll_message_set("No scene")

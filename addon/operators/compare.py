@@ -5,7 +5,7 @@ import os
 
 import bpy
 import numpy as np
-from bpy.props import EnumProperty, IntProperty, StringProperty
+from bpy.props import BoolProperty, EnumProperty, IntProperty, StringProperty
 
 from .. import engine
 from ..core import camera as cam
@@ -13,9 +13,9 @@ from ..core import compare
 from ..core import visibility
 from ..core.offset import magnitude_of
 from ..export import camera_params, export_scene
-from ..properties import ALGORITHM_ITEMS
+from ..properties import ALGORITHM_ITEMS, EXACT_EDGES_DESCRIPTION
 from ..scene_lights import shadow_lights
-from .common import Job, JobOperator, UserError, not_running, option, record_summary
+from .common import Job, JobOperator, UserError, not_running, option, ray_options, record_summary
 
 MAX_RECEIVERS = 200_000
 # At most this many shadow rays (samples x lights per receiver): both engines trace them, five
@@ -48,11 +48,13 @@ def shadow_batch(geometry, lights, samples, seed=0, max_receivers=MAX_RECEIVERS)
 
 
 class CompareJob(Job):
-    def __init__(self, cam_geometry, cam_rays, shadow_geometry, shadow_rays, algorithm, repeats, report_path):
+    def __init__(self, cam_geometry, cam_rays, shadow_geometry, shadow_rays, algorithm, repeats, report_path,
+                 tree_options=None):
         total = (len(cam_rays[0]) if cam_rays else 0) + (len(shadow_rays[0]) if shadow_rays else 0)
         super().__init__(total)
         self.parts = [(cam_geometry, cam_rays, None), (shadow_geometry, None, shadow_rays)]
         self.algorithm, self.repeats, self.report_path = algorithm, repeats, report_path
+        self.tree_options = dict(tree_options or {})
         self.report = None
 
     def compute(self):
@@ -61,7 +63,7 @@ class CompareJob(Job):
         for geometry, camera_rays, shadow in self.parts:
             if camera_rays is None and shadow is None:
                 continue
-            tree = engine.build_tree(geometry) or engine.EmptyTree()
+            tree = engine.build_tree(geometry, **self.tree_options) or engine.EmptyTree(**self.tree_options)
             reports.append(compare.compare(tree, geometry.vertices, geometry.triangles, camera=camera_rays,
                                            shadow=shadow, algorithm=self.algorithm, repeats=self.repeats))
             self.tracker.base += reports[-1]["rays"]
@@ -78,7 +80,8 @@ class CompareJob(Job):
                 json.dump(r, f, indent=2)
         summary = (f"Compare: {r['rays']} rays, {r['disagreements']} disagreements "
                    f"({r['disagreement_fraction']:.2e}); sightline {r['sightline_mrays_per_s']:.2f} Mrays/s, "
-                   f"embreex {r['embreex_mrays_per_s']:.2f} Mrays/s (1 thread each)")
+                   f"embreex {r['embreex_mrays_per_s']:.2f} Mrays/s (1 thread each)"
+                   f"{'; sightline with exact edges' if r['exact_edges'] else ''}")
         record_summary(context, "Compare", r["rays"], r["sightline_mrays_per_s"], r["seconds"], summary,
                        disagreement=r["disagreement_fraction"], embreex_mrays=r["embreex_mrays_per_s"])
         operator.report({"INFO"}, summary)
@@ -95,6 +98,7 @@ class SIGHTLINE_OT_compare_with_embree(JobOperator, bpy.types.Operator):
     samples: IntProperty(name="Samples per Light", default=4, min=1, max=1024)
     repeats: IntProperty(name="Timing Repeats", default=5, min=1, max=50)
     algorithm: EnumProperty(name="Traversal", items=ALGORITHM_ITEMS, default="TA_B")
+    exact_edges: BoolProperty(name="Exact Edges", default=False, description=EXACT_EDGES_DESCRIPTION)
 
     @classmethod
     def poll(cls, context):
@@ -118,9 +122,9 @@ class SIGHTLINE_OT_compare_with_embree(JobOperator, bpy.types.Operator):
         shadow = shadow_batch(shadow_geometry, lights, self.samples)
         if cam_rays is None and shadow is None:
             raise UserError("Nothing to compare: no active camera and no shadow-casting lights")
-        return CompareJob(cam_geometry, cam_rays, shadow_geometry, shadow,
-                          engine.ALGORITHMS[option(self, context, "algorithm")], self.repeats,
-                          option(self, context, "report_path"))
+        query, tree_options = ray_options(self, context)
+        return CompareJob(cam_geometry, cam_rays, shadow_geometry, shadow, query["algorithm"], self.repeats,
+                          option(self, context, "report_path"), tree_options)
 
 
 CLASSES = (SIGHTLINE_OT_compare_with_embree,)
