@@ -490,24 +490,27 @@ struct EdgeFunctions {
   //   2^-100 covers a product that underflows;
   // - U = x2 y1 - y2 x1 is then off by at most 8.5u (|x2| my1 + |y1| mx2 + |y2| mx1 + |x1| my2)
   //   plus terms of u^2, or 2^-149 per product that underflows.
-  // The bound takes 2^-20 = 16u, for room for its own rounding, plus 2^-126. An overflow or a
-  // NaN makes it infinite or NaN, and the edge unsure. The same operations for every F, so a
-  // single ray, a leaf's four triangles and a packet's lanes decide alike.
+  // With M = max(mx, my) of a corner and n = |x| + |y|, that sum is at most n2 M1 + n1 M2: half
+  // the products, and the exact-edges trees traced 1.01x to 1.07x as fast (lib_ab, bench/README
+  // "Exact edges"). M keeps each axis' own slope: a bound with max(|ax|, |ay|, |az|) for both
+  // was as fast on camera rays but 0.70x on rays along an axis from far away, where |sx| |az|
+  // is nothing and |az| everything. The bound takes 2^-20 = 16u, for room for its own
+  // rounding, plus 2^-126. An overflow or a NaN makes it infinite or NaN, and the edge unsure.
+  // The same operations for every F, so a single ray, a leaf's four triangles and a packet's
+  // lanes decide alike.
   SL_LANES_INLINE void error_bounds(const F* ax, const F* ay, const F* az, const F& sx, const F& sy, F& bu, F& bv,
                                     F& bw) const {
     constexpr float kFloor = 0x1p-100f, kNormal = 0x1p-126f, k = 0x1p-20f;
     const F sx_abs = fabs_lanes(sx) + kNormal, sy_abs = fabs_lanes(sy) + kNormal;
-    F mx[3], my[3], x_abs[3], y_abs[3];
+    F m[3], n[3];
     for (int i = 0; i < 3; ++i) {
       const F az_abs = fabs_lanes(az[i]);
-      mx[i] = (fabs_lanes(ax[i]) + sx_abs * az_abs) + kFloor;
-      my[i] = (fabs_lanes(ay[i]) + sy_abs * az_abs) + kFloor;
-      x_abs[i] = fabs_lanes(x[i]);
-      y_abs[i] = fabs_lanes(y[i]);
+      m[i] = max_lanes(fabs_lanes(ax[i]) + sx_abs * az_abs, fabs_lanes(ay[i]) + sy_abs * az_abs) + kFloor;
+      n[i] = fabs_lanes(x[i]) + fabs_lanes(y[i]);
     }
-    bu = k * ((x_abs[2] * my[1] + y_abs[1] * mx[2]) + (y_abs[2] * mx[1] + x_abs[1] * my[2])) + kNormal;
-    bv = k * ((x_abs[0] * my[2] + y_abs[2] * mx[0]) + (y_abs[0] * mx[2] + x_abs[2] * my[0])) + kNormal;
-    bw = k * ((x_abs[1] * my[0] + y_abs[0] * mx[1]) + (y_abs[1] * mx[0] + x_abs[0] * my[1])) + kNormal;
+    bu = k * (n[2] * m[1] + n[1] * m[2]) + kNormal;
+    bv = k * (n[0] * m[2] + n[2] * m[0]) + kNormal;
+    bw = k * (n[1] * m[0] + n[0] * m[1]) + kNormal;
   }
   // opposite_signs for exact edges, from error_bounds: true (a lane's bit) only where one edge
   // function is surely negative and another surely positive, beyond their bounds; an edge
