@@ -30,14 +30,14 @@ bench-settings: setup extension
 bench-probe: $(BENCH_BIN)/probe
 $(BENCH_BIN)/probe: bench/profile/probe.cpp $(wildcard bench/profile/*.h) bench/embree_harness/rayio.h $(NATIVE_SOURCES)
 	mkdir -p $(BENCH_BIN)
-	$(BENCH_CXX) -O2 -g -std=c++17 -fno-math-errno -fno-trapping-math -ffp-contract=off -Inative/include -Inative/src \
+	$(BENCH_CXX) -O2 -g -std=c++17 -fno-math-errno -fno-trapping-math -ffp-contract=off -Wno-psabi -Inative/include -Inative/src \
 		-o $@ bench/profile/probe.cpp $(wildcard native/src/*.cpp) -lpthread
 
 # Build-time probe: CPU seconds and a hash of the tree over a raw scene (bench/profile/build_probe.cpp).
 bench-build-probe: $(BENCH_BIN)/build_probe
 $(BENCH_BIN)/build_probe: bench/profile/build_probe.cpp $(NATIVE_SOURCES)
 	mkdir -p $(BENCH_BIN)
-	$(BENCH_CXX) -O2 -g -std=c++17 -fno-math-errno -fno-trapping-math -ffp-contract=off -Inative/include -Inative/src \
+	$(BENCH_CXX) -O2 -g -std=c++17 -fno-math-errno -fno-trapping-math -ffp-contract=off -Wno-psabi -Inative/include -Inative/src \
 		-o $@ bench/profile/build_probe.cpp $(wildcard native/src/*.cpp) -lpthread
 
 # In-process A/B of library builds on a benchmark folder (bench/profile/lib_ab.cpp):
