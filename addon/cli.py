@@ -25,7 +25,7 @@ def _parser():
         sp.add_argument("--algorithm", choices=("TA_B", "TA_A"), default="TA_B", help="kd-tree traversal")
         sp.add_argument("--exact-edges", action="store_true",
                         help="decide hit or miss in exact arithmetic where float rounding could be wrong "
-                             "(1.1 to 1.5x the trace time)")
+                             "(1.1 to 1.4x the trace time)")
 
     b = sub.add_parser("bake", help="bake light and/or camera visibility into color attributes",
                        description="Bake visibility into color attributes of meshes and save the result.")

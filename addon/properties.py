@@ -17,7 +17,7 @@ DOMAIN_ITEMS = [
 ]
 EXACT_EDGES_DESCRIPTION = (
     "Decide hit or miss in exact arithmetic where float rounding could put a ray on the wrong side of a "
-    "triangle's edge (a ray grazing an edge within a fraction of a float step); 1.1 to 1.5 times the trace time")
+    "triangle's edge (a ray grazing an edge within a fraction of a float step); 1.1 to 1.4 times the trace time")
 OFFSET_ITEMS = [
     ("NORMAL", "Normal Offset", "Move ray origins off the surface along the normal, scaled to "
      "the coordinates' magnitude (robust at any scale)"),
