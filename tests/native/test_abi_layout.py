@@ -12,6 +12,7 @@ import math
 import re
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from sightline_kd import _abi
@@ -102,3 +103,29 @@ def test_the_library_fills_exactly_the_mirrors_build_options():
     for name, value in defaults.items():
         assert getattr(o, name) == pytest.approx(value, rel=1e-7), name
     assert list(o.ray_box_min) == [math.inf] * 3 and list(o.ray_box_max) == [-math.inf] * 3
+
+
+def test_the_library_fills_exactly_the_mirrors_tree_stats():
+    """sl_tree_stats on a buffer of sentinel bytes: nothing past the mirror's SlTreeStats, and
+    fields that only the right layout puts in place."""
+    lib = _abi.lib()
+    V = np.array([[0, 0, 0], [1, 0, 0], [0, 2, 0], [0, 0, 3]], np.float32)
+    T = np.array([[0, 1, 2], [0, 1, 3], [0, 2, 3]], np.int32)
+    options = _abi.BuildOptionsC()
+    lib.sl_build_options_default(ctypes.byref(options))
+    handle = ctypes.c_void_p()
+    assert lib.sl_tree_build(V.ctypes.data_as(ctypes.POINTER(ctypes.c_float)), len(V),
+                             T.ctypes.data_as(ctypes.POINTER(ctypes.c_int32)), len(T), ctypes.byref(options), None,
+                             ctypes.byref(handle)) == _abi.SL_OK
+    try:
+        size = ctypes.sizeof(_abi.TreeStatsC)
+        buffer = (ctypes.c_ubyte * (size + 64))(*([0xA5] * (size + 64)))
+        assert lib.sl_tree_stats(handle, ctypes.cast(buffer, ctypes.POINTER(_abi.TreeStatsC))) == _abi.SL_OK
+        assert bytes(buffer[size:]) == b"\xa5" * 64, "the library wrote past the mirror's SlTreeStats"
+        s = _abi.TreeStatsC.from_buffer(buffer)
+        assert (s.triangles, s.degenerate_triangles, s.culled_triangles) == (3, 0, 0)
+        assert s.nodes >= s.leaves >= 1 and 0 <= s.empty_leaves < s.leaves and s.triangle_refs >= 3
+        assert s.bytes > 0 and s.build_seconds >= 0 and s.sah_cost > 0
+        assert list(s.bounds_min) == [0, 0, 0] and list(s.bounds_max) == [1, 2, 3]
+    finally:
+        lib.sl_tree_release(handle)
