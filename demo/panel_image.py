@@ -35,6 +35,9 @@ class Recorder:
     def prop(self, data, name, text=None):
         prop = data.bl_rna.properties[name]
         value = getattr(data, name)
+        if prop.type == "BOOLEAN":  # a checkbox, as Blender draws one
+            self.rows.append(("check", self.indent, (text or prop.name, bool(value))))
+            return
         if prop.type == "ENUM":
             value = next(i.name for i in prop.enum_items if i.identifier == value)
         elif prop.type == "STRING":
@@ -97,6 +100,13 @@ def layout(columns, width=300, row_h=24):
                 prims.append(("text", split - 6, y + 16, name, "#c8c8c8", "end", False))
                 prims.append(("rect", split, y + 3, x + w - split, row_h - 6, "#545454"))
                 prims.append(("text", split + 8, y + 16, value, "#e6e6e6", "start", False))
+            elif kind == "check":
+                name, on = payload
+                split = x + w * 0.42
+                prims.append(("text", split - 6, y + 16, name, "#c8c8c8", "end", False))
+                prims.append(("rect", split, y + 5, 14, 14, "#4772b3" if on else "#545454"))
+                if on:  # the tick, as a square: the text objects' font has no check mark
+                    prims.append(("rect", split + 4, y + 9, 6, 6, "#ffffff"))
             elif kind == "operator":
                 label, enabled = payload
                 prims.append(("rect", x, y + 2, w, row_h - 4, "#585858" if enabled else "#464646"))

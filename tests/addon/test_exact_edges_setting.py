@@ -89,11 +89,11 @@ def test_the_compare_report_says_which_edge_test_the_tree_used(scene, tmp_path):
 
 
 def test_the_panel_shows_the_setting(scene):
-    props = [payload for kind, _, payload in panel_image.record(bpy.context) if kind == "prop"]
-    assert ("Exact Edges", "False") in props
+    checks = [payload for kind, _, payload in panel_image.record(bpy.context) if kind == "check"]
+    assert checks == [("Exact Edges", False)]
     bpy.context.scene.sightline.exact_edges = True
-    props = [payload for kind, _, payload in panel_image.record(bpy.context) if kind == "prop"]
-    assert ("Exact Edges", "True") in props
+    checks = [payload for kind, _, payload in panel_image.record(bpy.context) if kind == "check"]
+    assert checks == [("Exact Edges", True)]
 
 
 def test_the_cli_flag_reaches_the_tree(ext, scene, tmp_path, capsys):
