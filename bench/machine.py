@@ -2,6 +2,7 @@
 """What the numbers came from: CPU model, cores, load, versions."""
 import os
 import platform
+import statistics
 import time
 
 
@@ -33,6 +34,33 @@ def steal_share(start, end):
     if not start or not end or end[1] <= start[1]:
         return None
     return (end[0] - start[0]) / (end[1] - start[1])
+
+
+def host_reference_seconds(rounds=5):
+    """Thread-CPU seconds of a fixed workload that no change to this project touches: numpy's
+    sort of the same 2M float32 values (8 MB, branchy and bound by memory, as the tree's build
+    is), the median of `rounds`. The shared host's speed drifts between runs with nothing to
+    show for it in the load or the steal time: room-97k's one-core build, its code unchanged,
+    took 3.35 s per million triangles in the run at 8223cdc and 2.03 in the one at 37e83b7. Read
+    beside a run's seconds, this says how fast the host was then."""
+    import numpy as np
+    values = np.random.default_rng(0).random(1 << 21, dtype=np.float32)
+    times = []
+    for _ in range(rounds):
+        work = values.copy()
+        start = time.thread_time()
+        work.sort()
+        times.append(time.thread_time() - start)
+    return statistics.median(times)
+
+
+def reference_note(start, end):
+    """The run's host_reference_seconds at its start and end, as latest.md says them."""
+    if start is None or end is None:
+        return ""
+    return (f" Host reference (numpy's sort of 2M float32, thread CPU, median of 5): {1e3 * start:.0f} ms at the "
+            f"start, {1e3 * end:.0f} ms at the end; the host's speed drifts between runs, so compare it before "
+            f"comparing two runs' seconds.")
 
 
 def _cpu_model():

@@ -7,7 +7,7 @@ import os
 import sys
 from collections import defaultdict
 
-from .machine import summary
+from .machine import reference_note, summary
 
 RAYSETS = ("camera", "shadow_point", "shadow_area", "random")
 SEED_TAB_TAA = "1.54 to 2.10"
@@ -271,7 +271,8 @@ def markdown(rows, offset_rows, info, png, bake=None):
     cores = info["cores"]
     L = [f"# Sightline benchmark ({info['mode']} run)", "",
          f"{summary(info)}. Load at the end: " + " ".join(f"{x:.2f}" for x in info["load_end"]) +
-         f". Took {info['seconds']:.0f} s." + steal_note(info.get("steal")), "",
+         f". Took {info['seconds']:.0f} s."
+         + reference_note(info.get("reference_start"), info.get("reference_end")) + steal_note(info.get("steal")), "",
          "Speeds are medians of the timed runs after one warm-up, all engines on the same rays in one run, "
          "interleaved run by run. Single-thread speeds and ratios use the calling thread's CPU time "
          "(other jobs share this 2-core machine and take wall time by the second); thread scaling uses "

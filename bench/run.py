@@ -356,6 +356,7 @@ def main(argv=None):
     t0 = time.time()
     info = machine.describe()
     print(machine.summary(info), flush=True)
+    info["reference_start"] = machine.host_reference_seconds()
     bench = Bench(cfg, args)
     try:
         for n in names:
@@ -376,6 +377,7 @@ def main(argv=None):
             print(f"  bake: {bake_result}", flush=True)
         except Exception as exc:
             print(f"  bake failed: {exc}", file=sys.stderr)
+    info["reference_end"] = machine.host_reference_seconds()
     info["load_end"] = machine.load()
     info["steal"] = machine.steal_share(info.get("ticks_start"), machine.cpu_ticks())
     info["seconds"] = time.time() - t0

@@ -37,3 +37,24 @@ def test_a_table_missing_from_the_readme_is_an_error():
     text = readme_md("old").replace("| Targets | value |", "| Targets | other column |")
     with pytest.raises(SystemExit, match="Targets"):
         readme.update(text, latest_md("new"))
+
+
+def test_the_host_reference_reaches_latest_md_and_the_readme():
+    from bench import machine, report
+    note = machine.reference_note(0.1234, 0.1301)
+    assert "123 ms at the start, 130 ms at the end" in note
+    assert machine.reference_note(None, 0.1) == ""
+    info = {"cpu": "a test box", "cores": 2, "load_start": (0.1, 0.2, 0.3), "load_end": (0.1, 0.2, 0.3),
+            "kernel": "7", "date": "today", "versions": {}, "commit": "new", "seconds": 1.0, "mode": "full",
+            "reference_start": 0.1234, "reference_end": 0.1301, "steal": 0.03}
+    text = report.markdown([], [], info, None)
+    machine_line = next(line for line in text.split("\n") if line.startswith("machine: "))
+    assert note in machine_line and machine_line.endswith("during the run.")
+    line = readme.machine_line([machine_line])
+    assert note in line and line.endswith(" Steal time 3 %.")
+
+
+def test_host_reference_seconds_times_a_sort():
+    from bench import machine
+    seconds = machine.host_reference_seconds(rounds=1)
+    assert 0 < seconds < 10
