@@ -36,7 +36,10 @@ def steal_share(start, end):
     return (end[0] - start[0]) / (end[1] - start[1])
 
 
-def host_reference_seconds(rounds=5):
+HOST_REFERENCE_ROUNDS = 5
+
+
+def host_reference_seconds(rounds=HOST_REFERENCE_ROUNDS):
     """Thread-CPU seconds of a fixed workload that no change to this project touches: numpy's
     sort of the same 2M float32 values (8 MB, branchy and bound by memory, as the tree's build
     is), the median of `rounds`. The shared host's speed drifts between runs with nothing to
@@ -54,11 +57,12 @@ def host_reference_seconds(rounds=5):
     return statistics.median(times)
 
 
-def reference_note(start, end):
-    """The run's host_reference_seconds at its start and end, as latest.md says them."""
+def reference_note(start, end, rounds=HOST_REFERENCE_ROUNDS):
+    """The run's host_reference_seconds (median of `rounds`) at its start and end, as latest.md
+    says them."""
     if start is None or end is None:
         return ""
-    return (f" Host reference (numpy's sort of 2M float32, thread CPU, median of 5): {1e3 * start:.0f} ms at the "
+    return (f" Host reference (numpy's sort of 2M float32, thread CPU, median of {rounds}): {1e3 * start:.0f} ms at the "
             f"start, {1e3 * end:.0f} ms at the end; the host's speed drifts between runs, so compare it before "
             f"comparing two runs' seconds.")
 

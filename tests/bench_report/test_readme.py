@@ -43,6 +43,8 @@ def test_the_host_reference_reaches_latest_md_and_the_readme():
     from bench import machine, report
     note = machine.reference_note(0.1234, 0.1301)
     assert "123 ms at the start, 130 ms at the end" in note
+    assert f"median of {machine.HOST_REFERENCE_ROUNDS})" in note
+    assert "median of 3)" in machine.reference_note(0.1, 0.1, rounds=3)
     assert machine.reference_note(None, 0.1) == ""
     info = {"cpu": "a test box", "cores": 2, "load_start": (0.1, 0.2, 0.3), "load_end": (0.1, 0.2, 0.3),
             "kernel": "7", "date": "today", "versions": {}, "commit": "new", "seconds": 1.0, "mode": "full",
