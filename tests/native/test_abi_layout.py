@@ -129,3 +129,57 @@ def test_the_library_fills_exactly_the_mirrors_tree_stats():
         assert list(s.bounds_min) == [0, 0, 0] and list(s.bounds_max) == [1, 2, 3]
     finally:
         lib.sl_tree_release(handle)
+
+
+def _progress_buffer(done, cancel):
+    """A mirror SlProgress at the start of a buffer of sentinel bytes, its fields set through the
+    mirror (reserved keeps the sentinel)."""
+    size = ctypes.sizeof(_abi.ProgressC)
+    buffer = (ctypes.c_ubyte * (size + 64))(*([0xA5] * (size + 64)))
+    p = _abi.ProgressC.from_buffer(buffer)
+    p.done, p.cancel = done, cancel
+    return buffer, size, ctypes.cast(buffer, ctypes.POINTER(_abi.ProgressC))
+
+
+def test_the_library_reads_and_writes_exactly_the_mirrors_progress():
+    """SlProgress on sentinel bytes: the build and a batch add to `done` where the mirror reads
+    it, read `cancel` where the mirror sets it, and write nothing else (reserved included)."""
+    lib = _abi.lib()
+    V = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0]], np.float32)
+    T = np.array([[0, 1, 2]], np.int32)
+    f32 = ctypes.POINTER(ctypes.c_float)
+    options = _abi.BuildOptionsC()
+    lib.sl_build_options_default(ctypes.byref(options))
+    buffer, size, progress = _progress_buffer(0, 0)
+    handle = ctypes.c_void_p()
+    assert lib.sl_tree_build(V.ctypes.data_as(f32), len(V), T.ctypes.data_as(ctypes.POINTER(ctypes.c_int32)), len(T),
+                             ctypes.byref(options), progress, ctypes.byref(handle)) == _abi.SL_OK
+    try:
+        p = _abi.ProgressC.from_buffer(buffer)
+        assert (p.done, p.cancel) == (1, 0), "the build's progress is one triangle done"
+        untouched = _abi.ProgressC.reserved.offset  # reserved and what lies past the struct
+        assert bytes(buffer[untouched:]) == b"\xa5" * (size + 64 - untouched), "the build wrote past done and cancel"
+
+        n = 10
+        O = np.tile(np.array([0.25, 0.25, -1.0], np.float32), (n, 1))
+        D = np.tile(np.array([0.0, 0.0, 1.0], np.float32), (n, 1))
+        tmin, tmax = np.zeros(1, np.float32), np.full(1, np.inf, np.float32)
+        out = np.zeros(n, np.uint8)
+
+        def occluded(progress):
+            return lib.sl_occluded(handle, n, O.ctypes.data_as(f32), D.ctypes.data_as(f32), tmin.ctypes.data_as(f32), 0,
+                                   tmax.ctypes.data_as(f32), 0, _abi.ALGORITHMS["ta_b"], 1,
+                                   out.ctypes.data_as(ctypes.POINTER(ctypes.c_uint8)), progress)
+
+        buffer, size, progress = _progress_buffer(5, 0)
+        assert occluded(progress) == _abi.SL_OK and out.all()
+        p = _abi.ProgressC.from_buffer(buffer)
+        assert (p.done, p.cancel) == (5 + n, 0), "a batch adds its rays to done"
+        assert bytes(buffer[untouched:]) == b"\xa5" * (size + 64 - untouched), "a batch wrote past done and cancel"
+
+        buffer, size, progress = _progress_buffer(0, 1)
+        out[:] = 0
+        assert occluded(progress) == _abi.SL_ERROR_CANCELLED, "cancel set through the mirror stops the batch"
+        assert _abi.ProgressC.from_buffer(buffer).done == 0
+    finally:
+        lib.sl_tree_release(handle)
