@@ -52,7 +52,8 @@ typedef struct SlBuildOptions {
   float empty_bonus;       /* in [0,1): discount of a split that cuts off empty space */
   int32_t max_leaf_size;   /* a node this small or smaller becomes a leaf without a sweep */
   int32_t max_depth;       /* safety limit; 0 picks 8 + 1.3 log2(triangles) as pbrt does */
-  int32_t perfect_splits;  /* 1: clip straddling triangles to the child voxel */
+  int32_t perfect_splits;  /* 1: a straddling triangle's box in each child is that of its part
+                              on the child's side of the plane; 0: its box cut to the voxel */
   int32_t threads;         /* build threads; 0 = all cores */
   double expected_rays;    /* rays the tree is built for; 0 = any number (the full SAH tree).
                               Given, a split must also save more ray work than it costs to

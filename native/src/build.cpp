@@ -6,14 +6,14 @@
 // type order end < planar < start. A sweep over them gives, at every candidate plane, how
 // many triangles lie on each side, so the best SAH plane of a node costs O(n). The lists of
 // the children are split off the parent's in O(n), keeping their order; only triangles that
-// straddle the plane are clipped to each child voxel ("perfect splits"); where that moved
+// straddle the plane are clipped by it for each child ("perfect splits", clip.h); where that moved
 // one of their events, the new one is sorted and merged in, the others are kept where they
 // are. The tree stops subdividing where no split pays. The events, their lists and the root's
 // sort are in events.h.
 //
 // Which side a triangle goes to, for a split at s on axis k:
 //   max[k] <= s, non-planar  -> left        min[k] >= s, non-planar -> right
-//   min < s < max            -> both, each clipped to its child
+//   min < s < max            -> both, each clipped by the plane to its side
 //   planar at s              -> the side the SAH finds cheaper (Wald and Havran's choice);
 //                               a plane on the node's boundary can cut them off into a flat cell
 // A triangle touching the plane is listed on one side only; TA_B visits both children
@@ -491,20 +491,36 @@ class Builder {
   }
 
 
-  // The bounds of triangle `tri` in one child: the same as child_bounds gives it.
-  Box one_child_bounds(uint32_t tri, const Box& voxel) const {
+  // The bounds of triangle `tri` in the left child (`right` false) or the right one, whose
+  // voxel is `voxel`, from `was`, its bounds in the node: the same as child_bounds gives it.
+  Box one_child_bounds(uint32_t tri, int axis, bool right, const Box& voxel, const PlainBox& was) const {
     const float *p0 = tree_.vertex(int32_t(tri), 0), *p1 = tree_.vertex(int32_t(tri), 1),
                 *p2 = tree_.vertex(int32_t(tri), 2);
-    return opt_.perfect_splits ? clip_triangle_bounds(p0, p1, p2, voxel) : overlap_bounds(p0, p1, p2, voxel);
+    if (!opt_.perfect_splits) return overlap_bounds(p0, p1, p2, voxel);
+    const float split = right ? voxel.lo[axis] : voxel.hi[axis];
+    return clip_triangle_bounds_side(p0, p1, p2, axis, split, right, within(was, voxel));
   }
 
-  // The bounds of triangle `tri` in each child.
-  void child_bounds(uint32_t tri, int axis, const Box& left_voxel, const Box& right_voxel, Box& left,
-                    Box& right) const {
+  // The bounds of triangle `tri`, which straddles the split, in each child, from `was`.
+  void child_bounds(uint32_t tri, int axis, const Box& left_voxel, const Box& right_voxel, const PlainBox& was,
+                    Box& left, Box& right) const {
     const float *p0 = tree_.vertex(int32_t(tri), 0), *p1 = tree_.vertex(int32_t(tri), 1),
                 *p2 = tree_.vertex(int32_t(tri), 2);
-    if (opt_.perfect_splits) clip_triangle_bounds_split(p0, p1, p2, left_voxel, right_voxel, axis, left, right);
-    else overlap_bounds_split(p0, p1, p2, left_voxel, right_voxel, left, right);
+    if (opt_.perfect_splits)
+      clip_triangle_bounds_split(p0, p1, p2, axis, left_voxel.hi[axis], within(was, left_voxel),
+                                 within(was, right_voxel), left, right);
+    else
+      overlap_bounds_split(p0, p1, p2, left_voxel, right_voxel, left, right);
+  }
+
+  // A triangle's bounds in the node intersected with a child's voxel.
+  static Box within(const PlainBox& was, const Box& voxel) {
+    Box b;
+    for (int k = 0; k < 3; ++k) {
+      b.lo[k] = max_f(was.lo[k], voxel.lo[k]);
+      b.hi[k] = min_f(was.hi[k], voxel.hi[k]);
+    }
+    return b;
   }
 
   // The first of the n sorted events at or after s (kAfter false), or after s (kAfter true),
@@ -717,7 +733,7 @@ class Builder {
       uint32_t keep = 0;
       if (!left_leaf && !right_leaf) {
         Box lb, rb;
-        child_bounds(t, k, left_voxel, right_voxel, lb, rb);
+        child_bounds(t, k, left_voxel, right_voxel, was, lb, rb);
         keep = put_changed_events(put_left, t, lb, was) | put_changed_events(put_right, t, rb, was) << 3;
         scratch.slot[t] = push_clipped(scratch, lb);
         scratch.right_slots.push_back({t, push_clipped(scratch, rb)});
@@ -725,14 +741,14 @@ class Builder {
         if (left_leaf) {
           *put_left[0]++ = {-kInf, (kStart << 30) | t};
         } else {
-          const Box lb = one_child_bounds(t, left_voxel);
+          const Box lb = one_child_bounds(t, k, false, left_voxel, was);
           keep = put_changed_events(put_left, t, lb, was);
           scratch.slot[t] = push_clipped(scratch, lb);
         }
         if (right_leaf) {
           *put_right[0]++ = {-kInf, (kStart << 30) | t};
         } else {
-          const Box rb = one_child_bounds(t, right_voxel);
+          const Box rb = one_child_bounds(t, k, true, right_voxel, was);
           keep |= put_changed_events(put_right, t, rb, was) << 3;
           scratch.right_slots.push_back({t, push_clipped(scratch, rb)});
         }

@@ -19,51 +19,13 @@ Box overlap_bounds(const float* p0, const float* p1, const float* p2, const Box&
   return b;
 }
 
-namespace {
-
-struct P3 {
-  double c[3];
-};
-
-// Sutherland-Hodgman against one axis-aligned plane; keeps the side where
-// sign * (x[kAxis] - plane) <= 0, sign -1 for a voxel's lower plane, +1 for its upper one. A
-// triangle clipped by 6 planes has at most 9 vertices. Returns -1, writing nothing, when every
-// vertex is kept: the output would equal the input. One copy per plane of a voxel: with the
-// axis a variable, each new corner's three coordinates took a loop with a branch on the axis.
-template <int kAxis, bool kUpper>
-int clip_polygon(const P3* in, int n, P3* out, double plane) {
-  constexpr double sign = kUpper ? 1.0 : -1.0;
-  double d[12];
-  bool all_in = true;
-  for (int i = 0; i < n; ++i) {
-    d[i] = sign * (in[i].c[kAxis] - plane);
-    all_in &= d[i] <= 0;
-  }
-  if (all_in) return -1;
-  int m = 0;
-  for (int i = 0; i < n; ++i) {
-    const int j = i + 1 < n ? i + 1 : 0;
-    const P3& a = in[i];
-    const P3& b = in[j];
-    const double da = d[i], db = d[j];
-    // Without a branch (which side a corner lies on is the data's): both candidates are
-    // written, each into the next free slot, and kept by moving on past it. The buffers have
-    // room for the slot past the last corner that this may write (Clipper's buffers).
-    out[m] = a;
-    m += da <= 0;
-    const bool crosses = ((da < 0) & (db > 0)) | ((da > 0) & (db < 0));
-    // Written in place, coordinate by coordinate: a point built on the stack and copied as a
-    // whole would be read back before its stores could be forwarded. Where the edge does not
-    // cross, s may be infinite or NaN: that point is not kept.
-    const double s = da / (da - db);
-    P3& p = out[m];
-    p.c[0] = kAxis == 0 ? plane : a.c[0] + s * (b.c[0] - a.c[0]);
-    p.c[1] = kAxis == 1 ? plane : a.c[1] + s * (b.c[1] - a.c[1]);
-    p.c[2] = kAxis == 2 ? plane : a.c[2] + s * (b.c[2] - a.c[2]);
-    m += crosses;
-  }
-  return m;
+void overlap_bounds_split(const float* p0, const float* p1, const float* p2, const Box& left_voxel,
+                          const Box& right_voxel, Box& left, Box& right) {
+  left = overlap_bounds(p0, p1, p2, left_voxel);
+  right = overlap_bounds(p0, p1, p2, right_voxel);
 }
+
+namespace {
 
 // float(x) rounded towards -inf (x finite): float(x), or the next float below it where that
 // lies above x, by the bits (std::nextafter is a libm call, and these run for every clipped
@@ -84,147 +46,110 @@ inline float round_down(double x) {
 // float(x) rounded towards +inf (x finite): the mirror image, since rounding to nearest is.
 inline float round_up(double x) { return -round_down(-x); }
 
-}  // namespace
-
-namespace {
-
-// A triangle prepared for clipping: its corners in double, its bounds, and its magnitude.
-struct Prepared {
-  P3 corner[3];
-  Box bounds;
-  double magnitude = 0.0;  // the largest |coordinate|
-  Prepared(const float* p0, const float* p1, const float* p2) {
-    const float* src[3] = {p0, p1, p2};
-    for (int i = 0; i < 3; ++i) {
-      bounds.extend(src[i]);
-      for (int k = 0; k < 3; ++k) {
-        corner[i].c[k] = src[i][k];
-        const double m = std::fabs(double(src[i][k]));  // finite: a plain max, not fmax's call
-        magnitude = m > magnitude ? m : magnitude;
-      }
-    }
+// The bounds of some points in double, as they are gathered. Each bound in a variable of its
+// own: as arrays indexed by axis, GCC kept them in memory, and every point waited on the
+// stores of the one before.
+struct Gathered {
+  double lo0 = INFINITY, lo1 = INFINITY, lo2 = INFINITY;
+  double hi0 = -INFINITY, hi1 = -INFINITY, hi2 = -INFINITY;
+  void add(double x, double y, double z) {
+    lo0 = x < lo0 ? x : lo0;
+    lo1 = y < lo1 ? y : lo1;
+    lo2 = z < lo2 ? z : lo2;
+    hi0 = x > hi0 ? x : hi0;
+    hi1 = y > hi1 ? y : hi1;
+    hi2 = z > hi2 ? z : hi2;
   }
-  Box overlap(const Box& voxel) const {
-    Box b = bounds;
-    for (int k = 0; k < 3; ++k) {
-      b.lo[k] = max_f(b.lo[k], voxel.lo[k]);
-      b.hi[k] = min_f(b.hi[k], voxel.hi[k]);
-    }
-    return b;
-  }
-};
-
-// A clipped corner a + s (b - a) is off by about 2^-53 (|a| + |b|) in every coordinate, and a
-// triangle with a far corner (1e38 next to features of 1e-5, found by the fuzzer) makes that
-// far larger than the corner itself. So every corner of a polygon clipped from the triangle
-// lies within this of the triangle's bounds (six clips at most: < 16 * 2^-53 M for the
-// triangle's magnitude M, so 1e-14 M leaves a margin), and its bounds are widened by it too.
-inline double clip_slack(const Prepared& tri) { return 1e-14 * tri.magnitude; }
-
-// A polygon being clipped plane by plane, between two buffers.
-struct Clipper {
-  // Nine corners at most (above), and room to spare: clip_polygon may write one slot past its
-  // last corner.
-  P3 buf_a[13], buf_b[13];
-  P3* in = buf_a;
-  P3* out = buf_b;
-  int n = 0;
-  // The triangle's bounds widened by the clipped corners' rounding (Clipper::bounds): a plane
-  // outside them keeps every vertex of every polygon clipped from the triangle, so it is not
-  // tried (clip_polygon would return -1).
-  double reach_lo[3], reach_hi[3];
-
-  void start(const Prepared& tri, const P3* poly, int count) {
-    n = count;
-    for (int i = 0; i < count; ++i) in[i] = poly[i];
-    const double slack = clip_slack(tri);
-    for (int k = 0; k < 3; ++k) {
-      reach_lo[k] = double(tri.bounds.lo[k]) - slack;
-      reach_hi[k] = double(tri.bounds.hi[k]) + slack;
-    }
-  }
-  // Planes [first, last) of the voxel, in the order lo x, hi x, lo y, hi y, lo z, hi z. A plane
-  // that keeps every vertex leaves the polygon as it is. Each plane is its own call, not one
-  // call switched on the plane, whose jump was all of the build's mispredicted indirect
-  // branches (callgrind --branch-sim: 0.53M on tree-115k; the time did not change measurably).
-  void planes(const Box& voxel, int first, int last) {
-    plane<0, false>(voxel.lo[0], first, last);
-    plane<0, true>(voxel.hi[0], first, last);
-    plane<1, false>(voxel.lo[1], first, last);
-    plane<1, true>(voxel.hi[1], first, last);
-    plane<2, false>(voxel.lo[2], first, last);
-    plane<2, true>(voxel.hi[2], first, last);
-  }
-  template <int kAxis, bool kUpper>
-  void plane(double at, int first, int last) {
-    constexpr int q = 2 * kAxis + int(kUpper);
-    if (q < first || q >= last || n == 0) return;
-    if (kUpper ? reach_hi[kAxis] < at : reach_lo[kAxis] > at) return;
-    const int m = clip_polygon<kAxis, kUpper>(in, n, out, at);
-    if (m < 0) return;
-    n = m;
-    std::swap(in, out);
-  }
-  // Bounds of the clipped polygon, rounded outward and kept within the fallback.
-  Box bounds(const Prepared& tri, const Box& fallback) const {
-    if (n == 0) return fallback;
-    // Each bound in a variable of its own: as arrays indexed by axis, GCC kept them in memory,
-    // and every vertex waited on the stores of the one before.
-    double lo0 = in[0].c[0], lo1 = in[0].c[1], lo2 = in[0].c[2];
-    double hi0 = lo0, hi1 = lo1, hi2 = lo2;
-    for (int i = 1; i < n; ++i) {
-      const double x = in[i].c[0], y = in[i].c[1], z = in[i].c[2];
-      lo0 = x < lo0 ? x : lo0;
-      lo1 = y < lo1 ? y : lo1;
-      lo2 = z < lo2 ? z : lo2;
-      hi0 = x > hi0 ? x : hi0;
-      hi1 = y > hi1 ? y : hi1;
-      hi2 = z > hi2 ? z : hi2;
-    }
-    double lo[3] = {lo0, lo1, lo2}, hi[3] = {hi0, hi1, hi2};
-    const double slack = clip_slack(tri);
+  // Rounded outward by `slack` and a relative margin, and kept within `within`; `within`
+  // itself where nothing was gathered or rounding leaves nothing inside it.
+  Box finish(double slack, const Box& within) const {
+    if (!(lo0 <= hi0)) return within;
+    const double lo[3] = {lo0, lo1, lo2}, hi[3] = {hi0, hi1, hi2};
     Box b;
     for (int k = 0; k < 3; ++k) {
-      lo[k] -= std::fabs(lo[k]) * 1e-12 + slack;
-      hi[k] += std::fabs(hi[k]) * 1e-12 + slack;
-      b.lo[k] = max_f(round_down(lo[k]), fallback.lo[k]);
-      b.hi[k] = min_f(round_up(hi[k]), fallback.hi[k]);
-      if (!(b.lo[k] <= b.hi[k])) return fallback;
+      b.lo[k] = max_f(round_down(lo[k] - (std::fabs(lo[k]) * 1e-12 + slack)), within.lo[k]);
+      b.hi[k] = min_f(round_up(hi[k] + (std::fabs(hi[k]) * 1e-12 + slack)), within.hi[k]);
+      if (!(b.lo[k] <= b.hi[k])) return within;
     }
     return b;
   }
 };
 
+// A triangle cut by the plane x[kAxis] = plane: the bounds of its part at or below the plane
+// (below) and at or above it (above), in one pass. A corner goes to each side it lies on; the
+// corner of an edge crossing the plane, a + s (b - a) with s = da / (da - db) from the edge's
+// first corner a (Sutherland-Hodgman's), goes to both. Which side a corner lies on is exact:
+// the difference of two floats, rounded to double, has the exact difference's sign.
+//
+// A clipped corner is off by about 2^-53 (|a| + |b|) in every coordinate, and a triangle with a
+// far corner (1e38 next to features of 1e-5, found by the fuzzer) makes that far larger than
+// the corner itself; so the bounds are widened by 1e-14 of the triangle's largest |coordinate|
+// (a wide margin over the 4 2^-53 of one clip), besides 1e-12 of their own size.
+template <int kAxis, bool kBelow, bool kAbove>
+void cut_triangle(const float* p0, const float* p1, const float* p2, double plane, double& slack, Gathered& below,
+                  Gathered& above) {
+  const float* src[3] = {p0, p1, p2};
+  double c[3][3], d[3];
+  double magnitude = 0.0;
+  for (int i = 0; i < 3; ++i) {
+    for (int k = 0; k < 3; ++k) {
+      c[i][k] = src[i][k];
+      const double m = std::fabs(c[i][k]);  // finite: a plain max, not fmax's call
+      magnitude = m > magnitude ? m : magnitude;
+    }
+    d[i] = c[i][kAxis] - plane;
+    if (kBelow && d[i] <= 0) below.add(c[i][0], c[i][1], c[i][2]);
+    if (kAbove && d[i] >= 0) above.add(c[i][0], c[i][1], c[i][2]);
+  }
+  slack = 1e-14 * magnitude;
+  for (int i = 0; i < 3; ++i) {
+    const int j = i + 1 < 3 ? i + 1 : 0;
+    const double da = d[i], db = d[j];
+    if (!((da < 0 && db > 0) || (da > 0 && db < 0))) continue;
+    const double s = da / (da - db);
+    const double* a = c[i];
+    const double* b = c[j];
+    const double x = kAxis == 0 ? plane : a[0] + s * (b[0] - a[0]);
+    const double y = kAxis == 1 ? plane : a[1] + s * (b[1] - a[1]);
+    const double z = kAxis == 2 ? plane : a[2] + s * (b[2] - a[2]);
+    if (kBelow) below.add(x, y, z);
+    if (kAbove) above.add(x, y, z);
+  }
+}
+
+// cut_triangle with the axis a run-time value: the node's split axis, the same for all its
+// straddlers, so the switch's jump is predicted.
+template <bool kBelow, bool kAbove>
+void cut(int axis, const float* p0, const float* p1, const float* p2, double plane, double& slack, Gathered& below,
+         Gathered& above) {
+  switch (axis) {
+    case 0: cut_triangle<0, kBelow, kAbove>(p0, p1, p2, plane, slack, below, above); break;
+    case 1: cut_triangle<1, kBelow, kAbove>(p0, p1, p2, plane, slack, below, above); break;
+    default: cut_triangle<2, kBelow, kAbove>(p0, p1, p2, plane, slack, below, above); break;
+  }
+}
+
 }  // namespace
 
-Box clip_triangle_bounds(const float* p0, const float* p1, const float* p2, const Box& voxel) {
-  const Prepared tri(p0, p1, p2);
-  Clipper c;
-  c.start(tri, tri.corner, 3);
-  c.planes(voxel, 0, 6);
-  return c.bounds(tri, tri.overlap(voxel));
+void clip_triangle_bounds_split(const float* p0, const float* p1, const float* p2, int axis, float split,
+                                const Box& left_within, const Box& right_within, Box& left, Box& right) {
+  Gathered below, above;
+  double slack = 0.0;
+  cut<true, true>(axis, p0, p1, p2, split, slack, below, above);
+  left = below.finish(slack, left_within);
+  right = above.finish(slack, right_within);
 }
 
-void clip_triangle_bounds_split(const float* p0, const float* p1, const float* p2, const Box& left_voxel,
-                                const Box& right_voxel, int axis, Box& left, Box& right) {
-  const Prepared tri(p0, p1, p2);
-  // Both voxels have the same planes before the split axis's: clip against those once.
-  Clipper l;
-  l.start(tri, tri.corner, 3);
-  l.planes(left_voxel, 0, 2 * axis);
-  Clipper r;
-  r.start(tri, l.in, l.n);
-  l.planes(left_voxel, 2 * axis, 6);
-  r.planes(right_voxel, 2 * axis, 6);
-  left = l.bounds(tri, tri.overlap(left_voxel));
-  right = r.bounds(tri, tri.overlap(right_voxel));
-}
-
-void overlap_bounds_split(const float* p0, const float* p1, const float* p2, const Box& left_voxel,
-                          const Box& right_voxel, Box& left, Box& right) {
-  const Prepared tri(p0, p1, p2);
-  left = tri.overlap(left_voxel);
-  right = tri.overlap(right_voxel);
+Box clip_triangle_bounds_side(const float* p0, const float* p1, const float* p2, int axis, float split, bool right,
+                              const Box& within) {
+  Gathered below, above;
+  double slack = 0.0;
+  if (right) {
+    cut<false, true>(axis, p0, p1, p2, split, slack, below, above);
+    return above.finish(slack, within);
+  }
+  cut<true, false>(axis, p0, p1, p2, split, slack, below, above);
+  return below.finish(slack, within);
 }
 
 }  // namespace sl

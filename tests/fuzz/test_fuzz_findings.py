@@ -52,8 +52,8 @@ def test_overflowing_t_is_not_a_hit_for_occluded_only():
 def test_clipping_a_triangle_with_a_far_vertex_keeps_all_of_it():
     # A tetrahedron with far-out vertices (x = 3.3e24 and -1.75e38) next to features of 1e-5.
     # The ray hits triangle 1 at t = 3.2286e-8, well inside it (float64), at x = 1.55e-6.
-    # With perfect splits the builder clips triangle 1 to each voxel (clip.cpp). Sutherland-
-    # Hodgman computes a clipped corner as a + s * (b - a) from whichever endpoint comes first;
+    # With perfect splits the builder clips triangle 1 by each split plane (clip.cpp), and
+    # computes a clipped corner as a + s * (b - a) from whichever endpoint comes first;
     # from the far endpoint (|a| = 3.3e24, s close to 1) the result has an absolute error of
     # about 1e-16 * |a|, far beyond the 1e-12 * |result| widening, so the clipped box ends at
     # x <= 0. The tree then splits at x = 0 with triangle 1 on the left only, and the ray meets
