@@ -516,10 +516,9 @@ class Builder {
   // A triangle's bounds in the node intersected with a child's voxel.
   static Box within(const PlainBox& was, const Box& voxel) {
     Box b;
-    for (int k = 0; k < 3; ++k) {
-      b.lo[k] = max_f(was.lo[k], voxel.lo[k]);
-      b.hi[k] = min_f(was.hi[k], voxel.hi[k]);
-    }
+    std::memcpy(b.lo, was.lo, sizeof b.lo);
+    std::memcpy(b.hi, was.hi, sizeof b.hi);
+    b.clip_to(voxel);
     return b;
   }
 

@@ -12,10 +12,7 @@ Box overlap_bounds(const float* p0, const float* p1, const float* p2, const Box&
   b.extend(p0);
   b.extend(p1);
   b.extend(p2);
-  for (int k = 0; k < 3; ++k) {
-    b.lo[k] = max_f(b.lo[k], voxel.lo[k]);
-    b.hi[k] = min_f(b.hi[k], voxel.hi[k]);
-  }
+  b.clip_to(voxel);
   return b;
 }
 

@@ -18,6 +18,9 @@ struct Vec3f {
   float& operator[](int i) { return v[i]; }
 };
 
+inline float min_f(float a, float b) { return b < a ? b : a; }
+inline float max_f(float a, float b) { return b > a ? b : a; }
+
 // Axis-aligned box; an empty box has lo > hi.
 struct Box {
   float lo[3] = {kInf, kInf, kInf};
@@ -31,6 +34,13 @@ struct Box {
     }
   }
   bool empty() const { return !(lo[0] <= hi[0] && lo[1] <= hi[1] && lo[2] <= hi[2]); }
+  // Cut to `voxel` (empty where the two do not meet).
+  void clip_to(const Box& voxel) {
+    for (int k = 0; k < 3; ++k) {
+      lo[k] = max_f(lo[k], voxel.lo[k]);
+      hi[k] = min_f(hi[k], voxel.hi[k]);
+    }
+  }
   // Computed in double: coordinates up to FLT_MAX must not overflow the cost model.
   double surface_area() const {
     if (empty()) return 0.0;
@@ -67,7 +77,7 @@ template <class F, class I>
 SL_LANES_INLINE F select_lanes(const I& mask, const F& if_true, const F& if_false) {
   return F((I(if_true) & mask) | (I(if_false) & ~mask));
 }
-// min_f / max_f below (b < a ? b : a), with the same answer for NaN.
+// min_f / max_f above (b < a ? b : a), with the same answer for NaN.
 template <class F>
 SL_LANES_INLINE F min_lanes(const F& a, const F& b) {
   return select_lanes(b < a, b, a);
@@ -125,8 +135,6 @@ inline uint32_t morton3(uint32_t x, uint32_t y, uint32_t z) {
   return spread(x) | spread(y) << 1 | spread(z) << 2;
 }
 
-inline float min_f(float a, float b) { return b < a ? b : a; }
-inline float max_f(float a, float b) { return b > a ? b : a; }
 // The lane helpers for one float, so that one template serves a single ray and a packet's lanes.
 inline float min_lanes(float a, float b) { return min_f(a, b); }
 inline float max_lanes(float a, float b) { return max_f(a, b); }
