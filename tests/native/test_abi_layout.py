@@ -61,6 +61,23 @@ def header_layout_fingerprint():
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
+def sentinel_buffer(size):
+    """`size` bytes for a struct, and 64 more past its end, all 0xA5."""
+    return (ctypes.c_ubyte * (size + 64))(*([0xA5] * (size + 64)))
+
+
+def build_tree(V, T, progress=None):
+    """sl_tree_build through the mirror, default options; the handle of the tree."""
+    lib = _abi.lib()
+    options = _abi.BuildOptionsC()
+    lib.sl_build_options_default(ctypes.byref(options))
+    handle = ctypes.c_void_p()
+    assert lib.sl_tree_build(V.ctypes.data_as(ctypes.POINTER(ctypes.c_float)), len(V),
+                             T.ctypes.data_as(ctypes.POINTER(ctypes.c_int32)), len(T), ctypes.byref(options), progress,
+                             ctypes.byref(handle)) == _abi.SL_OK
+    return handle
+
+
 def test_the_wrapper_expects_the_headers_abi_version():
     assert _abi.ABI_VERSION == header_abi_version()
     assert _abi.lib().sl_abi_version() == header_abi_version()
@@ -92,7 +109,7 @@ def test_the_library_fills_exactly_the_mirrors_build_options():
     (a field the library lacks would keep the sentinel) and nothing past the struct's end (a
     field the mirror lacks would be written there)."""
     size = ctypes.sizeof(_abi.BuildOptionsC)
-    buffer = (ctypes.c_ubyte * (size + 64))(*([0xA5] * (size + 64)))
+    buffer = sentinel_buffer(size)
     _abi.lib().sl_build_options_default(ctypes.cast(buffer, ctypes.POINTER(_abi.BuildOptionsC)))
     assert bytes(buffer[size:]) == b"\xa5" * 64, "the library wrote past the mirror's SlBuildOptions"
     o = _abi.BuildOptionsC.from_buffer(buffer)
@@ -111,15 +128,10 @@ def test_the_library_fills_exactly_the_mirrors_tree_stats():
     lib = _abi.lib()
     V = np.array([[0, 0, 0], [1, 0, 0], [0, 2, 0], [0, 0, 3]], np.float32)
     T = np.array([[0, 1, 2], [0, 1, 3], [0, 2, 3]], np.int32)
-    options = _abi.BuildOptionsC()
-    lib.sl_build_options_default(ctypes.byref(options))
-    handle = ctypes.c_void_p()
-    assert lib.sl_tree_build(V.ctypes.data_as(ctypes.POINTER(ctypes.c_float)), len(V),
-                             T.ctypes.data_as(ctypes.POINTER(ctypes.c_int32)), len(T), ctypes.byref(options), None,
-                             ctypes.byref(handle)) == _abi.SL_OK
+    handle = build_tree(V, T)
     try:
         size = ctypes.sizeof(_abi.TreeStatsC)
-        buffer = (ctypes.c_ubyte * (size + 64))(*([0xA5] * (size + 64)))
+        buffer = sentinel_buffer(size)
         assert lib.sl_tree_stats(handle, ctypes.cast(buffer, ctypes.POINTER(_abi.TreeStatsC))) == _abi.SL_OK
         assert bytes(buffer[size:]) == b"\xa5" * 64, "the library wrote past the mirror's SlTreeStats"
         s = _abi.TreeStatsC.from_buffer(buffer)
@@ -135,7 +147,7 @@ def _progress_buffer(done, cancel):
     """A mirror SlProgress at the start of a buffer of sentinel bytes, its fields set through the
     mirror (reserved keeps the sentinel)."""
     size = ctypes.sizeof(_abi.ProgressC)
-    buffer = (ctypes.c_ubyte * (size + 64))(*([0xA5] * (size + 64)))
+    buffer = sentinel_buffer(size)
     p = _abi.ProgressC.from_buffer(buffer)
     p.done, p.cancel = done, cancel
     return buffer, size, ctypes.cast(buffer, ctypes.POINTER(_abi.ProgressC))
@@ -148,12 +160,8 @@ def test_the_library_reads_and_writes_exactly_the_mirrors_progress():
     V = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0]], np.float32)
     T = np.array([[0, 1, 2]], np.int32)
     f32 = ctypes.POINTER(ctypes.c_float)
-    options = _abi.BuildOptionsC()
-    lib.sl_build_options_default(ctypes.byref(options))
     buffer, size, progress = _progress_buffer(0, 0)
-    handle = ctypes.c_void_p()
-    assert lib.sl_tree_build(V.ctypes.data_as(f32), len(V), T.ctypes.data_as(ctypes.POINTER(ctypes.c_int32)), len(T),
-                             ctypes.byref(options), progress, ctypes.byref(handle)) == _abi.SL_OK
+    handle = build_tree(V, T, progress)
     try:
         p = _abi.ProgressC.from_buffer(buffer)
         assert (p.done, p.cancel) == (1, 0), "the build's progress is one triangle done"
