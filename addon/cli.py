@@ -8,6 +8,8 @@ import sys
 
 import bpy
 
+from .properties import EXACT_EDGES_COST
+
 PROG = "blender --command sightline"
 
 
@@ -25,7 +27,7 @@ def _parser():
         sp.add_argument("--algorithm", choices=("TA_B", "TA_A"), default="TA_B", help="kd-tree traversal")
         sp.add_argument("--exact-edges", action="store_true",
                         help="decide hit or miss in exact arithmetic where float rounding could be wrong "
-                             "(1.1 to 1.4x the trace time)")
+                             f"({EXACT_EDGES_COST})")
 
     b = sub.add_parser("bake", help="bake light and/or camera visibility into color attributes",
                        description="Bake visibility into color attributes of meshes and save the result.")

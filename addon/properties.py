@@ -15,9 +15,12 @@ DOMAIN_ITEMS = [
     ("POINT", "Vertex", "One color per vertex"),
     ("CORNER", "Face Corner", "One color per face corner (each corner takes its vertex's value)"),
 ]
+# What exact edges cost, by scene, in the bench (bench/README.md); the panel's tooltip and the
+# command line's help both quote it.
+EXACT_EDGES_COST = "1.05 to 1.4 times the trace time"
 EXACT_EDGES_DESCRIPTION = (
     "Decide hit or miss in exact arithmetic where float rounding could put a ray on the wrong side of a "
-    "triangle's edge (a ray grazing an edge within a fraction of a float step); 1.1 to 1.4 times the trace time")
+    f"triangle's edge (a ray grazing an edge within a fraction of a float step); {EXACT_EDGES_COST}")
 OFFSET_ITEMS = [
     ("NORMAL", "Normal Offset", "Move ray origins off the surface along the normal, scaled to "
      "the coordinates' magnitude (robust at any scale)"),

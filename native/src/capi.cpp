@@ -139,8 +139,8 @@ void sl_build_options_default(SlBuildOptions* o) {
   o->threads = 0;
   o->expected_rays = 0.0;
   o->precise_t = 1;
-  // The float edge test: exact edges take 1.1x to 1.35x the time by scene, camera rays in
-  // packets up to 1.6x (the bench's "The edge test's precision", at 37e83b7), and changed 2 of
+  // The float edge test: exact edges take 1.05x to 1.4x the time by scene (at da45fe5), camera
+  // rays in packets up to 1.6x (the bench's "The edge test's precision", at 37e83b7), and changed 2 of
   // 3.0M answers on the bench's sets (bench/README.md, "Exact edges").
   o->exact_edges = 0;
   // A split in a node of up to 32 triangles prices each triangle it lists in both children

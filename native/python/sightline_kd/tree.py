@@ -176,7 +176,7 @@ class KDTree:
     both children, >= 0; 0 is the plain SAH), exact_edges (False, the default: hit or miss is
     the float watertight test's, which a ray passing within a fraction of an ulp of an edge may
     fall on the wrong side of; True: as exact arithmetic says for the given float32 ray and
-    corners, at 1.1x to 1.4x the trace time; the build is the same). `options` holds what the
+    corners, at 1.05x to 1.4x the trace time; the build is the same). `options` holds what the
     tree was built with. The tree is immutable and safe to query from many threads at once.
     """
 
