@@ -1,45 +1,53 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """The build's sweep takes the SAH's cheapest plane: with max_depth=1 the tree is one split and
 two leaves, and its SAH cost must be that of the cheapest of all candidate planes, found here by
-brute force in float64. The sweep skips chunks of planes that a bound says cannot win (build.cpp,
-cost_bound); a bound that is not one would lose the cheapest plane and fail these."""
+brute force in float64; and a small tree's every split is the one a Python build with the same
+rules makes. The sweep skips chunks of planes that a bound says cannot win (build.cpp,
+cost_bound); a bound 3 % too high loses the cheapest plane on three of the root scenes."""
 import numpy as np
 import pytest
 
 import nk_scenes
 import sightline_kd as sk
 
-EMPTY_CUT_SHARE = 0.25  # build.cpp, kEmptyCutShare
 
-
-def cheapest_plane_sah(V, T, o):
-    """The SAH cost (without the empty bonus, as stats report it) of the plane the SAH prefers,
-    over every triangle bound strictly inside the scene box on every axis. Triangles here are
-    never flat on an axis and number more than 32 (no duplicate cost)."""
+def cheapest_plane_cost(V, T, o):
+    """The cost of the SAH's cheapest plane at the root, over every triangle bound on every axis,
+    with triangles that lie in a plane (flat on the axis) sent to either side, and the scene box's
+    own faces as cut-offs of the triangles lying in them. At the root no plane has an empty side
+    (the box is the triangles' bounds), so no plane gets the empty bonus, and with more than 32
+    triangles none pays the duplicate cost: each cost is then the tree's SAH cost, as stats
+    report it, had the tree made that plane."""
     P = V[T].astype(np.float64)
     tri_lo, tri_hi = P.min(1), P.max(1)
     lo, hi = V.min(0).astype(np.float64), V.max(0).astype(np.float64)
     ext = hi - lo
     area = 2.0 * (ext[0] * ext[1] + ext[1] * ext[2] + ext[2] * ext[0])
-    n = len(T)
-    ct, ci, cl, bonus = o["traversal_cost"], o["intersection_cost"], o["leaf_cost"], 1.0 - o["empty_bonus"]
-    best_cost, best_sah = np.inf, None
+    ct, ci, cl = o["traversal_cost"], o["intersection_cost"], o["leaf_cost"]
+    costs = []
     for k in range(3):
         e1, e2 = ext[(k + 1) % 3], ext[(k + 2) % 3]
         cap, rim = 2.0 * e1 * e2 / area, 2.0 * (e1 + e2) / area
+        flat = tri_lo[:, k] == tri_hi[:, k]
+        starts, ends, at = np.sort(tri_lo[~flat, k]), np.sort(tri_hi[~flat, k]), np.sort(tri_lo[flat, k])
         p = np.unique(np.concatenate([tri_lo[:, k], tri_hi[:, k]]))
-        p = p[(p > lo[k]) & (p < hi[k])]
-        left = np.searchsorted(np.sort(tri_lo[:, k]), p, "left").astype(np.float64)  # min < p
-        right = n - np.searchsorted(np.sort(tri_hi[:, k]), p, "right").astype(np.float64)  # max > p
+        below = np.searchsorted(starts, p, "left") + np.searchsorted(at, p, "left")  # start or lie before p
+        above = len(ends) - np.searchsorted(ends, p, "right") + len(at) - np.searchsorted(at, p, "right")
+        in_plane = np.searchsorted(at, p, "right") - np.searchsorted(at, p, "left")
+        inside = (p > lo[k]) & (p < hi[k])
         pl, pr = cap + rim * (p - lo[k]), cap + rim * (hi[k] - p)
-        sah = ct + pl * (cl * (left > 0) + ci * left) + pr * (cl * (right > 0) + ci * right)
-        wide = EMPTY_CUT_SHARE * ext[k]
-        empty_wide = ((left == 0) & (p - lo[k] >= wide)) | ((right == 0) & (hi[k] - p >= wide))
-        cost = np.where(empty_wide, bonus * sah, sah)
-        i = int(np.argmin(cost))
-        if cost[i] < best_cost:
-            best_cost, best_sah = cost[i], sah[i]
-    return best_sah
+
+        def cost(left, right):
+            return ct + ci * (pl * left + pr * right) + cl * (pl * (left > 0) + pr * (right > 0))
+
+        costs.append(cost(below + in_plane, above)[inside])
+        costs.append(cost(below, above + in_plane)[inside & (in_plane > 0)])
+        # A face of the box holding flat triangles cuts them off into a flat cell of share cap;
+        # the rest keep the whole box.
+        rest = np.where(p == lo[k], above, below)
+        cut_off = ct + ci * (cap * in_plane + rest) + cl * (cap + (rest > 0))
+        costs.append(cut_off[~inside & (in_plane > 0)])
+    return float(np.min(np.concatenate(costs)))
 
 
 def stretched_soup(n, seed, scale):
@@ -47,14 +55,40 @@ def stretched_soup(n, seed, scale):
     return (V * np.asarray(scale, np.float32)).astype(np.float32), T
 
 
+def meshes(*parts):
+    """One mesh of several (vertices, triangles) parts."""
+    V, T, base = [], [], 0
+    for v, t in parts:
+        V.append(v)
+        T.append(t + base)
+        base += len(v)
+    return np.concatenate(V).astype(np.float32), np.concatenate(T).astype(np.int32)
+
+
+def grid(axis, at, cells):
+    """A square of cells x cells quads, two triangles each, over [0, 1]^2 in the plane
+    x[axis] = at: triangles flat on that axis."""
+    edges = np.linspace(0.0, 1.0, cells + 1)
+    quads = []
+    for u0, u1 in zip(edges[:-1], edges[1:]):
+        for v0, v1 in zip(edges[:-1], edges[1:]):
+            corners = np.insert(np.array([[u0, v0], [u1, v0], [u1, v1], [u0, v1]]), axis, at, axis=1)
+            quads.append((corners, np.array([[0, 1, 2], [0, 2, 3]])))
+    return meshes(*quads)
+
+
 # Long lists (many chunks of 64 events an axis) whose cheapest plane lies on each axis in turn,
-# and a shape where the axes nearly tie.
+# a shape where the axes nearly tie, and triangles lying in planes: a floor in the scene box's
+# low z face, whose cut-off is the cheapest plane, and a wall across the soup, the cheapest
+# plane with the wall's triangles sent right.
 SCENES = {
     "cube": lambda: stretched_soup(3000, 1, (1, 1, 1)),
     "long_x": lambda: stretched_soup(3000, 2, (4, 1, 1)),
     "long_y": lambda: stretched_soup(3000, 3, (1, 4, 1)),
     "long_z": lambda: stretched_soup(3000, 4, (1, 1, 4)),
     "slab": lambda: stretched_soup(2000, 5, (2, 2, 0.3)),
+    "floor": lambda: meshes(nk_scenes.random_soup(300, seed=8, size=0.05), grid(2, -0.5, 15)),
+    "wall": lambda: meshes(stretched_soup(300, 10, (1, 1, 1)), grid(0, 0.6, 12)),
 }
 
 
@@ -64,5 +98,117 @@ def test_the_root_split_is_the_cheapest_plane(name):
     tree = sk.KDTree(V, T, max_depth=1, threads=1)
     stats = tree.stats
     assert stats["leaves"] == 2 and stats["empty_leaves"] == 0
-    expected = cheapest_plane_sah(V, T, tree.options)
-    assert stats["sah_cost"] == pytest.approx(expected, rel=1e-9)
+    assert stats["sah_cost"] == pytest.approx(cheapest_plane_cost(V, T, tree.options), rel=1e-9)
+
+
+# The whole tree, for small soups: a greedy top-down SAH build in Python with the builder's rules
+# (build.cpp: find_split, consider, classify, the leaf rule; perfect_splits=False, so a
+# triangle's box in a node is its own box cut to the node's voxel), in the builder's arithmetic
+# and order of planes, and its SAH cost as stats report it. It checks every node's choice, the
+# empty bonus and the cut-offs included, not only the root's. (A bound a few events or 1 % too
+# high is not caught by these soups: their cheapest planes win by more, and most of their nodes
+# are one chunk, which the bound never passes over. The build_probe hashes of the bench scenes
+# are the finer check: such a bound changes those trees.)
+EMPTY_CUT_SHARE = 0.25  # build.cpp, kEmptyCutShare
+DUPLICATES_PRICED_UP_TO = 32  # build.cpp, kDuplicatesPricedUpTo
+
+
+def reference_sah_cost(V, T, o):
+    P = V[T]
+    tri_lo, tri_hi = P.min(1), P.max(1)  # float32
+    ct, ci, cl = o["traversal_cost"], o["intersection_cost"], o["leaf_cost"]
+    bonus = 1.0 - o["empty_bonus"]
+
+    def area(lo, hi):
+        dx, dy, dz = (float(hi[k]) - float(lo[k]) for k in range(3))
+        return 2.0 * (dx * dy + dy * dz + dz * dx)
+
+    def leaf_cost(n):
+        return cl + ci * float(n) if n else 0.0
+
+    def find_split(lo, hi, blo, bhi):
+        n = len(blo)
+        best = (np.inf, -1, 0.0, True)  # cost, axis, position, planar left
+        a = area(lo, hi)
+        if not (a > 0.0 and np.isfinite(a)):
+            return best
+        inv = 1.0 / a
+        dup = o["duplicate_cost"] if n <= DUPLICATES_PRICED_UP_TO else 0.0
+        for k in range(3):
+            vlo, vhi = float(lo[k]), float(hi[k])
+            if not vhi > vlo:
+                continue
+            e1 = float(hi[(k + 1) % 3]) - float(lo[(k + 1) % 3])
+            e2 = float(hi[(k + 2) % 3]) - float(lo[(k + 2) % 3])
+            cap, rim = 2.0 * e1 * e2 * inv, 2.0 * (e1 + e2) * inv
+            wide = EMPTY_CUT_SHARE * (vhi - vlo)
+            flat = blo[:, k] == bhi[:, k]
+            starts, ends, at = np.sort(blo[~flat, k]), np.sort(bhi[~flat, k]), np.sort(blo[flat, k])
+            for p in np.unique(np.concatenate([blo[:, k], bhi[:, k]])):
+                nl = int(np.searchsorted(starts, p, "left") + np.searchsorted(at, p, "left"))
+                n_planar = int(np.searchsorted(at, p, "right") - np.searchsorted(at, p, "left"))
+                nr = int(len(ends) - np.searchsorted(ends, p, "right") + len(at) - np.searchsorted(at, p, "right"))
+                dp = float(p)
+                if vlo < dp < vhi:
+                    for left_side, left, right in ((True, nl + n_planar, nr), (False, nl, nr + n_planar)):
+                        if not left_side and n_planar == 0:
+                            continue
+                        le, re = dp - vlo, vhi - dp
+                        pl, pr = cap + rim * le, cap + rim * re
+                        cost = ct + ci * (pl * float(left) + pr * float(right))
+                        cost += cl * ((pl if left > 0 else 0.0) + (pr if right > 0 else 0.0)) + dup * float(left + right - n)
+                        if (left == 0 and le >= wide) or (right == 0 and re >= wide):
+                            cost *= bonus
+                        if cost < best[0]:
+                            best = (cost, k, p, left_side)
+                elif n_planar > 0:
+                    at_lo = dp == vlo
+                    rest = nr if at_lo else nl
+                    cost = ct + ci * (cap * float(n_planar) + float(nr) if at_lo else float(nl) + cap * float(n_planar))
+                    cost += cl * (cap + (1.0 if rest > 0 else 0.0))
+                    if cost < best[0]:
+                        best = (cost, k, p, at_lo)
+        return best
+
+    root_lo, root_hi = tri_lo.min(0), tri_hi.max(0)
+    root_area = area(root_lo, root_hi)
+    total = 0.0
+    stack = [(np.arange(len(T)), root_lo.copy(), root_hi.copy(), 0)]
+    while stack:
+        ids, lo, hi, depth = stack.pop()
+        blo, bhi = np.maximum(tri_lo[ids], lo), np.minimum(tri_hi[ids], hi)  # the box cut to the voxel
+        weight = area(lo, hi) / root_area
+        n = len(ids)
+        split = (np.inf, -1, 0.0, True)
+        if n > max(0, o["max_leaf_size"]) and depth < o["max_depth"]:
+            split = find_split(lo, hi, blo, bhi)
+        if split[1] < 0 or not split[0] < leaf_cost(n):
+            total += weight * leaf_cost(n)
+            continue
+        total += weight * ct
+        _, k, s, planar_left = split
+        flat = blo[:, k] == bhi[:, k]
+        at_plane = flat & (blo[:, k] == s)
+        left = np.where(at_plane, planar_left, bhi[:, k] <= s) | (~flat & (blo[:, k] < s) & (bhi[:, k] > s))
+        right = np.where(at_plane, not planar_left, blo[:, k] >= s) | (~flat & (blo[:, k] < s) & (bhi[:, k] > s))
+        left_hi, right_lo = hi.copy(), lo.copy()
+        left_hi[k] = right_lo[k] = s
+        stack.append((ids[right], right_lo, hi, depth + 1))
+        stack.append((ids[left], lo, left_hi, depth + 1))
+    return total
+
+
+SMALL_SCENES = {
+    "cube_200": lambda: stretched_soup(200, 11, (1, 1, 1)),
+    "long_400": lambda: stretched_soup(400, 12, (3, 1, 0.5)),
+    "flat_300": lambda: stretched_soup(300, 13, (1, 2, 0.1)),
+    "wall_150": lambda: meshes(stretched_soup(150, 14, (1, 1, 1)), grid(0, 0.6, 4)),
+}
+
+
+@pytest.mark.parametrize("name", sorted(SMALL_SCENES))
+def test_every_split_of_a_small_tree_is_the_cheapest_plane(name):
+    V, T = SMALL_SCENES[name]()
+    tree = sk.KDTree(V, T, perfect_splits=False, max_depth=20, threads=1)
+    assert tree.stats["max_depth"] > 6
+    assert tree.stats["sah_cost"] == pytest.approx(reference_sah_cost(V, T, tree.options), rel=1e-9)
