@@ -386,6 +386,16 @@ class Builder {
     int64_t count;         // the node's triangles
   };
 
+  // The cost of a plane whose children have area shares pl and pr and left_n and right_n
+  // triangles, before the empty bonus: one step, the children's tests, and their leaf visits
+  // (cl, each child with triangles) plus `more` (the duplicates' cost). consider and cost_bound
+  // both use it, so the bound follows consider's arithmetic step for step.
+  static double plane_cost(const PlanePricing& c, double pl, double pr, int64_t left_n, int64_t right_n,
+                           double more) {
+    const double cost = c.ct + c.ci * (pl * double(left_n) + pr * double(right_n));
+    return cost + (c.cl * ((left_n > 0 ? pl : 0.0) + (right_n > 0 ? pr : 0.0)) + more);
+  }
+
   // Takes the plane at `pos` if it is strictly cheaper (the first of equal costs wins), with
   // left_n and right_n triangles on its sides. The cost: one step, the children's tests and leaf
   // visits (cl, each child with triangles) in proportion to their area shares, and each
@@ -396,21 +406,28 @@ class Builder {
                        int64_t right_n) {
     const double left_extent = double(pos) - c.lo, right_extent = c.hi - double(pos);
     const double pl = c.cap + c.rim * left_extent, pr = c.cap + c.rim * right_extent;
-    double cost = c.ct + c.ci * (pl * double(left_n) + pr * double(right_n));
-    cost += c.cl * ((left_n > 0 ? pl : 0.0) + (right_n > 0 ? pr : 0.0)) + c.duplicate * double(left_n + right_n - c.count);
+    double cost = plane_cost(c, pl, pr, left_n, right_n, c.duplicate * double(left_n + right_n - c.count));
     if ((left_n == 0 && left_extent >= c.wide) || (right_n == 0 && right_extent >= c.wide)) cost *= c.bonus;
     best.offer(cost, axis, pos, planar_left, left_n, right_n);
   }
 
+  // Events by type, from the difference of two running counts (planar ones in the low half,
+  // start ones in the high half; no borrow, each half only grows) over `events` events.
+  struct TypeCounts {
+    int64_t planar, start, end;
+  };
+  static TypeCounts type_counts(uint64_t by_type, size_t events) {
+    const int64_t planar = int64_t(by_type & 0xffffffffu), start = int64_t(by_type >> 32);
+    return {planar, start, int64_t(events) - planar - start};
+  }
+
   // A bound below consider's cost for every plane at a position in [first, final] with at
-  // least left_n and right_n (both > 0) triangles on its sides: consider's arithmetic on the
-  // least left share, the least right share and the least counts, without the duplicates'
-  // cost. Each step rounds a sum or product of non-negative numbers, and rounding cannot make
-  // a larger exact result smaller, so no plane of those costs less than this.
+  // least left_n and right_n (both > 0) triangles on its sides: plane_cost on the least left
+  // share, the least right share and the least counts, without the duplicates' cost. Each step
+  // rounds a sum or product of non-negative numbers, and rounding cannot make a larger exact
+  // result smaller, so no plane of those costs less than this.
   static double cost_bound(const PlanePricing& c, double first, double final, int64_t left_n, int64_t right_n) {
-    const double pl = c.cap + c.rim * (first - c.lo), pr = c.cap + c.rim * (c.hi - final);
-    const double cost = c.ct + c.ci * (pl * double(left_n) + pr * double(right_n));
-    return cost + c.cl * (pl + pr);
+    return plane_cost(c, c.cap + c.rim * (first - c.lo), c.cap + c.rim * (c.hi - final), left_n, right_n, 0.0);
   }
 
   Split find_split(const EventLists& events, const Box& voxel, size_t count) const {
@@ -477,27 +494,24 @@ class Builder {
           // lies on the node's boundary. This skips the costs of 28 % of tree-115k's planes.
           const int last_end = 63 - __builtin_clzll(run_ends);
           const size_t last = chunk + size_t(last_end);
-          const uint64_t by_type = counts[last_end] - before_run;
-          const int64_t n_planar = int64_t(by_type & 0xffffffffu), n_start = int64_t(by_type >> 32);
-          const int64_t n_end = int64_t(last + 1 - run_start) - n_planar - n_start;
-          const int64_t nr_after = nr - n_planar - n_end;
+          const TypeCounts n = type_counts(counts[last_end] - before_run, last + 1 - run_start);
+          const int64_t nr_after = nr - n.planar - n.end;
           const double first = double(ev[run_start].pos), final = double(ev[last].pos);
           if (nl > 0 && nr_after > 0 && first > lo && final < hi &&
               !(cost_bound(pricing, first, final, nl, nr_after) < best.cost)) {
             before_run = counts[last_end];
             run_start = last + 1;
             nr = nr_after;
-            nl += n_start + n_planar;
+            nl += n.start + n.planar;
             continue;
           }
         }
         for (; run_ends != 0; run_ends &= run_ends - 1) {
           const int j = __builtin_ctzll(run_ends);
           const size_t last = chunk + size_t(j);
-          const uint64_t by_type = counts[j] - before_run;  // no borrow: each half only grows
+          const TypeCounts run = type_counts(counts[j] - before_run, last + 1 - run_start);
+          const int64_t n_planar = run.planar, n_start = run.start, n_end = run.end;
           before_run = counts[j];
-          const int64_t n_planar = int64_t(by_type & 0xffffffffu), n_start = int64_t(by_type >> 32);
-          const int64_t n_end = int64_t(last + 1 - run_start) - n_planar - n_start;
           const float p = ev[run_start].pos;  // the run's first, as before: of -0 and +0 in one run, the sign it had
           run_start = last + 1;
           nr -= n_planar + n_end;
