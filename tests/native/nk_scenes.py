@@ -64,6 +64,28 @@ def boxes_mesh(boxes):
     return np.array(verts, np.float32), np.array(tris, np.int32)
 
 
+def meshes(*parts):
+    """One mesh of several (vertices, triangles) parts."""
+    V, T, base = [], [], 0
+    for v, t in parts:
+        V.append(v)
+        T.append(t + base)
+        base += len(v)
+    return np.concatenate(V).astype(np.float32), np.concatenate(T).astype(np.int32)
+
+
+def grid(axis, at, cells):
+    """A square of cells x cells quads, two triangles each, over [0, 1]^2 in the plane
+    x[axis] = at: triangles flat on that axis."""
+    edges = np.linspace(0.0, 1.0, cells + 1)
+    quads = []
+    for u0, u1 in zip(edges[:-1], edges[1:]):
+        for v0, v1 in zip(edges[:-1], edges[1:]):
+            corners = np.insert(np.array([[u0, v0], [u1, v0], [u1, v1], [u0, v1]]), axis, at, axis=1)
+            quads.append((corners, np.array([[0, 1, 2], [0, 2, 3]])))
+    return meshes(*quads)
+
+
 def box_city_boxes(blocks=8, seed=7):
     """Floor box (top at z = 0) and buildings on it, as float32 (k,2,3): a scene of split planes.
     Buildings of one column share their x walls, of one row their y walls."""

@@ -1,9 +1,9 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""The build's sweep takes the SAH's cheapest plane: with max_depth=1 the tree is one split and
-two leaves, and its SAH cost must be that of the cheapest of all candidate planes, found here by
-brute force in float64; and a small tree's every split is the one a Python build with the same
-rules makes. The sweep skips chunks of planes that a bound says cannot win (build.cpp,
-cost_bound); a bound 3 % too high loses the cheapest plane on three of the root scenes."""
+"""The build's sweep takes the SAH's cheapest plane, checked against a Python build with the
+builder's rules that costs every plane: with max_depth=1 (the root's split and two leaves) on
+large soups and on triangles lying in planes, and whole small trees. The sweep skips chunks of
+planes that a bound says cannot win (build.cpp, cost_bound); a bound 3 % too high loses the
+cheapest plane on three of the root scenes."""
 import numpy as np
 import pytest
 
@@ -11,104 +11,15 @@ import nk_scenes
 import sightline_kd as sk
 
 
-def cheapest_plane_cost(V, T, o):
-    """The cost of the SAH's cheapest plane at the root, over every triangle bound on every axis,
-    with triangles that lie in a plane (flat on the axis) sent to either side, and the scene box's
-    own faces as cut-offs of the triangles lying in them. At the root no plane has an empty side
-    (the box is the triangles' bounds), so no plane gets the empty bonus, and with more than 32
-    triangles none pays the duplicate cost: each cost is then the tree's SAH cost, as stats
-    report it, had the tree made that plane."""
-    P = V[T].astype(np.float64)
-    tri_lo, tri_hi = P.min(1), P.max(1)
-    lo, hi = V.min(0).astype(np.float64), V.max(0).astype(np.float64)
-    ext = hi - lo
-    area = 2.0 * (ext[0] * ext[1] + ext[1] * ext[2] + ext[2] * ext[0])
-    ct, ci, cl = o["traversal_cost"], o["intersection_cost"], o["leaf_cost"]
-    costs = []
-    for k in range(3):
-        e1, e2 = ext[(k + 1) % 3], ext[(k + 2) % 3]
-        cap, rim = 2.0 * e1 * e2 / area, 2.0 * (e1 + e2) / area
-        flat = tri_lo[:, k] == tri_hi[:, k]
-        starts, ends, at = np.sort(tri_lo[~flat, k]), np.sort(tri_hi[~flat, k]), np.sort(tri_lo[flat, k])
-        p = np.unique(np.concatenate([tri_lo[:, k], tri_hi[:, k]]))
-        below = np.searchsorted(starts, p, "left") + np.searchsorted(at, p, "left")  # start or lie before p
-        above = len(ends) - np.searchsorted(ends, p, "right") + len(at) - np.searchsorted(at, p, "right")
-        in_plane = np.searchsorted(at, p, "right") - np.searchsorted(at, p, "left")
-        inside = (p > lo[k]) & (p < hi[k])
-        pl, pr = cap + rim * (p - lo[k]), cap + rim * (hi[k] - p)
-
-        def cost(left, right):
-            return ct + ci * (pl * left + pr * right) + cl * (pl * (left > 0) + pr * (right > 0))
-
-        costs.append(cost(below + in_plane, above)[inside])
-        costs.append(cost(below, above + in_plane)[inside & (in_plane > 0)])
-        # A face of the box holding flat triangles cuts them off into a flat cell of share cap;
-        # the rest keep the whole box.
-        rest = np.where(p == lo[k], above, below)
-        cut_off = ct + ci * (cap * in_plane + rest) + cl * (cap + (rest > 0))
-        costs.append(cut_off[~inside & (in_plane > 0)])
-    return float(np.min(np.concatenate(costs)))
-
-
 def stretched_soup(n, seed, scale):
     V, T = nk_scenes.random_soup(n, seed=seed, size=0.05)
     return (V * np.asarray(scale, np.float32)).astype(np.float32), T
 
 
-def meshes(*parts):
-    """One mesh of several (vertices, triangles) parts."""
-    V, T, base = [], [], 0
-    for v, t in parts:
-        V.append(v)
-        T.append(t + base)
-        base += len(v)
-    return np.concatenate(V).astype(np.float32), np.concatenate(T).astype(np.int32)
-
-
-def grid(axis, at, cells):
-    """A square of cells x cells quads, two triangles each, over [0, 1]^2 in the plane
-    x[axis] = at: triangles flat on that axis."""
-    edges = np.linspace(0.0, 1.0, cells + 1)
-    quads = []
-    for u0, u1 in zip(edges[:-1], edges[1:]):
-        for v0, v1 in zip(edges[:-1], edges[1:]):
-            corners = np.insert(np.array([[u0, v0], [u1, v0], [u1, v1], [u0, v1]]), axis, at, axis=1)
-            quads.append((corners, np.array([[0, 1, 2], [0, 2, 3]])))
-    return meshes(*quads)
-
-
-# Long lists (many chunks of 64 events an axis) whose cheapest plane lies on each axis in turn,
-# a shape where the axes nearly tie, and triangles lying in planes: a floor in the scene box's
-# low z face, whose cut-off is the cheapest plane, and a wall across the soup, the cheapest
-# plane with the wall's triangles sent right.
-SCENES = {
-    "cube": lambda: stretched_soup(3000, 1, (1, 1, 1)),
-    "long_x": lambda: stretched_soup(3000, 2, (4, 1, 1)),
-    "long_y": lambda: stretched_soup(3000, 3, (1, 4, 1)),
-    "long_z": lambda: stretched_soup(3000, 4, (1, 1, 4)),
-    "slab": lambda: stretched_soup(2000, 5, (2, 2, 0.3)),
-    "floor": lambda: meshes(nk_scenes.random_soup(300, seed=8, size=0.05), grid(2, -0.5, 15)),
-    "wall": lambda: meshes(stretched_soup(300, 10, (1, 1, 1)), grid(0, 0.6, 12)),
-}
-
-
-@pytest.mark.parametrize("name", sorted(SCENES))
-def test_the_root_split_is_the_cheapest_plane(name):
-    V, T = SCENES[name]()
-    tree = sk.KDTree(V, T, max_depth=1, threads=1)
-    stats = tree.stats
-    assert stats["leaves"] == 2 and stats["empty_leaves"] == 0
-    assert stats["sah_cost"] == pytest.approx(cheapest_plane_cost(V, T, tree.options), rel=1e-9)
-
-
-# The whole tree, for small soups: a greedy top-down SAH build in Python with the builder's rules
-# (build.cpp: find_split, consider, classify, the leaf rule; perfect_splits=False, so a
-# triangle's box in a node is its own box cut to the node's voxel), in the builder's arithmetic
-# and order of planes, and its SAH cost as stats report it. It checks every node's choice, the
-# empty bonus and the cut-offs included, not only the root's. (A bound a few events or 1 % too
-# high is not caught by these soups: their cheapest planes win by more, and most of their nodes
-# are one chunk, which the bound never passes over. The build_probe hashes of the bench scenes
-# are the finer check: such a bound changes those trees.)
+# A greedy top-down SAH build in Python with the builder's rules (build.cpp: find_split,
+# consider, classify, the leaf rule; a triangle's box in a node is its own box cut to the node's
+# voxel, as with perfect_splits=False), in the builder's arithmetic and order of planes, and its
+# SAH cost as stats report it. Every plane of a node is costed: nothing is passed over.
 EMPTY_CUT_SHARE = 0.25  # build.cpp, kEmptyCutShare
 DUPLICATES_PRICED_UP_TO = 32  # build.cpp, kDuplicatesPricedUpTo
 
@@ -144,10 +55,12 @@ def reference_sah_cost(V, T, o):
             wide = EMPTY_CUT_SHARE * (vhi - vlo)
             flat = blo[:, k] == bhi[:, k]
             starts, ends, at = np.sort(blo[~flat, k]), np.sort(bhi[~flat, k]), np.sort(blo[flat, k])
-            for p in np.unique(np.concatenate([blo[:, k], bhi[:, k]])):
-                nl = int(np.searchsorted(starts, p, "left") + np.searchsorted(at, p, "left"))
-                n_planar = int(np.searchsorted(at, p, "right") - np.searchsorted(at, p, "left"))
-                nr = int(len(ends) - np.searchsorted(ends, p, "right") + len(at) - np.searchsorted(at, p, "right"))
+            positions = np.unique(np.concatenate([blo[:, k], bhi[:, k]]))
+            # At each position: triangles that start or lie before it, lie in it, end or lie after it.
+            before = np.searchsorted(starts, positions, "left") + np.searchsorted(at, positions, "left")
+            in_plane = np.searchsorted(at, positions, "right") - np.searchsorted(at, positions, "left")
+            after = len(ends) - np.searchsorted(ends, positions, "right") + len(at) - np.searchsorted(at, positions, "right")
+            for p, nl, n_planar, nr in zip(positions, before.tolist(), in_plane.tolist(), after.tolist()):
                 dp = float(p)
                 if vlo < dp < vhi:
                     for left_side, left, right in ((True, nl + n_planar, nr), (False, nl, nr + n_planar)):
@@ -198,11 +111,40 @@ def reference_sah_cost(V, T, o):
     return total
 
 
+# Long lists (many chunks of 64 events an axis) whose cheapest plane lies on each axis in turn,
+# a shape where the axes nearly tie, and triangles lying in planes: a floor in the scene box's
+# low z face, whose cut-off is the cheapest plane, and a wall across the soup, the cheapest
+# plane with the wall's triangles sent right.
+SCENES = {
+    "cube": lambda: stretched_soup(3000, 1, (1, 1, 1)),
+    "long_x": lambda: stretched_soup(3000, 2, (4, 1, 1)),
+    "long_y": lambda: stretched_soup(3000, 3, (1, 4, 1)),
+    "long_z": lambda: stretched_soup(3000, 4, (1, 1, 4)),
+    "slab": lambda: stretched_soup(2000, 5, (2, 2, 0.3)),
+    "floor": lambda: nk_scenes.meshes(nk_scenes.random_soup(300, seed=8, size=0.05), nk_scenes.grid(2, -0.5, 15)),
+    "wall": lambda: nk_scenes.meshes(stretched_soup(300, 10, (1, 1, 1)), nk_scenes.grid(0, 0.6, 12)),
+}
+
+
+@pytest.mark.parametrize("name", sorted(SCENES))
+def test_the_root_split_is_the_cheapest_plane(name):
+    V, T = SCENES[name]()
+    tree = sk.KDTree(V, T, max_depth=1, threads=1)
+    stats = tree.stats
+    assert stats["leaves"] == 2 and stats["empty_leaves"] == 0
+    assert stats["sah_cost"] == pytest.approx(reference_sah_cost(V, T, tree.options), rel=1e-9)
+
+
+# Whole small trees: every node's choice, the empty bonus and the cut-offs included, not only
+# the root's. (A bound a few events or 1 % too high is not caught by these soups: their cheapest
+# planes win by more, and most of their nodes are one chunk, which the bound never passes over.
+# The build_probe hashes of the bench scenes are the finer check: such a bound changes those
+# trees.)
 SMALL_SCENES = {
     "cube_200": lambda: stretched_soup(200, 11, (1, 1, 1)),
     "long_400": lambda: stretched_soup(400, 12, (3, 1, 0.5)),
     "flat_300": lambda: stretched_soup(300, 13, (1, 2, 0.1)),
-    "wall_150": lambda: meshes(stretched_soup(150, 14, (1, 1, 1)), grid(0, 0.6, 4)),
+    "wall_150": lambda: nk_scenes.meshes(stretched_soup(150, 14, (1, 1, 1)), nk_scenes.grid(0, 0.6, 4)),
 }
 
 
